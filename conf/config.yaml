@@ -1,0 +1,24 @@
+# The primary config of `python -m museum.run`. Schemas and defaults: museum/config.py.
+defaults:
+  - base_config
+  - scenario: simplest
+  - team: homogeneous
+  - targets: random_walk
+  - mode: learn
+  - record: mcap
+  - model: calibrated
+  - experiment: null
+  - _self_
+  - override hydra/job_logging: stdout
+
+hydra:
+  run:
+    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [experiment, workers, progress, resume, episodes, steps, record]

@@ -1,0 +1,1 @@
+format: mcap_rerun

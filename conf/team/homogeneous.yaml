@@ -1,0 +1,2 @@
+name: homogeneous
+lead_speed_factor: 1.0

@@ -1,0 +1,240 @@
+"""Run one episode: config -> initial scene and random streams -> compiled loop -> result.
+
+Episode k of a configuration depends only on (seed, k). Four independent streams are spawned from
+``SeedSequence(seed, spawn_key=(k,))``: initial placement, targets, wander, exploration. Targets draw only
+from their own stream and are placed first, so every mode (and every team size) sees the same target
+trajectories in episode k.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from museum.config import AdjustMode, Config, LearnMode, speed_factors
+from museum.kernel import (
+    FREEZE_MEAN,
+    FREEZE_UPDATED,
+    MODE_CODES,
+    MOTION_CLAMP,
+    MOTION_DIRECTION,
+    N_DECISION_FIELDS,
+    KernelParams,
+    run_kernel,
+)
+from museum.metrics import learned_weight_summary, metrics_from_sums
+
+
+@dataclass
+class Streams:
+    """The four random streams of one episode."""
+
+    init: np.random.Generator
+    targets: np.random.Generator
+    wander: np.random.Generator
+    explore: np.random.Generator
+
+
+def episode_streams(seed: int, episode: int) -> Streams:
+    """The random streams of episode ``episode`` under ``seed``."""
+    children = np.random.SeedSequence(seed, spawn_key=(episode,)).spawn(4)
+    return Streams(*(np.random.default_rng(c) for c in children))
+
+
+@dataclass
+class Scene:
+    """Initial state of an episode: positions (m) and headings (rad)."""
+
+    robot_xy: np.ndarray
+    target_xy: np.ndarray
+    target_heading: np.ndarray
+    wander_heading: np.ndarray
+
+
+def place_bodies(rng: np.random.Generator, n: int, arena: float, diameter: float, placed: list) -> np.ndarray:
+    """Uniform positions inside the walls, rejecting any that overlaps a body already placed."""
+    out = np.empty((n, 2))
+    r = diameter / 2
+    for i in range(n):
+        while True:
+            xy = rng.uniform(r, arena - r, size=2)
+            if all(np.hypot(*(xy - other)) >= diameter for other in placed):
+                break
+        placed.append(xy)
+        out[i] = xy
+    return out
+
+
+def initial_scene(cfg: Config, streams: Streams) -> Scene:
+    """Targets first (so they do not depend on the team), then robots, none overlapping."""
+    s = cfg.scenario
+    placed: list = []
+    target_xy = place_bodies(streams.init, s.n_targets, s.arena, s.body_diameter, placed)
+    robot_xy = place_bodies(streams.init, s.n_robots, s.arena, s.body_diameter, placed)
+    target_heading = streams.targets.uniform(-np.pi, np.pi, size=s.n_targets)
+    wander_heading = streams.wander.uniform(-np.pi, np.pi, size=s.n_robots)
+    return Scene(robot_xy, target_xy, target_heading, wander_heading)
+
+
+def kernel_params(cfg: Config) -> KernelParams:
+    """Flatten the config into the kernel's scalars."""
+    s, b, m = cfg.scenario, cfg.behaviour, cfg.mode
+    adjust = m if isinstance(m, AdjustMode) else AdjustMode()
+    learn = cfg.learn
+    return KernelParams(
+        arena=float(s.arena),
+        radius=float(s.body_diameter) / 2,
+        sense_r=float(s.sense_radius),
+        robot_r=float(s.robot_sense_radius if s.robot_sense_radius is not None else s.sense_radius),
+        dt=float(s.dt),
+        target_speed=float(cfg.targets.speed),
+        target_noise=float(cfg.targets.heading_noise),
+        wander_noise=float(b.wander_turn_noise),
+        wander_gain=float(b.wander_gain),
+        motion_law=MOTION_CLAMP if b.motion_law == "clamp" else MOTION_DIRECTION,
+        repel_below=float(b.attract_repel_below),
+        full_at=float(b.attract_full_at),
+        robot_gain=float(b.robot_repulsion_gain),
+        wall_range=float(b.wall_range),
+        wall_gain=float(b.wall_gain),
+        mode=MODE_CODES[m.name],
+        ratio=float(adjust.ratio),
+        decay_event=adjust.decay == "event",
+        floor=float(adjust.floor),
+        recovery_reset=adjust.recovery == "reset",
+        coordination=bool(isinstance(m, LearnMode) and m.coordination),
+        alpha=float(learn.alpha),
+        gamma=float(learn.gamma),
+        reselect=int(learn.reselect_steps),
+        explore=float(learn.explore),
+        freeze_margin=float(learn.freeze_margin),
+        freeze_rule=FREEZE_UPDATED if learn.freeze_rule == "updated" else FREEZE_MEAN,
+        r_tt=float(learn.reward_track),
+        r_nr=float(learn.reward_near_robot),
+        r_sc_t=float(learn.reward_sc_target),
+        r_sc_r=float(learn.reward_sc_robot),
+        r_wt=float(learn.reward_waste),
+        cap_t=int(learn.max_targets_state),
+        cap_r=int(learn.max_robots_state),
+    )
+
+
+def action_weights(cfg: Config) -> np.ndarray:
+    """Attraction weight of each learning action (a single weight 1 for the other modes)."""
+    if isinstance(cfg.mode, LearnMode):
+        return np.asarray(cfg.learn.weights, dtype=np.float64)
+    return np.ones(1)
+
+
+def state_index(cfg: Config, targets: int, robots: int) -> int:
+    """Index of the learning state (targets, robots) after capping."""
+    learn = cfg.learn
+    return min(targets, learn.max_targets_state) * (learn.max_robots_state + 1) + min(
+        robots, learn.max_robots_state
+    )
+
+
+@dataclass
+class Trace:
+    """Full-rate record of an episode (what the logs store)."""
+
+    robot_xy: np.ndarray  # (steps, n_r, 2) float32, m, at the start of each step
+    target_xy: np.ndarray  # (steps, n_t, 2) float32
+    observed: np.ndarray  # (steps, n_r) uint32, bit j set = robot observes target j
+    weight: np.ndarray  # (steps, n_r) float32, attraction weight used in each step
+    state: np.ndarray  # (steps, n_r) uint8, learning state index
+    decisions: np.ndarray  # (n_decisions, N_DECISION_FIELDS + n_a) float64, see kernel.DECISION_FIELDS
+
+
+@dataclass
+class EpisodeResult:
+    """Metrics and learning outcome of one episode (and its trace when recorded)."""
+
+    episode: int
+    seed: int
+    metrics: dict[str, float]
+    q: np.ndarray  # (n_r, n_s, n_a) final Q tables
+    frozen: np.ndarray  # (n_r, n_s) bool
+    freeze_step: np.ndarray  # (n_r, n_s) int64, -1 = never frozen
+    visits: np.ndarray  # (n_r, n_s) decisions taken in each state
+    learned: dict[str, float] = field(default_factory=dict)
+    trace: Trace | None = None
+    seconds: float = 0.0
+
+
+def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResult:
+    """Simulate episode ``episode`` of ``cfg`` (``cfg.steps`` steps); ``record`` keeps the full-rate trace."""
+    start = time.perf_counter()
+    streams = episode_streams(cfg.seed, episode)
+    scene = initial_scene(cfg, streams)
+    s = cfg.scenario
+    n_r, n_t, steps = s.n_robots, s.n_targets, cfg.steps
+    weights_of_action = action_weights(cfg)
+    n_a = weights_of_action.shape[0]
+    p = kernel_params(cfg)
+    n_s = (p.cap_t + 1) * (p.cap_r + 1)
+    q_init = cfg.learn.q_init if isinstance(cfg.mode, LearnMode) else 0.0
+    q = np.full((n_r, n_s, n_a), float(q_init))
+    frozen = np.zeros((n_r, n_s), dtype=np.bool_)
+    freeze_step = np.full((n_r, n_s), -1, dtype=np.int64)
+    visits = np.zeros((n_r, n_s), dtype=np.int64)
+    sums = np.zeros(4)
+    weights = np.ones(n_r)
+    rec_steps = steps if record else 0
+    learning = isinstance(cfg.mode, LearnMode)
+    rec = Trace(
+        robot_xy=np.empty((rec_steps, n_r, 2), dtype=np.float32),
+        target_xy=np.empty((rec_steps, n_t, 2), dtype=np.float32),
+        observed=np.empty((rec_steps, n_r), dtype=np.uint32),
+        weight=np.empty((rec_steps, n_r), dtype=np.float32),
+        state=np.empty((rec_steps, n_r), dtype=np.uint8),
+        # np.empty does not touch its pages, so the worst-case capacity costs nothing until used
+        decisions=np.empty((rec_steps * n_r if learning else 0, N_DECISION_FIELDS + n_a)),
+    )
+    speed = np.asarray(speed_factors(cfg)) * s.robot_speed
+    n_dec = run_kernel(
+        p,
+        steps,
+        speed,
+        weights_of_action,
+        scene.robot_xy,
+        scene.target_xy,
+        scene.target_heading,
+        scene.wander_heading,
+        streams.targets,
+        streams.wander,
+        streams.explore,
+        weights,
+        q,
+        frozen,
+        freeze_step,
+        visits,
+        sums,
+        rec.robot_xy,
+        rec.target_xy,
+        rec.observed,
+        rec.weight,
+        rec.state,
+        rec.decisions,
+    )
+    rec.decisions = rec.decisions[:n_dec].copy()
+    result = EpisodeResult(
+        episode=episode,
+        seed=cfg.seed,
+        metrics=metrics_from_sums(sums, steps),
+        q=q,
+        frozen=frozen,
+        freeze_step=freeze_step,
+        visits=visits,
+        trace=rec if record else None,
+    )
+    if learning and n_r >= 2:
+        s11 = state_index(cfg, 1, 1)
+        greedy = q[:, s11, :].argmax(axis=1)
+        result.learned = learned_weight_summary(greedy, weights_of_action)
+        result.learned["visited_11"] = int((visits[:, s11] > 0).all())
+        result.learned["frozen_11"] = int(frozen[:, s11].sum())
+    result.seconds = time.perf_counter() - start
+    return result

@@ -1,0 +1,149 @@
+"""Read an episode log back into numpy arrays and pandas frames; validates CRCs, executes nothing.
+
+Every failure (truncated, corrupt, not an MCAP file, not one of ours) raises ``LogError`` naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from museum.logs.schemas import WORLD_STATE, world_state_class
+
+
+class LogError(ValueError):
+    """An episode log cannot be read; the message names the file and why."""
+
+
+@dataclass
+class EpisodeLog:
+    """Everything in one episode log."""
+
+    path: Path
+    robot_xy: np.ndarray  # (steps, n_r, 2) float32
+    target_xy: np.ndarray  # (steps, n_t, 2) float32
+    observed: np.ndarray  # (steps, n_r) uint32 bit masks
+    weight: np.ndarray  # (steps, n_r) float32
+    state: np.ndarray  # (steps, n_r) uint8
+    dt: float
+    summary: dict
+    config_yaml: str
+    episode_meta: dict
+    decisions: pd.DataFrame = field(default_factory=pd.DataFrame)
+    rewards: pd.DataFrame = field(default_factory=pd.DataFrame)
+    weights: pd.DataFrame = field(default_factory=pd.DataFrame)
+    topics: dict[str, str] = field(default_factory=dict)  # topic -> schema name
+    pose_messages: int = 0
+
+
+def _frame(blocks: list[dict]) -> pd.DataFrame:
+    """Concatenate column blocks into one frame sorted by step (stable, so robot order is kept)."""
+    if not blocks:
+        return pd.DataFrame()
+    cols = {k: [v for b in blocks for v in b[k]] for k in blocks[0]}
+    return pd.DataFrame(cols).sort_values("step", kind="stable").reset_index(drop=True)
+
+
+def _open(path: Path):
+    from mcap.reader import make_reader
+
+    stream = open(path, "rb")
+    try:
+        return stream, make_reader(stream, validate_crcs=True)
+    except Exception as err:
+        stream.close()
+        raise LogError(f"{path}: not a readable MCAP file ({err})") from err
+
+
+def _fail(path: Path, err: Exception) -> LogError:
+    return LogError(f"{path}: truncated or corrupt episode log ({type(err).__name__}: {err})")
+
+
+def read_summary(path: str | Path) -> dict:
+    """The /episode/summary message of a log (reads only that channel through the index)."""
+    path = Path(path)
+    stream, reader = _open(path)
+    try:
+        with stream:
+            for _schema, _channel, message in reader.iter_messages(topics=["/episode/summary"]):
+                return json.loads(message.data)
+    except LogError:
+        raise
+    except Exception as err:
+        raise _fail(path, err) from err
+    raise LogError(f"{path}: no /episode/summary message; not a complete museum episode log")
+
+
+def read_episode(path: str | Path) -> EpisodeLog:
+    """Read a whole episode log. Raises LogError when it is truncated, corrupt or not a museum log."""
+    path = Path(path)
+    stream, reader = _open(path)
+    blocks: list = []
+    events: dict[str, list] = {"/robots/decision": [], "/robots/reward": [], "/robots/weight": []}
+    summary = None
+    topics: dict[str, str] = {}
+    pose_messages = 0
+    block_class = world_state_class()
+    try:
+        with stream:
+            header = reader.get_header()
+            if header.profile != "museum":
+                raise LogError(
+                    f"{path}: an MCAP file, but not a museum episode log (profile {header.profile!r})"
+                )
+            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
+                topics[channel.topic] = schema.name if schema else ""
+                if channel.topic == "/world/state":
+                    if schema.name != WORLD_STATE:
+                        raise LogError(f"{path}: /world/state has schema {schema.name!r}, not {WORLD_STATE}")
+                    blocks.append(block_class.FromString(message.data))
+                elif channel.topic in events:
+                    block = json.loads(message.data)
+                    events[channel.topic].append({k: v for k, v in block.items() if isinstance(v, list)})
+                elif channel.topic == "/episode/summary":
+                    summary = json.loads(message.data)
+                elif channel.topic in ("/robots/pose", "/targets/pose"):
+                    pose_messages += 1
+    except LogError:
+        raise
+    except Exception as err:
+        raise _fail(path, err) from err
+    if summary is None or not blocks or "episode" not in meta:
+        raise LogError(f"{path}: incomplete museum episode log (no summary, state blocks or metadata)")
+    blocks.sort(key=lambda b: b.first_step)
+    n_r, n_t = blocks[0].n_robots, blocks[0].n_targets
+
+    def cat(name: str, dtype: str, shape: tuple) -> np.ndarray:
+        parts = [np.frombuffer(getattr(b, name), dtype=dtype).reshape((b.n_steps, *shape)) for b in blocks]
+        return np.concatenate(parts)
+
+    try:
+        log = EpisodeLog(
+            path=path,
+            robot_xy=cat("robot_xy_f32", "<f4", (n_r, 2)),
+            target_xy=cat("target_xy_f32", "<f4", (n_t, 2)),
+            observed=cat("observed_u32", "<u4", (n_r,)),
+            weight=cat("weight_f32", "<f4", (n_r,)),
+            state=cat("state_u8", "u1", (n_r,)),
+            dt=blocks[0].dt,
+            summary=summary,
+            config_yaml=meta.get("config", {}).get("yaml", ""),
+            episode_meta=meta["episode"],
+            decisions=_frame(events["/robots/decision"]),
+            rewards=_frame(events["/robots/reward"]),
+            weights=_frame(events["/robots/weight"]),
+            topics=topics,
+            pose_messages=pose_messages,
+        )
+    except ValueError as err:
+        raise LogError(f"{path}: /world/state blocks do not fit their declared shapes ({err})") from err
+    if log.observed.shape[0] != summary.get("steps"):
+        raise LogError(
+            f"{path}: {log.observed.shape[0]} steps of state but the summary says {summary.get('steps')}"
+        )
+    return log

@@ -1,0 +1,227 @@
+"""Write one episode's log: an MCAP file, zstd chunks, CRCs, summary and indexes, written atomically.
+
+Log time of every message is simulated time (step * dt), so the same seed gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.schema import register_schema
+
+from museum.config import Config
+from museum.episode import EpisodeResult
+from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
+from museum.logs.schemas import JSON_SCHEMAS, TOPICS, world_state_class
+
+PROFILE = "museum"
+
+
+@cache
+def _provenance() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        pkg = version("museum")
+    except PackageNotFoundError:
+        pkg = "unknown"
+    commit = ""
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {"version": pkg, "git_commit": commit}
+
+
+class _Channels:
+    """Registers each topic's schema and channel on first use."""
+
+    def __init__(self, writer: Writer):
+        self.writer = writer
+        self.ids: dict[str, int] = {}
+
+    def protobuf(self, topic: str, message_class) -> int:
+        if topic not in self.ids:
+            schema_id = register_schema(self.writer, message_class)
+            self.ids[topic] = self.writer.register_channel(topic, MessageEncoding.Protobuf, schema_id)
+        return self.ids[topic]
+
+    def json(self, topic: str) -> int:
+        if topic not in self.ids:
+            name = TOPICS[topic]
+            schema_id = self.writer.register_schema(
+                name, SchemaEncoding.JSONSchema, json.dumps(JSON_SCHEMAS[name]).encode()
+            )
+            self.ids[topic] = self.writer.register_channel(topic, MessageEncoding.JSON, schema_id)
+        return self.ids[topic]
+
+
+def _dumps(obj: dict) -> bytes:
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
+
+
+def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: str | None = None) -> None:
+    """Write ``result`` (which must carry a trace) to ``path``; a crash leaves no file at ``path``."""
+    from museum.job import episode_row  # the summary row is the job's row, so analysis sees the same
+
+    trace = result.trace
+    if trace is None:
+        raise ValueError("write_episode needs an EpisodeResult recorded with record=True")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    dt_ns = int(round(cfg.scenario.dt * 1e9))
+    steps = trace.weight.shape[0]
+    try:
+        with open(tmp, "wb") as stream:
+            writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True)
+            writer.start(profile=PROFILE, library="museum")
+            ch = _Channels(writer)
+            writer.add_metadata("config", {"yaml": config_yaml or ""})
+            writer.add_metadata(
+                "episode",
+                {
+                    "index": str(result.episode),
+                    "seed": str(result.seed),
+                    "steps": str(steps),
+                    **_provenance(),
+                },
+            )
+            _write_world(writer, ch, cfg, trace, dt_ns)
+            _write_poses(writer, ch, cfg, trace, dt_ns)
+            _write_weights(writer, ch, cfg, trace, dt_ns)
+            if trace.decisions.shape[0] or cfg.mode.name == "learn":
+                _write_decisions(writer, ch, cfg, trace.decisions, dt_ns)
+            row = {k: v for k, v in episode_row(cfg, result).items() if k != "seconds"}
+            summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row}
+            t_end = (steps - 1) * dt_ns
+            writer.add_message(ch.json("/episode/summary"), t_end, _dumps(summary), t_end)
+            writer.finish()
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _write_world(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
+    block_class = world_state_class()
+    channel = ch.protobuf("/world/state", block_class)
+    steps, n_r = trace.weight.shape
+    n_t = trace.target_xy.shape[1]
+    block = cfg.record.block_steps
+    for first in range(0, steps, block):
+        last = min(first + block, steps)
+        msg = block_class(
+            first_step=first,
+            n_steps=last - first,
+            n_robots=n_r,
+            n_targets=n_t,
+            dt=cfg.scenario.dt,
+            robot_xy_f32=trace.robot_xy[first:last].astype("<f4").tobytes(),
+            target_xy_f32=trace.target_xy[first:last].astype("<f4").tobytes(),
+            observed_u32=trace.observed[first:last].astype("<u4").tobytes(),
+            weight_f32=trace.weight[first:last].astype("<f4").tobytes(),
+            state_u8=trace.state[first:last].astype("u1").tobytes(),
+        )
+        writer.add_message(channel, first * dt_ns, msg.SerializeToString(), first * dt_ns, sequence=first)
+
+
+def _write_poses(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
+    from foxglove_schemas_protobuf.Pose_pb2 import Pose
+    from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+    from google.protobuf.timestamp_pb2 import Timestamp
+
+    channels = (ch.protobuf("/robots/pose", PosesInFrame), ch.protobuf("/targets/pose", PosesInFrame))
+    steps = trace.weight.shape[0]
+    for t in range(0, steps, cfg.record.pose_every):
+        ns = t * dt_ns
+        stamp = Timestamp(seconds=ns // 1_000_000_000, nanos=ns % 1_000_000_000)
+        for channel, xy in zip(channels, (trace.robot_xy[t], trace.target_xy[t]), strict=True):
+            msg = PosesInFrame(timestamp=stamp, frame_id="world")
+            for x, y in xy.tolist():
+                pose = Pose()
+                pose.position.x, pose.position.y = x, y
+                pose.orientation.w = 1.0
+                msg.poses.append(pose)
+            writer.add_message(channel, ns, msg.SerializeToString(), ns, sequence=t)
+
+
+def _blocks(steps: int, block: int):
+    for first in range(0, steps, block):
+        yield first, min(first + block, steps)
+
+
+def _write_columns(writer: Writer, channel: int, first: int, last: int, dt_ns: int, columns: dict) -> None:
+    payload = {"first_step": first, "n_steps": last - first, **columns}
+    writer.add_message(channel, first * dt_ns, _dumps(payload), first * dt_ns, sequence=first)
+
+
+def _write_weights(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
+    channel = ch.json("/robots/weight")
+    w = trace.weight
+    changed = np.ones_like(w, dtype=bool)
+    changed[1:] = w[1:] != w[:-1]
+    steps, robots = np.nonzero(changed)
+    values = w[steps, robots].astype(np.float64)
+    bounds = np.searchsorted(steps, np.arange(0, w.shape[0] + cfg.record.block_steps, cfg.record.block_steps))
+    for b, (first, last) in enumerate(_blocks(w.shape[0], cfg.record.block_steps)):
+        lo, hi = bounds[b], bounds[b + 1]
+        if hi > lo:
+            cols = {
+                "step": steps[lo:hi].tolist(),
+                "robot": robots[lo:hi].tolist(),
+                "weight": values[lo:hi].tolist(),
+            }
+            _write_columns(writer, channel, first, last, dt_ns, cols)
+
+
+def _write_decisions(writer: Writer, ch: _Channels, cfg: Config, decisions: np.ndarray, dt_ns: int) -> None:
+    dec_channel = ch.json("/robots/decision")
+    rew_channel = ch.json("/robots/reward")
+    col = {name: k for k, name in enumerate(DECISION_FIELDS)}
+    width = cfg.learn.max_robots_state + 1
+    steps = decisions[:, col["step"]].astype(np.int64)
+    bounds = np.searchsorted(steps, np.arange(0, cfg.steps + cfg.record.block_steps, cfg.record.block_steps))
+    for b, (first, last) in enumerate(_blocks(cfg.steps, cfg.record.block_steps)):
+        rows = decisions[bounds[b] : bounds[b + 1]]
+        if not len(rows):
+            continue
+        ints = {
+            name: rows[:, col[name]].astype(np.int64).tolist()
+            for name in ("step", "robot", "prev_state", "state", "action")
+        }
+        state = rows[:, col["state"]].astype(np.int64)
+        dec = {
+            **ints,
+            "state_targets": (state // width).tolist(),
+            "state_robots": (state % width).tolist(),
+            "weight": rows[:, col["weight"]].tolist(),
+            "q": rows[:, N_DECISION_FIELDS:].tolist(),
+            **{name: (rows[:, col[name]] != 0).tolist() for name in ("explored", "frozen", "froze_prev")},
+        }
+        _write_columns(writer, dec_channel, first, last, dt_ns, dec)
+        upd = rows[rows[:, col["prev_state"]] >= 0]
+        if len(upd):
+            rew = {
+                "step": upd[:, col["step"]].astype(np.int64).tolist(),
+                "robot": upd[:, col["robot"]].astype(np.int64).tolist(),
+                "state": upd[:, col["prev_state"]].astype(np.int64).tolist(),
+                **{k: upd[:, col[f"reward_{k}"]].tolist() for k in ("tt", "nr", "sc", "wt")},
+                "total": upd[:, col["reward"]].tolist(),
+            }
+            _write_columns(writer, rew_channel, first, last, dt_ns, rew)

@@ -1,0 +1,59 @@
+"""Per-episode metrics (SPEC "Metrics"), computed from what each robot observed at each step.
+
+The same functions serve the simulator's summary and the analysis stage, which recomputes them from the
+``/world/state`` observation masks stored in the logs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+METRIC_NAMES = ("track_pct", "waste_pct", "tracked_targets", "busy_robots")
+
+
+def observers_per_target(observed: np.ndarray, n_targets: int) -> np.ndarray:
+    """(steps, n_targets) count of robots observing each target, from (steps, n_robots) bit masks."""
+    bits = (observed[:, :, None].astype(np.uint64) >> np.arange(n_targets, dtype=np.uint64)) & np.uint64(1)
+    return bits.sum(axis=1).astype(np.int64)
+
+
+def episode_metrics(observed: np.ndarray, n_targets: int) -> dict[str, float]:
+    """The four metrics of one episode from its (steps, n_robots) observation bit masks.
+
+    track_pct: mean % of targets observed by >= 1 robot; waste_pct: % of steps in which some target is
+    observed by >= 2 robots; tracked_targets: mean number of targets observed; busy_robots: mean number of
+    robots observing >= 1 target.
+    """
+    counts = observers_per_target(observed, n_targets)
+    seen = (counts > 0).sum(axis=1)
+    return {
+        "track_pct": 100.0 * float(np.mean(seen / n_targets)),
+        "waste_pct": 100.0 * float(np.mean((counts > 1).any(axis=1))),
+        "tracked_targets": float(np.mean(seen)),
+        "busy_robots": float(np.mean((observed != 0).sum(axis=1))),
+    }
+
+
+def metrics_from_sums(sums: np.ndarray, steps: int) -> dict[str, float]:
+    """The four metrics from the kernel's running sums (track fraction, waste steps, tracked, busy)."""
+    return {
+        "track_pct": 100.0 * float(sums[0]) / steps,
+        "waste_pct": 100.0 * float(sums[1]) / steps,
+        "tracked_targets": float(sums[2]) / steps,
+        "busy_robots": float(sums[3]) / steps,
+    }
+
+
+def learned_weight_summary(greedy_actions: np.ndarray, action_weights: np.ndarray) -> dict[str, float]:
+    """Weight difference between robots in state (1, 1) from their greedy actions there.
+
+    weight_diff_level: max - min action index (0/1/2 with three actions); weight_diff: in weight units;
+    tracker: index of the robot with the largest weight, -1 on a tie.
+    """
+    weights = action_weights[greedy_actions]
+    top = np.flatnonzero(weights == weights.max())
+    return {
+        "weight_diff_level": int(greedy_actions.max() - greedy_actions.min()),
+        "weight_diff": float(weights.max() - weights.min()),
+        "tracker": int(top[0]) if top.size == 1 else -1,
+    }

@@ -1,0 +1,23 @@
+import pytest
+
+from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig
+
+
+@pytest.fixture
+def small_cfg():
+    """A short simplest-scenario config of any mode."""
+
+    def make(mode: str = "learn", steps: int = 2000, **kw) -> Config:
+        modes = {
+            "apf": ApfMode(),
+            "all": AdjustMode(name="all", ratio=0.8),
+            "selective": AdjustMode(name="selective", ratio=0.5),
+            "learn": LearnMode(),
+            "learn_nc": LearnMode(coordination=False),
+        }
+        return Config(mode=modes[mode], steps=steps, episodes=2, **kw)
+
+    return make
+
+
+EXTENDED = ScenarioConfig(name="extended", arena=6.0, n_robots=6, n_targets=3)

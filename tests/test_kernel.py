@@ -1,0 +1,81 @@
+"""The compiled loop equals its readable reference; episodes are reproducible and pair across modes."""
+
+import numpy as np
+import pytest
+
+from museum.episode import action_weights, episode_streams, initial_scene, kernel_params, run_episode
+from museum.kernel import LEARN, MODE_CODES
+from museum.metrics import episode_metrics
+from museum.reference import AdjustWeight, Learner, PotentialField, World, run_reference
+from tests.conftest import EXTENDED
+
+
+def reference_run(cfg, k):
+    streams = episode_streams(cfg.seed, k)
+    scene = initial_scene(cfg, streams)
+    p = kernel_params(cfg)
+    speed = np.ones(cfg.scenario.n_robots) * cfg.scenario.robot_speed
+    world = World(p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading)
+    n_s = (p.cap_t + 1) * (p.cap_r + 1)
+    learner = None
+    if p.mode == LEARN:
+        q = np.full((cfg.scenario.n_robots, n_s, 3), cfg.learn.q_init)
+        frozen = np.zeros((cfg.scenario.n_robots, n_s), bool)
+        controller = learner = Learner(
+            p, action_weights(cfg), q, frozen, np.full_like(frozen, -1, int), streams.explore
+        )
+    elif p.mode == MODE_CODES["apf"]:
+        controller = PotentialField()
+    else:
+        controller = AdjustWeight(p, cfg.scenario.n_robots, selective=p.mode == MODE_CODES["selective"])
+    xy, observed, weights = run_reference(p, cfg.steps, world, controller, streams.wander, streams.targets)
+    return xy, observed, weights, learner
+
+
+@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn", "learn_nc"])
+@pytest.mark.parametrize("extended", [False, True])
+def test_kernel_equals_reference(small_cfg, mode, extended):
+    cfg = small_cfg(mode, steps=1500, **({"scenario": EXTENDED} if extended else {}))
+    fast = run_episode(cfg, 1, record=True)
+    xy, observed, weights, learner = reference_run(cfg, 1)
+    np.testing.assert_array_equal(fast.trace.observed, observed)
+    np.testing.assert_array_equal(fast.trace.weight, weights.astype(np.float32))
+    np.testing.assert_allclose(fast.trace.robot_xy, xy.astype(np.float32), rtol=0, atol=1e-6)
+    if learner is not None:
+        assert len(learner.decisions) > 10
+        np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
+        np.testing.assert_array_equal(fast.q, learner.q)
+    assert fast.metrics == pytest.approx(episode_metrics(observed, cfg.scenario.n_targets))
+
+
+def test_same_seed_same_episode(small_cfg):
+    cfg = small_cfg("learn", steps=3000)
+    a, b = run_episode(cfg, 4, record=True), run_episode(cfg, 4, record=True)
+    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
+        np.testing.assert_array_equal(getattr(a.trace, name), getattr(b.trace, name))
+    assert a.metrics == b.metrics
+    c = run_episode(cfg, 5, record=True)
+    assert not np.array_equal(a.trace.target_xy, c.trace.target_xy)
+
+
+def test_every_mode_sees_the_same_targets(small_cfg):
+    traces = [
+        run_episode(small_cfg(m, steps=3000), 2, record=True).trace
+        for m in ("apf", "all", "selective", "learn")
+    ]
+    for t in traces[1:]:
+        np.testing.assert_array_equal(t.target_xy, traces[0].target_xy)
+        np.testing.assert_array_equal(t.robot_xy[0], traces[0].robot_xy[0])  # same start
+    assert not np.array_equal(traces[0].robot_xy, traces[3].robot_xy)  # but the robots differ
+
+
+def test_metrics_on_a_scripted_trajectory():
+    # 4 steps, 3 robots, 2 targets; bit j = robot observes target j
+    observed = np.array(
+        [[0b01, 0b01, 0b00], [0b01, 0b10, 0b00], [0b00, 0b00, 0b00], [0b11, 0b10, 0b10]], np.uint32
+    )
+    m = episode_metrics(observed, 2)
+    assert m["track_pct"] == pytest.approx(100 * (0.5 + 1.0 + 0.0 + 1.0) / 4)
+    assert m["waste_pct"] == pytest.approx(100 * 2 / 4)  # steps 0 and 3
+    assert m["tracked_targets"] == pytest.approx((1 + 2 + 0 + 2) / 4)
+    assert m["busy_robots"] == pytest.approx((2 + 2 + 0 + 3) / 4)
