@@ -110,8 +110,6 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
             t_end = (steps - 1) * dt_ns
             writer.add_message(ch.json("/episode/summary"), t_end, _dumps(summary), t_end)
             writer.finish()
-            stream.flush()
-            os.fsync(stream.fileno())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -142,22 +140,24 @@ def _write_world(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) 
 
 
 def _write_poses(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
-    from foxglove_schemas_protobuf.Pose_pb2 import Pose
     from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
-    from google.protobuf.timestamp_pb2 import Timestamp
 
     channels = (ch.protobuf("/robots/pose", PosesInFrame), ch.protobuf("/targets/pose", PosesInFrame))
     steps = trace.weight.shape[0]
+    # one message per topic, re-filled for each sample: building fresh protobuf objects costs 5x more
+    messages = []
+    for xy in (trace.robot_xy, trace.target_xy):
+        msg = PosesInFrame(frame_id="world")
+        for _ in range(xy.shape[1]):
+            msg.poses.add().orientation.w = 1.0
+        messages.append(msg)
     for t in range(0, steps, cfg.record.pose_every):
         ns = t * dt_ns
-        stamp = Timestamp(seconds=ns // 1_000_000_000, nanos=ns % 1_000_000_000)
-        for channel, xy in zip(channels, (trace.robot_xy[t], trace.target_xy[t]), strict=True):
-            msg = PosesInFrame(timestamp=stamp, frame_id="world")
-            for x, y in xy.tolist():
-                pose = Pose()
-                pose.position.x, pose.position.y = x, y
-                pose.orientation.w = 1.0
-                msg.poses.append(pose)
+        for channel, msg, xy in zip(channels, messages, (trace.robot_xy, trace.target_xy), strict=True):
+            msg.timestamp.seconds, msg.timestamp.nanos = ns // 1_000_000_000, ns % 1_000_000_000
+            for pose, (x, y) in zip(msg.poses, xy[t].tolist(), strict=True):
+                pose.position.x = x
+                pose.position.y = y
             writer.add_message(channel, ns, msg.SerializeToString(), ns, sequence=t)
 
 

@@ -1,0 +1,50 @@
+"""The command line: a run writes its job dir; bad input is one clear message, no traceback."""
+
+import subprocess
+import sys
+
+import pytest
+
+from museum.logs.reader import read_summary
+
+
+def run_cli(tmp_path, *args):
+    return subprocess.run(
+        [sys.executable, "-m", "museum.run", f"hydra.run.dir={tmp_path}/run", "progress=false", *args],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+
+
+def test_run_writes_logs_and_table(tmp_path):
+    proc = run_cli(tmp_path, "mode=selective", "episodes=2", "steps=300", "workers=1")
+    assert proc.returncode == 0, proc.stderr
+    assert "waste_pct" in proc.stdout
+    summary = read_summary(tmp_path / "run" / "episodes" / "ep_001.mcap")
+    assert summary["row"]["mode"] == "selective" and summary["row"]["ratio"] == 0.5
+    assert (tmp_path / "run" / "summary.csv").read_text().count("\n") == 3
+
+
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("mode=bogus", "bogus"),
+        ("mode.ratio=1.5", "mode.ratio"),
+        ("scenario.n_robots=0", "scenario.n_robots=0"),
+        ("steps=abc", "abc"),
+        ("episodes=-3", "episodes=-3"),
+        ("seed=1.5", "1.5"),
+        ("foo=1", "foo"),
+        ("+foo=1", "foo"),
+    ],
+)
+def test_bad_input_is_a_clear_error(tmp_path, override, needle):
+    extra = ["mode=all"] if override.startswith("mode.ratio") else []
+    defaults = [d for d in ("episodes=1", "steps=10") if d.split("=")[0] != override.split("=")[0]]
+    proc = run_cli(tmp_path, *extra, *defaults, override)
+    assert proc.returncode != 0
+    assert needle in proc.stderr + proc.stdout
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert not (tmp_path / "run" / "episodes" / "ep_000.mcap").exists()

@@ -1,0 +1,91 @@
+"""Episode logs: exact round trip, byte-identical reruns, schemas, clear errors on bad files."""
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from museum.episode import run_episode
+from museum.logs.reader import LogError, read_episode, read_summary
+from museum.logs.schemas import LEARN_ONLY_TOPICS, TOPICS
+from museum.logs.writer import write_episode
+from museum.metrics import episode_metrics
+
+
+@pytest.fixture
+def learn_log(tmp_path, small_cfg):
+    cfg = small_cfg("learn", steps=1200)
+    result = run_episode(cfg, 0, record=True)
+    path = tmp_path / "ep_000.mcap"
+    write_episode(path, cfg, result, config_yaml="mode:\n  name: learn\n")
+    return cfg, result, path
+
+
+def test_round_trip_exact(learn_log):
+    cfg, result, path = learn_log
+    log = read_episode(path)
+    for name in ("robot_xy", "target_xy", "observed", "weight", "state"):
+        np.testing.assert_array_equal(getattr(log, name), getattr(result.trace, name))
+    assert len(log.decisions) == result.trace.decisions.shape[0]
+    np.testing.assert_array_equal(log.decisions["step"].to_numpy(), result.trace.decisions[:, 0])
+    np.testing.assert_array_equal(np.array(log.decisions["q"].tolist()), result.trace.decisions[:, -3:])
+    assert log.summary["row"]["waste_pct"] == pytest.approx(result.metrics["waste_pct"])
+    assert episode_metrics(log.observed, 1) == pytest.approx(result.metrics)
+    assert log.config_yaml.startswith("mode:")
+    assert log.episode_meta["index"] == "0"
+    # every weight change is an event; replaying them rebuilds the full-rate weights
+    w = np.zeros_like(log.weight)
+    for step, robot, weight in log.weights[["step", "robot", "weight"]].itertuples(index=False):
+        w[step:, robot] = weight
+    np.testing.assert_array_equal(w, log.weight)
+
+
+def test_every_topic_has_its_schema(learn_log):
+    _, _, path = learn_log
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        found = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}
+        assert summary.chunk_indexes and all(ci.compression == "zstd" for ci in summary.chunk_indexes)
+    assert set(found) == set(TOPICS)
+    for topic, schema in found.items():
+        assert schema.name == TOPICS[topic]
+        assert schema.encoding in ("protobuf", "jsonschema") and len(schema.data) > 20
+
+
+def test_heuristic_log_has_no_learning_topics(tmp_path, small_cfg):
+    cfg = small_cfg("all", steps=600)
+    path = tmp_path / "ep.mcap"
+    write_episode(path, cfg, run_episode(cfg, 0, record=True))
+    assert not set(LEARN_ONLY_TOPICS) & set(read_episode(path).topics)
+
+
+def test_same_seed_same_bytes(tmp_path, small_cfg):
+    cfg = small_cfg("learn", steps=800)
+    a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    write_episode(a, cfg, run_episode(cfg, 3, record=True))
+    write_episode(b, cfg, run_episode(cfg, 3, record=True))
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_truncated_file_is_a_clear_error(learn_log, tmp_path):
+    _, _, path = learn_log
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(LogError, match="cut.mcap"):
+        read_episode(cut)
+    with pytest.raises(LogError, match="cut.mcap"):
+        read_summary(cut)
+
+
+def test_corrupt_and_foreign_files(learn_log, tmp_path):
+    _, _, path = learn_log
+    data = bytearray(path.read_bytes())
+    data[len(data) // 3] ^= 0xFF  # flip a byte inside a compressed chunk
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(LogError, match="bad.mcap"):
+        read_episode(bad)
+    foreign = tmp_path / "notes.mcap"
+    foreign.write_text("not an mcap file")
+    with pytest.raises(LogError, match="notes.mcap"):
+        read_episode(foreign)
