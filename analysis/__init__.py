@@ -1,0 +1,1 @@
+"""Analysis: stored logs -> tidy per-episode rows -> figures -> report. Never re-simulates."""

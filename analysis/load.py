@@ -1,0 +1,127 @@
+"""Find episode logs under run, sweep or pipeline dirs and turn each into one tidy row.
+
+Metrics are recomputed from the ``/world/state`` observation masks; the learning outcome (greedy weights
+in state (1,1)) comes from the log's summary message. Rows are cached beside the logs in
+``.museum_rows.json``, keyed by file size and modification time, so a changed log is read again.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import pandas as pd
+
+from museum.metrics import episode_metrics
+
+CACHE = ".museum_rows.json"
+
+
+def find_logs(dirs: list[Path]) -> list[Path]:
+    """Every ``ep_*.mcap`` below the given dirs (or the files themselves), sorted."""
+    found: set[Path] = set()
+    for d in dirs:
+        d = Path(d)
+        if d.is_file():
+            found.add(d.resolve())
+        else:
+            found.update(p.resolve() for p in d.rglob("*.mcap") if not p.name.startswith("."))
+    return sorted(found)
+
+
+def row_from_log(path: Path) -> dict:
+    """One row of an episode log; raises museum.logs.reader.LogError for a bad file."""
+    from museum.logs.reader import read_episode
+
+    log = read_episode(path)
+    row = dict(log.summary["row"])
+    n_targets = int(row["n_targets"])
+    recomputed = episode_metrics(log.observed, n_targets)
+    row.update(recomputed)
+    row["steps"] = int(log.summary["steps"])
+    row["job"] = str(path.parent.parent)
+    row["path"] = str(path)
+    row.update(_config_fields(log.config_yaml))
+    return row
+
+
+def _config_fields(config_yaml: str) -> dict:
+    """The config fields the report groups by, from the config saved in the log."""
+    from omegaconf import OmegaConf
+
+    if not config_yaml:
+        return {}
+    cfg = OmegaConf.to_container(OmegaConf.create(config_yaml))
+    sc = cfg.get("scenario", {})
+    out = {
+        "sense_radius": sc.get("sense_radius"),
+        "robot_sense_radius": sc.get("robot_sense_radius"),
+        "robot_speed": sc.get("robot_speed"),
+        "motion_law": cfg.get("behaviour", {}).get("motion_law"),
+    }
+    learn = cfg.get("learn", {})
+    for key in ("alpha", "gamma", "reselect_steps", "freeze_margin", "q_init"):
+        out[key] = learn.get(key)
+    return out
+
+
+def _safe_row(path: Path) -> tuple[dict | None, str | None]:
+    from museum.logs.reader import LogError
+
+    try:
+        return row_from_log(path), None
+    except LogError as err:
+        return None, str(err)
+
+
+def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[str]]:
+    """All readable episodes as a DataFrame, and the problems (one line per unreadable file)."""
+    logs = find_logs(dirs)
+    caches: dict[Path, dict] = {}
+    rows: list[dict] = []
+    problems: list[str] = []
+    todo: list[Path] = []
+    for path in logs:
+        cache_path = path.parent / CACHE
+        if cache_path not in caches:
+            try:
+                caches[cache_path] = json.loads(cache_path.read_text())
+            except (OSError, ValueError):
+                caches[cache_path] = {}
+        st = path.stat()
+        hit = caches[cache_path].get(path.name)
+        if hit and hit["size"] == st.st_size and hit["mtime_ns"] == st.st_mtime_ns:
+            rows.append(hit["row"])
+        else:
+            todo.append(path)
+    n = workers or len(os.sched_getaffinity(0))
+    if todo:
+        if n > 1 and len(todo) > 8:
+            with ProcessPoolExecutor(n) as pool:
+                results = list(pool.map(_safe_row, todo, chunksize=8))
+        else:
+            results = [_safe_row(p) for p in todo]
+        for path, (row, err) in zip(todo, results, strict=True):
+            if err is not None:
+                problems.append(err)
+                continue
+            rows.append(row)
+            st = path.stat()
+            caches[path.parent / CACHE][path.name] = {
+                "size": st.st_size,
+                "mtime_ns": st.st_mtime_ns,
+                "row": row,
+            }
+        for cache_path, content in caches.items():
+            tmp = cache_path.with_name(f".{CACHE}.tmp{os.getpid()}")
+            try:
+                tmp.write_text(json.dumps(content))
+                os.replace(tmp, cache_path)
+            except OSError:
+                pass  # a read-only log dir still gets its report, just without a cache
+    frame = pd.DataFrame(rows)
+    if not frame.empty:
+        frame = frame.sort_values(["scenario", "team", "n_robots", "mode", "episode"], kind="stable")
+    return frame.reset_index(drop=True), problems

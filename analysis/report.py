@@ -1,0 +1,343 @@
+"""``python -m analysis.report DIR [DIR ...] --out OUT``: the paper's figures and claims from stored logs.
+
+Writes episodes.csv / episodes.parquet, fig2..fig5 PNGs, report.md and a self-contained report.html.
+Unreadable logs are listed under "Problems"; the exit status is non-zero only when nothing was readable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import html
+import io
+import os
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from analysis.figures import arm, arm_order, fig_vs_team_size, fig_waste, fig_weight_difference, mean_ci
+from analysis.load import load_rows
+
+
+def _atomic_bytes(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
+    """(paper's claim, our numbers, verdict) for every claim whose data is present."""
+    out = []
+    s = df[df["scenario"] == "simplest"]
+    if not s.empty:
+        tr = s.groupby("arm")["track_pct"].mean()
+        ok = bool((tr >= 95).all())
+        out.append(
+            (
+                "Simplest: every mode tracks the target ~98% of the time",
+                ", ".join(f"{a} {v:.1f}%" for a, v in tr.items()),
+                "agrees" if ok else "differs",
+            )
+        )
+        for team in ("homogeneous", "heterogeneous"):
+            t = s[s["team"] == team]
+            if t.empty:
+                continue
+            w = t.groupby("arm")["waste_pct"].mean()
+            heur = w[[a for a in w.index if a.split()[0] in ("all", "selective")]]
+            if "apf" in w and len(heur):
+                ok = w["apf"] > 2 * heur.max()
+                out.append(
+                    (
+                        f"Fig. 3 ({team}): pure APF waste is high, heuristics much lower",
+                        f"APF {w['apf']:.1f}% vs heuristics {heur.min():.1f}-{heur.max():.1f}%",
+                        "agrees" if ok else "differs",
+                    )
+                )
+                spread = heur.max() - heur.min()
+                out.append(
+                    (
+                        f"Fig. 3 ({team}): heuristics are sensitive to the ratio",
+                        f"range across ratios {spread:.1f} points",
+                        "agrees" if spread >= 5 else "differs",
+                    )
+                )
+            if "learn" in w and len(heur):
+                ok = w["learn"] <= heur.max() + 2
+                extra = " (paper: slightly better than the heuristics)" if team == "heterogeneous" else ""
+                out.append(
+                    (
+                        f"Fig. 3 ({team}): learning is as good as the heuristics{extra}",
+                        f"learn {w['learn']:.1f}% vs heuristics {heur.min():.1f}-{heur.max():.1f}% (mean {heur.mean():.1f}%)",
+                        ("agrees" if ok else "differs")
+                        + (
+                            ""
+                            if team != "heterogeneous" or w["learn"] < heur.mean()
+                            else ", not better than their mean"
+                        ),
+                    )
+                )
+        learn = s[s["mode"] == "learn"]
+        if not learn.empty and learn["weight_diff_level"].notna().any():
+            for coord, want in ((True, "none"), (False, "some")):
+                part = learn[learn["coordination"].astype(bool) == coord]
+                if part.empty:
+                    continue
+                same = 100 * float((part["weight_diff_level"] == 0).mean())
+                ok = same == 0 if coord else same > 0
+                out.append(
+                    (
+                        f"Fig. 2: {'with' if coord else 'without'} coordination, {want} equal-weight pairs in (1,1)",
+                        f"{same:.0f}% of trials equal",
+                        "agrees" if ok else "differs",
+                    )
+                )
+            lc = learn[learn["coordination"].astype(bool)]
+            for team, paper, lo, hi in (("heterogeneous", 60, 50, 100), ("homogeneous", 46.7, 30, 70)):
+                t = lc[lc["team"] == team]
+                if t.empty:
+                    continue
+                share = 100 * float((t["tracker"] == 0).mean())
+                out.append(
+                    (
+                        f"{team}: robot 0 {'(30% faster) ' if team == 'heterogeneous' else ''}is the tracker in {paper}% of trials",
+                        f"{share:.0f}% (n={len(t)})",
+                        "agrees" if lo <= share <= hi else "differs",
+                    )
+                )
+    e = df[df["scenario"] == "extended"]
+    if not e.empty:
+        tt = e.groupby("arm")["tracked_targets"].mean()
+        out.append(
+            (
+                "Fig. 4: with 3-12 robots all modes track almost all of the 3 targets",
+                ", ".join(f"{a} {v:.2f}" for a, v in tt.items()),
+                "agrees" if (tt >= 2.7).all() else "differs",
+            )
+        )
+        busy = e.groupby("arm")["busy_robots"].mean()
+        heur = busy[[a for a in busy.index if a.split()[0] in ("all", "selective")]]
+        if "apf" in busy and len(heur):
+            out.append(
+                (
+                    "Fig. 5: pure APF keeps more robots busy than the heuristics and learning",
+                    ", ".join(f"{a} {v:.2f}" for a, v in busy.items()),
+                    "agrees" if busy["apf"] > max(heur.max(), busy.get("learn", -1)) else "differs",
+                )
+            )
+        if "learn" in busy and len(heur):
+            gap = busy["learn"] - heur.mean()
+            out.append(
+                (
+                    "Fig. 5: learning is about as good as the heuristics",
+                    f"learn {busy['learn']:.2f} vs heuristics mean {heur.mean():.2f} ({gap:+.2f})",
+                    "agrees" if abs(gap) <= 0.5 else "differs",
+                )
+            )
+    return out
+
+
+def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
+    """Track %, tracker share and paired mode differences, each with a 95% CI."""
+    from scipy import stats
+
+    out = []
+    rows = []
+    for (scen, team, n, a), g in df.groupby(["scenario", "team", "n_robots", "arm"]):
+        m, ci = mean_ci(g["track_pct"])
+        w, wci = mean_ci(g["waste_pct"])
+        b, bci = mean_ci(g["busy_robots"])
+        rows.append(
+            {
+                "scenario": scen,
+                "team": team,
+                "robots": n,
+                "arm": a,
+                "episodes": len(g),
+                "track %": f"{m:.1f} ± {ci:.1f}",
+                "waste %": f"{w:.1f} ± {wci:.1f}",
+                "busy": f"{b:.2f} ± {bci:.2f}",
+            }
+        )
+    out.append(("Per arm (mean ± 95% CI)", pd.DataFrame(rows)))
+    learn = df[(df["mode"] == "learn") & df["tracker"].notna()]
+    if not learn.empty:
+        rows = []
+        for (team, a), g in learn.groupby(["team", "arm"]):
+            share, ci = mean_ci((g["tracker"] == 0).astype(float))
+            same = float((g["weight_diff_level"] == 0).mean())
+            rows.append(
+                {
+                    "team": team,
+                    "arm": a,
+                    "episodes": len(g),
+                    "robot 0 tracker %": f"{100 * share:.0f} ± {100 * ci:.0f}",
+                    "equal weights %": f"{100 * same:.0f}",
+                }
+            )
+        out.append(("Tracker share in state (1,1)", pd.DataFrame(rows)))
+    s = df[df["scenario"] == "simplest"]
+    rows = []
+    for team, t in s.groupby("team"):
+        base = t[t["arm"] == "learn"].set_index("episode")["waste_pct"]
+        for a in arm_order(t["arm"]):
+            if a == "learn" or base.empty:
+                continue
+            other = t[t["arm"] == a].set_index("episode")["waste_pct"]
+            common = base.index.intersection(other.index)
+            if len(common) < 2:
+                continue
+            d = base[common] - other[common]
+            m, ci = mean_ci(d)
+            p = float(stats.ttest_rel(base[common], other[common]).pvalue) if d.std() > 0 else float("nan")
+            rows.append(
+                {
+                    "team": team,
+                    "learn minus": a,
+                    "pairs": len(common),
+                    "waste diff (points)": f"{m:+.1f} ± {ci:.1f}",
+                    "paired t-test p": f"{p:.3g}",
+                }
+            )
+    if rows:
+        out.append(("Paired waste differences, learn vs each arm, same episodes (seeds)", pd.DataFrame(rows)))
+    return out
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def build_report(dirs: list[Path], out: Path) -> int:
+    """Write every output into ``out``; returns the number of episodes used (0: nothing readable)."""
+    df, problems = load_rows(dirs)
+    for p in problems:
+        print(f"analysis.report: skipped {p}", file=sys.stderr)
+    if df.empty:
+        return 0
+    out.mkdir(parents=True, exist_ok=True)
+    df["arm"] = df.apply(arm, axis=1)
+    _atomic_bytes(out / "episodes.csv", df.to_csv(index=False).encode())
+    buf = io.BytesIO()
+    df.to_parquet(buf, index=False)
+    _atomic_bytes(out / "episodes.parquet", buf.getvalue())
+    simplest, extended = df[df["scenario"] == "simplest"], df[df["scenario"] == "extended"]
+    figures = {
+        "fig2_weight_difference": (
+            "Fig. 2: learned weight difference in state (1,1)",
+            fig_weight_difference(simplest),
+        ),
+        "fig3_waste": ("Fig. 3: waste time per control mode", fig_waste(simplest)),
+        "fig4_tracked_targets": (
+            "Fig. 4: tracked targets vs team size",
+            fig_vs_team_size(extended, "tracked_targets", "tracked targets"),
+        ),
+        "fig5_busy_robots": (
+            "Fig. 5: busy robots vs team size",
+            fig_vs_team_size(extended, "busy_robots", "busy robots"),
+        ),
+    }
+    images = {}
+    for name, (_title, fig) in figures.items():
+        if fig is not None:
+            images[name] = _png(fig)
+            _atomic_bytes(out / f"{name}.png", images[name])
+    verdicts = claims(df)
+    tabs = tables(df)
+    missing = [title for name, (title, fig) in figures.items() if fig is None]
+    md = [
+        "# museum report",
+        "",
+        f"{len(df)} episodes from {df['job'].nunique()} jobs.",
+        "",
+        "## Claims",
+        "",
+        "| paper | ours | verdict |",
+        "|---|---|---|",
+    ]
+    md += [f"| {c} | {n} | {v} |" for c, n, v in verdicts]
+    for name, (title, _fig) in figures.items():
+        if name in images:
+            md += ["", f"## {title}", "", f"![{title}]({name}.png)"]
+    for title, t in tabs:
+        md += [
+            "",
+            f"## {title}",
+            "",
+            t.to_markdown(index=False) if _has_tabulate() else t.to_string(index=False),
+        ]
+    if missing:
+        md += ["", "## Missing", ""] + [f"- {m}: no data for this configuration" for m in missing]
+    md += ["", "## Problems", ""] + ([f"- {p}" for p in problems] or ["none"])
+    _atomic_bytes(out / "report.md", "\n".join(md).encode())
+    e = html.escape
+    h = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>museum report</title>",
+        "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}"
+        "td,th{border:1px solid #ccc;padding:3px 6px}.differs{color:#b00}.agrees{color:#070}</style></head><body>",
+        "<h1>museum report</h1>",
+        f"<p>{len(df)} episodes from {df['job'].nunique()} jobs.</p>",
+        "<h2>Claims</h2>",
+        "<table><tr><th>paper</th><th>ours</th><th>verdict</th></tr>",
+    ]
+    h += [
+        f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(v.split(',')[0])}'>{e(v)}</td></tr>"
+        for c, n, v in verdicts
+    ]
+    h.append("</table>")
+    for name, (title, _fig) in figures.items():
+        if name in images:
+            data = base64.b64encode(images[name]).decode()
+            h.append(f"<h2>{e(title)}</h2><img alt='{e(title)}' src='data:image/png;base64,{data}'>")
+    for title, t in tabs:
+        h.append(f"<h2>{e(title)}</h2>" + t.to_html(index=False, escape=True))
+    if missing:
+        h.append("<h2>Missing</h2><ul>" + "".join(f"<li>{e(m)}</li>" for m in missing) + "</ul>")
+    h.append(
+        "<h2>Problems</h2><ul>" + ("".join(f"<li>{e(p)}</li>" for p in problems) or "<li>none</li>") + "</ul>"
+    )
+    h.append("</body></html>")
+    _atomic_bytes(out / "report.html", "\n".join(h).encode())
+    return len(df)
+
+
+def _has_tabulate() -> bool:
+    try:
+        import tabulate  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="Build the paper's figures and report from stored episode logs.")
+    ap.add_argument("dirs", nargs="+", type=Path, help="run dirs, sweep dirs or a pipeline folder")
+    ap.add_argument("--out", type=Path, required=True, help="folder for the report")
+    args = ap.parse_args(argv)
+    for d in args.dirs:
+        if not d.exists():
+            print(
+                f"analysis.report: {d} does not exist; give run, sweep or pipeline dirs holding episode logs.",
+                file=sys.stderr,
+            )
+            return 2
+    n = build_report(args.dirs, args.out)
+    if n == 0:
+        print(
+            f"analysis.report: no readable episode log under {', '.join(map(str, args.dirs))}; "
+            "run `python -m museum.run` with record=mcap first.",
+            file=sys.stderr,
+        )
+        return 1
+    print(f"report of {n} episodes: {args.out / 'report.html'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,6 @@
+# The paper's all-adjust arm with ratio 0.95 (a named preset so sweeps can list paper arms).
+defaults:
+  - /schema/mode/adjust@_here_
+  - _self_
+name: all
+ratio: 0.95
