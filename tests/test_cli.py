@@ -48,3 +48,46 @@ def test_bad_input_is_a_clear_error(tmp_path, override, needle):
     assert needle in proc.stderr + proc.stdout
     assert "Traceback" not in proc.stderr + proc.stdout
     assert not (tmp_path / "run" / "episodes" / "ep_000.mcap").exists()
+
+
+def test_multirun_over_all_modes(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "museum.run",
+            "-m",
+            "mode=learn,apf,all,selective",
+            "episodes=2",
+            "steps=300",
+            f"hydra.sweep.dir={tmp_path}/sweep",
+            "progress=false",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=180,
+    )
+    assert proc.returncode == 0, proc.stderr
+    jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir())
+    assert jobs == ["0_mode=learn", "1_mode=apf", "2_mode=all", "3_mode=selective"]
+    for job in jobs:
+        assert sorted(p.name for p in (tmp_path / "sweep" / job / "episodes").iterdir()) == [
+            "ep_000.mcap",
+            "ep_001.mcap",
+        ]
+
+
+def test_resume_redoes_only_missing_episodes(tmp_path, small_cfg):
+    from museum.job import episode_path, run_job
+
+    cfg = small_cfg("apf", steps=300)
+    cfg.episodes = 3
+    run_job(cfg, tmp_path)
+    kept = episode_path(tmp_path, 0).stat().st_mtime_ns
+    episode_path(tmp_path, 1).unlink()
+    episode_path(tmp_path, 2).write_bytes(b"half a file")
+    run_job(cfg, tmp_path)
+    assert episode_path(tmp_path, 0).stat().st_mtime_ns == kept
+    assert read_summary(episode_path(tmp_path, 1))["episode"] == 1
+    assert read_summary(episode_path(tmp_path, 2))["episode"] == 2

@@ -1,0 +1,1 @@
+"""Multi-stage jobs built from museum.run sweeps and the analysis stage."""
