@@ -331,6 +331,11 @@ def validate(cfg: Config) -> None:
     _choice("learn.freeze_rule", lc.freeze_rule, FREEZE_RULES)
     r = cfg.record
     _choice("record.format", r.format, ("mcap", "mcap_rerun", "none"))
+    if r.format == "mcap_rerun":
+        # the native .rrd writer is not built yet (issue 3); refuse rather than fail mid-sweep
+        raise ConfigError(
+            "record=mcap_rerun is not available yet; use record=mcap (the default) or record=none."
+        )
     _int("record.pose_every", r.pose_every, 1, "a whole number >= 1")
     _int("record.block_steps", r.block_steps, 1, "a whole number >= 1")
 

@@ -86,10 +86,6 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
 
         path = episode_path(Path(job_dir), k)
         write_episode(path, cfg, result, config_yaml=config_yaml)
-        if cfg.record.format == "mcap_rerun":
-            from museum.logs.rerun_native import write_rrd
-
-            write_rrd(path.with_suffix(".rrd"), cfg, result)
     return episode_row(cfg, result)
 
 
