@@ -49,8 +49,7 @@ def fig_weight_difference(simplest: pd.DataFrame):
         return None
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5), sharey=True)
-    levels = np.arange(int(learn["weight_diff_level"].max()) + 1 if len(learn) else 3)
-    levels = np.arange(max(3, len(levels)))
+    levels = np.arange(max(3, int(learn["weight_diff_level"].max()) + 1))
     for ax, coord in zip(axes, (False, True), strict=True):
         part = learn[learn["coordination"].astype(bool) == coord]
         for k, team in enumerate(TEAMS):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from museum.atomic import write_atomic
 from museum.metrics import episode_metrics
 
 CACHE = ".museum_rows.json"
@@ -115,10 +116,8 @@ def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[st
                 "row": row,
             }
         for cache_path, content in caches.items():
-            tmp = cache_path.with_name(f".{CACHE}.tmp{os.getpid()}")
             try:
-                tmp.write_text(json.dumps(content))
-                os.replace(tmp, cache_path)
+                write_atomic(cache_path, json.dumps(content))
             except OSError:
                 pass  # a read-only log dir still gets its report, just without a cache
     frame = pd.DataFrame(rows)

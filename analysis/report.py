@@ -10,7 +10,6 @@ import argparse
 import base64
 import html
 import io
-import os
 import sys
 from pathlib import Path
 
@@ -18,12 +17,7 @@ import pandas as pd
 
 from analysis.figures import arm, arm_order, fig_vs_team_size, fig_waste, fig_weight_difference, mean_ci
 from analysis.load import load_rows
-
-
-def _atomic_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+from museum.atomic import write_atomic
 
 
 def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
@@ -223,10 +217,10 @@ def build_report(dirs: list[Path], out: Path) -> int:
         return 0
     out.mkdir(parents=True, exist_ok=True)
     df["arm"] = df.apply(arm, axis=1)
-    _atomic_bytes(out / "episodes.csv", df.to_csv(index=False).encode())
+    write_atomic(out / "episodes.csv", df.to_csv(index=False).encode())
     buf = io.BytesIO()
     df.to_parquet(buf, index=False)
-    _atomic_bytes(out / "episodes.parquet", buf.getvalue())
+    write_atomic(out / "episodes.parquet", buf.getvalue())
     simplest, extended = df[df["scenario"] == "simplest"], df[df["scenario"] == "extended"]
     figures = {
         "fig2_weight_difference": (
@@ -247,7 +241,7 @@ def build_report(dirs: list[Path], out: Path) -> int:
     for name, (_title, fig) in figures.items():
         if fig is not None:
             images[name] = _png(fig)
-            _atomic_bytes(out / f"{name}.png", images[name])
+            write_atomic(out / f"{name}.png", images[name])
     verdicts = claims(df)
     tabs = tables(df)
     missing = [title for name, (title, fig) in figures.items() if fig is None]
@@ -270,12 +264,12 @@ def build_report(dirs: list[Path], out: Path) -> int:
             "",
             f"## {title}",
             "",
-            t.to_markdown(index=False) if _has_tabulate() else t.to_string(index=False),
+            t.to_markdown(index=False),
         ]
     if missing:
         md += ["", "## Missing", ""] + [f"- {m}: no data for this configuration" for m in missing]
     md += ["", "## Problems", ""] + ([f"- {p}" for p in problems] or ["none"])
-    _atomic_bytes(out / "report.md", "\n".join(md).encode())
+    write_atomic(out / "report.md", "\n".join(md).encode())
     e = html.escape
     h = [
         "<!doctype html><html><head><meta charset='utf-8'><title>museum report</title>",
@@ -303,16 +297,8 @@ def build_report(dirs: list[Path], out: Path) -> int:
         "<h2>Problems</h2><ul>" + ("".join(f"<li>{e(p)}</li>" for p in problems) or "<li>none</li>") + "</ul>"
     )
     h.append("</body></html>")
-    _atomic_bytes(out / "report.html", "\n".join(h).encode())
+    write_atomic(out / "report.html", "\n".join(h).encode())
     return len(df)
-
-
-def _has_tabulate() -> bool:
-    try:
-        import tabulate  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,7 +24,7 @@ from museum.kernel import (
     KernelParams,
     run_kernel,
 )
-from museum.metrics import learned_weight_summary, metrics_from_sums
+from museum.metrics import METRIC_NAMES, learned_weight_summary, metrics_from_sums
 
 
 @dataclass
@@ -238,3 +238,22 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
         result.learned["frozen_11"] = int(frozen[:, s11].sum())
     result.seconds = time.perf_counter() - start
     return result
+
+
+def episode_row(cfg: Config, result: EpisodeResult) -> dict:
+    """One tidy row: the config fields that identify the job, the episode and its metrics."""
+    row = {
+        "mode": cfg.mode.name,
+        "ratio": getattr(cfg.mode, "ratio", None),
+        "coordination": getattr(cfg.mode, "coordination", None),
+        "team": cfg.team.name,
+        "scenario": cfg.scenario.name,
+        "n_robots": cfg.scenario.n_robots,
+        "n_targets": cfg.scenario.n_targets,
+        "episode": result.episode,
+        "seed": result.seed,
+        **{k: result.metrics[k] for k in METRIC_NAMES},
+    }
+    row.update(result.learned)
+    row["seconds"] = result.seconds
+    return row

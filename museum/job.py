@@ -18,8 +18,9 @@ from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
 
+from museum.atomic import write_atomic
 from museum.config import Config, LearnMode
-from museum.episode import EpisodeResult, run_episode
+from museum.episode import episode_row, run_episode
 from museum.metrics import METRIC_NAMES
 
 log = logging.getLogger("museum")
@@ -56,25 +57,6 @@ def shutdown_pool() -> None:
 def episode_path(job_dir: Path, k: int) -> Path:
     """Where episode k's log lives."""
     return job_dir / "episodes" / f"ep_{k:03d}.mcap"
-
-
-def episode_row(cfg: Config, result: EpisodeResult) -> dict:
-    """One tidy row: the config fields that identify the job, the episode and its metrics."""
-    row = {
-        "mode": cfg.mode.name,
-        "ratio": getattr(cfg.mode, "ratio", None),
-        "coordination": getattr(cfg.mode, "coordination", None),
-        "team": cfg.team.name,
-        "scenario": cfg.scenario.name,
-        "n_robots": cfg.scenario.n_robots,
-        "n_targets": cfg.scenario.n_targets,
-        "episode": result.episode,
-        "seed": result.seed,
-        **{k: result.metrics[k] for k in METRIC_NAMES},
-    }
-    row.update(result.learned)
-    row["seconds"] = result.seconds
-    return row
 
 
 def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | None) -> dict:
@@ -132,13 +114,6 @@ class Progress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write text to path through a temporary file and a rename, so no reader sees half a file."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def run_job(

@@ -22,7 +22,7 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
     """Validate, run the job into Hydra's output dir, print its table. Errors: see ``main``."""
     from hydra.core.hydra_config import HydraConfig
 
-    from museum.job import format_table, run_job, write_atomic
+    from museum.job import format_table, run_job
 
     hc = HydraConfig.get()
     job_dir = Path(hc.runtime.output_dir)
@@ -34,20 +34,22 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
         if not multirun:
             print(f"museum.run: {err}", file=sys.stderr)
             sys.exit(2)
-        _record_failure(job_dir, f"ConfigError: {err}", write_atomic)
+        _record_failure(job_dir, f"ConfigError: {err}")
         return None
     except Exception as err:  # one failing job must not stop the rest of a sweep
         if not multirun:
             raise
         log.exception("job %s failed", job_dir)
-        _record_failure(job_dir, f"{type(err).__name__}: {err}", write_atomic)
+        _record_failure(job_dir, f"{type(err).__name__}: {err}")
         return None
     print(f"\n{job_dir}\n{format_table(rows)}")
     return rows
 
 
-def _record_failure(job_dir: Path, error: str, write_atomic) -> None:
+def _record_failure(job_dir: Path, error: str) -> None:
     import json
+
+    from museum.atomic import write_atomic
 
     job_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(job_dir / "job.json", json.dumps({"status": "failed", "error": error}, indent=1))

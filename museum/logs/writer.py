@@ -6,7 +6,6 @@ Log time of every message is simulated time (step * dt), so the same seed gives 
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 from functools import cache
 from pathlib import Path
@@ -16,8 +15,9 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
+from museum.atomic import atomic_open
 from museum.config import Config
-from museum.episode import EpisodeResult
+from museum.episode import EpisodeResult, episode_row
 from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
 from museum.logs.schemas import JSON_SCHEMAS, TOPICS, world_state_class
 
@@ -75,45 +75,38 @@ def _dumps(obj: dict) -> bytes:
 
 def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: str | None = None) -> None:
     """Write ``result`` (which must carry a trace) to ``path``; a crash leaves no file at ``path``."""
-    from museum.job import episode_row  # the summary row is the job's row, so analysis sees the same
-
     trace = result.trace
     if trace is None:
         raise ValueError("write_episode needs an EpisodeResult recorded with record=True")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     dt_ns = int(round(cfg.scenario.dt * 1e9))
     steps = trace.weight.shape[0]
-    try:
-        with open(tmp, "wb") as stream:
-            writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True)
-            writer.start(profile=PROFILE, library="museum")
-            ch = _Channels(writer)
-            writer.add_metadata("config", {"yaml": config_yaml or ""})
-            writer.add_metadata(
-                "episode",
-                {
-                    "index": str(result.episode),
-                    "seed": str(result.seed),
-                    "steps": str(steps),
-                    **_provenance(),
-                },
-            )
-            _write_world(writer, ch, cfg, trace, dt_ns)
-            _write_poses(writer, ch, cfg, trace, dt_ns)
-            _write_weights(writer, ch, cfg, trace, dt_ns)
-            if trace.decisions.shape[0] or cfg.mode.name == "learn":
-                _write_decisions(writer, ch, cfg, trace.decisions, dt_ns)
-            row = {k: v for k, v in episode_row(cfg, result).items() if k != "seconds"}
-            summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row}
-            t_end = (steps - 1) * dt_ns
-            writer.add_message(ch.json("/episode/summary"), t_end, _dumps(summary), t_end)
-            writer.finish()
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_open(path) as stream:
+        writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True)
+        writer.start(profile=PROFILE, library="museum")
+        ch = _Channels(writer)
+        writer.add_metadata("config", {"yaml": config_yaml or ""})
+        writer.add_metadata(
+            "episode",
+            {
+                "index": str(result.episode),
+                "seed": str(result.seed),
+                "steps": str(steps),
+                **_provenance(),
+            },
+        )
+        _write_world(writer, ch, cfg, trace, dt_ns)
+        _write_poses(writer, ch, cfg, trace, dt_ns)
+        _write_weights(writer, ch, cfg, trace, dt_ns)
+        if trace.decisions.shape[0] or cfg.mode.name == "learn":
+            _write_decisions(writer, ch, cfg, trace.decisions, dt_ns)
+        # the job's own row, so the analysis sees what the job printed (minus wall time: not reproducible)
+        row = {k: v for k, v in episode_row(cfg, result).items() if k != "seconds"}
+        summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row}
+        t_end = (steps - 1) * dt_ns
+        writer.add_message(ch.json("/episode/summary"), t_end, _dumps(summary), t_end)
+        writer.finish()
 
 
 def _write_world(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
@@ -161,9 +154,12 @@ def _write_poses(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) 
             writer.add_message(channel, ns, msg.SerializeToString(), ns, sequence=t)
 
 
-def _blocks(steps: int, block: int):
-    for first in range(0, steps, block):
-        yield first, min(first + block, steps)
+def _event_blocks(event_steps: np.ndarray, steps: int, block: int):
+    """(first, last, lo, hi) for each block of ``block`` steps holding events ``lo:hi`` (sorted steps)."""
+    edges = np.searchsorted(event_steps, np.arange(0, steps + block, block))
+    for b, first in enumerate(range(0, steps, block)):
+        if edges[b + 1] > edges[b]:
+            yield first, min(first + block, steps), edges[b], edges[b + 1]
 
 
 def _write_columns(writer: Writer, channel: int, first: int, last: int, dt_ns: int, columns: dict) -> None:
@@ -178,16 +174,13 @@ def _write_weights(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int
     changed[1:] = w[1:] != w[:-1]
     steps, robots = np.nonzero(changed)
     values = w[steps, robots].astype(np.float64)
-    bounds = np.searchsorted(steps, np.arange(0, w.shape[0] + cfg.record.block_steps, cfg.record.block_steps))
-    for b, (first, last) in enumerate(_blocks(w.shape[0], cfg.record.block_steps)):
-        lo, hi = bounds[b], bounds[b + 1]
-        if hi > lo:
-            cols = {
-                "step": steps[lo:hi].tolist(),
-                "robot": robots[lo:hi].tolist(),
-                "weight": values[lo:hi].tolist(),
-            }
-            _write_columns(writer, channel, first, last, dt_ns, cols)
+    for first, last, lo, hi in _event_blocks(steps, w.shape[0], cfg.record.block_steps):
+        cols = {
+            "step": steps[lo:hi].tolist(),
+            "robot": robots[lo:hi].tolist(),
+            "weight": values[lo:hi].tolist(),
+        }
+        _write_columns(writer, channel, first, last, dt_ns, cols)
 
 
 def _write_decisions(writer: Writer, ch: _Channels, cfg: Config, decisions: np.ndarray, dt_ns: int) -> None:
@@ -196,11 +189,8 @@ def _write_decisions(writer: Writer, ch: _Channels, cfg: Config, decisions: np.n
     col = {name: k for k, name in enumerate(DECISION_FIELDS)}
     width = cfg.learn.max_robots_state + 1
     steps = decisions[:, col["step"]].astype(np.int64)
-    bounds = np.searchsorted(steps, np.arange(0, cfg.steps + cfg.record.block_steps, cfg.record.block_steps))
-    for b, (first, last) in enumerate(_blocks(cfg.steps, cfg.record.block_steps)):
-        rows = decisions[bounds[b] : bounds[b + 1]]
-        if not len(rows):
-            continue
+    for first, last, lo, hi in _event_blocks(steps, cfg.steps, cfg.record.block_steps):
+        rows = decisions[lo:hi]
         ints = {
             name: rows[:, col[name]].astype(np.int64).tolist()
             for name in ("step", "robot", "prev_state", "state", "action")
