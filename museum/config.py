@@ -128,7 +128,12 @@ class LearnConfig:
     freeze_margin: float = 0.25
     """coordination: freeze when the best value exceeds the mean by this fraction of |mean|"""
     freeze_rule: str = "mean"
-    """'mean': test after every update (literal paper); 'updated': only when the updated action is best"""
+    """'mean': best vs mean of Q(s,.) (literal paper); 'updated': same, only when the updated action is
+    the best; 'second': best vs the second best"""
+    freeze_min_updates: int = 0
+    """coordination: no freeze before every action of the state has been updated this many times"""
+    gamma_steps: int = 0
+    """0: discount gamma per decision (literal); k > 0: gamma ** (interval steps / k) (semi-MDP)"""
     reward_track: float = 0.005
     """TT per step tracking at least one target"""
     reward_near_robot: float = -0.01
@@ -149,9 +154,10 @@ class LearnConfig:
 class RecordConfig:
     format: str = "mcap"
     """'mcap' (one MCAP log per episode), 'mcap_rerun' (also a native .rrd), 'none'"""
-    pose_every: int = 100
-    """steps between foxglove.PosesInFrame messages (the full-rate truth is in /world/state)"""
-    block_steps: int = 500
+    pose_every: int = 200
+    """steps between foxglove.PosesInFrame messages (the full-rate truth is in /world/state); each
+    message costs about as much as 10 steps of simulation in the Python MCAP writer"""
+    block_steps: int = 1000
     """steps per /world/state message"""
 
 
@@ -329,18 +335,15 @@ def validate(cfg: Config) -> None:
     _pos("learn.explore", lc.explore, zero_ok=True)
     _pos("learn.freeze_margin", lc.freeze_margin, zero_ok=True)
     _choice("learn.freeze_rule", lc.freeze_rule, FREEZE_RULES)
+    _int("learn.freeze_min_updates", lc.freeze_min_updates, 0, "a whole number >= 0")
+    _int("learn.gamma_steps", lc.gamma_steps, 0, "a whole number >= 0 (0 = per decision)")
     r = cfg.record
     _choice("record.format", r.format, ("mcap", "mcap_rerun", "none"))
-    if r.format == "mcap_rerun":
-        # the native .rrd writer is not built yet (issue 3); refuse rather than fail mid-sweep
-        raise ConfigError(
-            "record=mcap_rerun is not available yet; use record=mcap (the default) or record=none."
-        )
     _int("record.pose_every", r.pose_every, 1, "a whole number >= 1")
     _int("record.block_steps", r.block_steps, 1, "a whole number >= 1")
 
 
-FREEZE_RULES = ("mean", "updated")
+FREEZE_RULES = ("mean", "updated", "second")
 
 
 def speed_factors(cfg: Config) -> list[float]:

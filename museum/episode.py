@@ -16,6 +16,7 @@ import numpy as np
 from museum.config import AdjustMode, Config, LearnMode, speed_factors
 from museum.kernel import (
     FREEZE_MEAN,
+    FREEZE_SECOND,
     FREEZE_UPDATED,
     MODE_CODES,
     MOTION_CLAMP,
@@ -110,7 +111,11 @@ def kernel_params(cfg: Config) -> KernelParams:
         reselect=int(learn.reselect_steps),
         explore=float(learn.explore),
         freeze_margin=float(learn.freeze_margin),
-        freeze_rule=FREEZE_UPDATED if learn.freeze_rule == "updated" else FREEZE_MEAN,
+        freeze_rule={"mean": FREEZE_MEAN, "updated": FREEZE_UPDATED, "second": FREEZE_SECOND}[
+            learn.freeze_rule
+        ],
+        freeze_min_updates=int(learn.freeze_min_updates),
+        gamma_steps=int(learn.gamma_steps),
         r_tt=float(learn.reward_track),
         r_nr=float(learn.reward_near_robot),
         r_sc_t=float(learn.reward_sc_target),
@@ -159,6 +164,7 @@ class EpisodeResult:
     frozen: np.ndarray  # (n_r, n_s) bool
     freeze_step: np.ndarray  # (n_r, n_s) int64, -1 = never frozen
     visits: np.ndarray  # (n_r, n_s) decisions taken in each state
+    updates: np.ndarray  # (n_r, n_s, n_a) Q updates of each state-action
     learned: dict[str, float] = field(default_factory=dict)
     trace: Trace | None = None
     seconds: float = 0.0
@@ -180,6 +186,7 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     frozen = np.zeros((n_r, n_s), dtype=np.bool_)
     freeze_step = np.full((n_r, n_s), -1, dtype=np.int64)
     visits = np.zeros((n_r, n_s), dtype=np.int64)
+    updates = np.zeros((n_r, n_s, n_a), dtype=np.int64)
     sums = np.zeros(4)
     weights = np.ones(n_r)
     rec_steps = steps if record else 0
@@ -211,6 +218,7 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
         frozen,
         freeze_step,
         visits,
+        updates,
         sums,
         rec.robot_xy,
         rec.target_xy,
@@ -228,6 +236,7 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
         frozen=frozen,
         freeze_step=freeze_step,
         visits=visits,
+        updates=updates,
         trace=rec if record else None,
     )
     if learning and n_r >= 2:

@@ -68,6 +68,12 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
 
         path = episode_path(Path(job_dir), k)
         write_episode(path, cfg, result, config_yaml=config_yaml)
+        if cfg.record.format == "mcap_rerun":
+            # the recording is a view of the log just written, so it can never disagree with it
+            from museum.logs.reader import read_episode
+            from museum.logs.rerun_view import save_rrd
+
+            save_rrd(read_episode(path), path.with_suffix(".rrd"))
     return episode_row(cfg, result)
 
 

@@ -20,7 +20,7 @@ from numba import njit
 APF, ALL, SELECTIVE, LEARN = 0, 1, 2, 3
 MODE_CODES = {"apf": APF, "all": ALL, "selective": SELECTIVE, "learn": LEARN}
 MOTION_DIRECTION, MOTION_CLAMP = 0, 1
-FREEZE_MEAN, FREEZE_UPDATED = 0, 1
+FREEZE_MEAN, FREEZE_UPDATED, FREEZE_SECOND = 0, 1, 2
 
 # Columns of the decision record (one row per learning decision); the Q row of the new state follows.
 DECISION_FIELDS = (
@@ -73,6 +73,8 @@ class KernelParams(NamedTuple):
     explore: float
     freeze_margin: float
     freeze_rule: int
+    freeze_min_updates: int
+    gamma_steps: int
     r_tt: float
     r_nr: float
     r_sc_t: float
@@ -113,14 +115,23 @@ def adjust_weight(w: float, conflict: bool, was_conflict: bool, p: KernelParams)
 
 
 @njit(cache=True, inline="always")
-def should_freeze(q: np.ndarray, updated: int, p: KernelParams) -> bool:
-    """The coordination rule: the best value exceeds the mean by freeze_margin of |mean|."""
+def should_freeze(q: np.ndarray, updates: np.ndarray, updated: int, p: KernelParams) -> bool:
+    """The coordination rule: the best value exceeds the mean (or, rule 'second', the second best)
+    by freeze_margin of its magnitude, once every action has been updated freeze_min_updates times."""
     best = 0
     for a in range(q.shape[0]):
         if q[a] > q[best]:
             best = a
+        if updates[a] < p.freeze_min_updates:
+            return False
     if p.freeze_rule == FREEZE_UPDATED and updated != best:
         return False
+    if p.freeze_rule == FREEZE_SECOND:
+        second = -np.inf
+        for a in range(q.shape[0]):
+            if a != best and q[a] > second:
+                second = q[a]
+        return q[best] - second > p.freeze_margin * abs(second)
     mean = 0.0
     for a in range(q.shape[0]):
         mean += q[a]
@@ -165,6 +176,7 @@ def run_kernel(
     frozen: np.ndarray,  # (n_r, n_s) bool in/out
     freeze_step: np.ndarray,  # (n_r, n_s) int64 out, -1 = never
     visits: np.ndarray,  # (n_r, n_s) int64 out: decisions taken in each state
+    updates: np.ndarray,  # (n_r, n_s, n_a) int64 out: Q updates of each state-action
     sums: np.ndarray,  # (4,) out: track fraction, waste steps, tracked targets, busy robots (summed)
     rec_robot_xy: np.ndarray,  # (steps or 0, n_r, 2) float32
     rec_target_xy: np.ndarray,  # (steps or 0, n_t, 2) float32
@@ -303,9 +315,13 @@ def run_kernel(
                             best_next = q[i, state, 0]
                             for a in range(1, n_a):
                                 best_next = max(best_next, q[i, state, a])
-                            q[i, s0, a0] += p.alpha * (reward + p.gamma * best_next - q[i, s0, a0])
+                            discount = p.gamma
+                            if p.gamma_steps > 0:  # semi-MDP: discount by the interval's length
+                                discount = p.gamma ** ((t - last_decision[i]) / p.gamma_steps)
+                            q[i, s0, a0] += p.alpha * (reward + discount * best_next - q[i, s0, a0])
+                            updates[i, s0, a0] += 1
                             updated_q = q[i, s0, a0]
-                            if p.coordination and should_freeze(q[i, s0], a0, p):
+                            if p.coordination and should_freeze(q[i, s0], updates[i, s0], a0, p):
                                 frozen[i, s0] = True
                                 freeze_step[i, s0] = t
                                 froze_prev = True

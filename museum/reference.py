@@ -69,6 +69,7 @@ class Learner(Controller):
         self.p = p
         self.action_weights = list(action_weights)
         self.q, self.frozen, self.freeze_step, self.rng = q, frozen, freeze_step, rng
+        self.updates = np.zeros(q.shape, dtype=np.int64)
         n_r = q.shape[0]
         self.state = [0] * n_r
         self.action = [0] * n_r
@@ -102,10 +103,14 @@ class Learner(Controller):
             sc = (state // width - s0 // width) * p.r_sc_t - (state % width - s0 % width) * p.r_sc_r
             reward = acc[0] + acc[1] + acc[2] + sc
             if not self.frozen[robot, s0]:
-                target = reward + p.gamma * max(q[state])
+                discount = p.gamma
+                if p.gamma_steps > 0:
+                    discount = p.gamma ** ((step - self.last_decision[robot]) / p.gamma_steps)
+                target = reward + discount * max(q[state])
                 q[s0, a0] += p.alpha * (target - q[s0, a0])
+                self.updates[robot, s0, a0] += 1
                 updated_q = q[s0, a0]
-                if p.coordination and self.should_freeze(q[s0], a0):
+                if p.coordination and self.should_freeze(q[s0], self.updates[robot, s0], a0):
                     self.frozen[robot, s0] = True
                     self.freeze_step[robot, s0] = step
                     froze = True
@@ -123,10 +128,17 @@ class Learner(Controller):
         self.state[robot], self.action[robot], self.last_decision[robot] = state, action, step
         self.acc[robot] = [0.0, 0.0, 0.0]
 
-    def should_freeze(self, values: np.ndarray, updated: int) -> bool:
+    def should_freeze(self, values: np.ndarray, updates: np.ndarray, updated: int) -> bool:
+        """Best value above the mean (rule 'second': above the second best) by freeze_margin of its
+        magnitude, once every action has been updated freeze_min_updates times."""
+        if min(updates) < self.p.freeze_min_updates:
+            return False
         best = int(np.argmax(values))
         if self.p.freeze_rule == 1 and updated != best:
             return False
+        if self.p.freeze_rule == 2:
+            second = max(v for a, v in enumerate(values) if a != best)
+            return values[best] - second > self.p.freeze_margin * abs(second)
         mean = sum(values) / len(values)
         return values[best] - mean > self.p.freeze_margin * abs(mean)
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from museum.config import AdjustMode, Config, LearnMode
+from museum.config import AdjustMode, Config, LearnConfig, LearnMode
 from museum.episode import kernel_params
 from museum.kernel import adjust_weight, attraction_profile, repulsion_profile, should_freeze
 from museum.reference import Learner, Sensed, World
@@ -92,7 +92,20 @@ def test_adjust_weight_one_step(decay, recovery, w, conflict, was, expected):
     ],
 )
 def test_freeze_threshold(q, expected):
-    assert should_freeze(np.array(q), 2, params()) == expected
+    assert should_freeze(np.array(q), np.zeros(3, np.int64), 2, params()) == expected
+
+
+def test_freeze_variants():
+    q = np.array([10.0, 12.0, 14.5])  # mean 12.17: 14.5 - 12.17 = 2.33 < 3.04; second best 12: 2.5 < 3
+    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_rule="second", freeze_margin=0.2)))
+    assert should_freeze(q, np.ones(3, np.int64), 2, p)  # 2.5 > 0.2 * 12
+    assert not should_freeze(q, np.ones(3, np.int64), 2, params())
+    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_min_updates=3)))
+    q = np.array([10.0, 10.0, 14.5])
+    assert not should_freeze(q, np.array([3, 2, 5]), 2, p)  # action 1 updated only twice
+    assert should_freeze(q, np.array([3, 3, 5]), 2, p)
+    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_rule="updated")))
+    assert not should_freeze(q, np.ones(3, np.int64), 0, p)  # the updated action is not the best
 
 
 def test_q_update_on_timeout_by_hand():

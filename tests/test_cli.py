@@ -91,8 +91,3 @@ def test_resume_redoes_only_missing_episodes(tmp_path, small_cfg):
     assert episode_path(tmp_path, 0).stat().st_mtime_ns == kept
     assert read_summary(episode_path(tmp_path, 1))["episode"] == 1
     assert read_summary(episode_path(tmp_path, 2))["episode"] == 2
-
-
-def test_unbuilt_rerun_recording_is_refused_clearly(tmp_path):
-    proc = run_cli(tmp_path, "record=mcap_rerun", "episodes=1", "steps=10")
-    assert proc.returncode == 2 and "record=mcap_rerun" in proc.stderr and "Traceback" not in proc.stderr

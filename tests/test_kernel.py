@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from museum.config import LearnConfig
 from museum.episode import action_weights, episode_streams, initial_scene, kernel_params, run_episode
 from museum.kernel import LEARN, MODE_CODES
 from museum.metrics import episode_metrics
@@ -32,10 +33,15 @@ def reference_run(cfg, k):
     return xy, observed, weights, learner
 
 
-@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn", "learn_nc"])
+@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn", "learn_nc", "learn_variants"])
 @pytest.mark.parametrize("extended", [False, True])
 def test_kernel_equals_reference(small_cfg, mode, extended):
-    cfg = small_cfg(mode, steps=1500, **({"scenario": EXTENDED} if extended else {}))
+    variants = mode == "learn_variants"
+    cfg = small_cfg("learn" if variants else mode, steps=1500, **({"scenario": EXTENDED} if extended else {}))
+    if variants:  # the options beyond the paper's rule must match too
+        cfg.learn = LearnConfig(
+            freeze_rule="second", freeze_min_updates=2, gamma_steps=100, freeze_margin=0.1
+        )
     fast = run_episode(cfg, 1, record=True)
     xy, observed, weights, learner = reference_run(cfg, 1)
     np.testing.assert_array_equal(fast.trace.observed, observed)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from museum.logs.schemas import WORLD_STATE, world_state_class
+from museum.logs.schemas import EVENT_TOPICS, TOPICS, WORLD_STATE, message_class, world_state_class
 
 
 class LogError(ValueError):
@@ -40,11 +40,22 @@ class EpisodeLog:
     pose_messages: int = 0
 
 
+def _columns(msg) -> dict:
+    """The repeated fields of an event block as arrays (``q`` as one row per event)."""
+    cols = {f.name: np.array(getattr(msg, f.name)) for f in msg.DESCRIPTOR.fields if f.is_repeated}
+    if "q" in cols:
+        cols["q"] = list(cols["q"].reshape(len(cols["step"]), msg.n_actions))
+    return cols
+
+
 def _frame(blocks: list[dict]) -> pd.DataFrame:
     """Concatenate column blocks into one frame sorted by step (stable, so robot order is kept)."""
     if not blocks:
         return pd.DataFrame()
-    cols = {k: [v for b in blocks for v in b[k]] for k in blocks[0]}
+    cols = {
+        k: [v for b in blocks for v in b[k]] if k == "q" else np.concatenate([b[k] for b in blocks])
+        for k in blocks[0]
+    }
     return pd.DataFrame(cols).sort_values("step", kind="stable").reset_index(drop=True)
 
 
@@ -102,9 +113,14 @@ def read_episode(path: str | Path) -> EpisodeLog:
                     if schema.name != WORLD_STATE:
                         raise LogError(f"{path}: /world/state has schema {schema.name!r}, not {WORLD_STATE}")
                     blocks.append(block_class.FromString(message.data))
-                elif channel.topic in events:
-                    block = json.loads(message.data)
-                    events[channel.topic].append({k: v for k, v in block.items() if isinstance(v, list)})
+                elif channel.topic in EVENT_TOPICS:
+                    if schema.name != TOPICS[channel.topic]:
+                        raise LogError(
+                            f"{path}: {channel.topic} has schema {schema.name!r}, not {TOPICS[channel.topic]}"
+                        )
+                    events[channel.topic].append(
+                        _columns(message_class(schema.name).FromString(message.data))
+                    )
                 elif channel.topic == "/episode/summary":
                     summary = json.loads(message.data)
                 elif channel.topic in ("/robots/pose", "/targets/pose"):

@@ -19,7 +19,7 @@ from museum.atomic import atomic_open
 from museum.config import Config
 from museum.episode import EpisodeResult, episode_row
 from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
-from museum.logs.schemas import JSON_SCHEMAS, TOPICS, world_state_class
+from museum.logs.schemas import SUMMARY_SCHEMA, TOPICS, message_class, world_state_class
 
 PROFILE = "museum"
 
@@ -59,11 +59,10 @@ class _Channels:
             self.ids[topic] = self.writer.register_channel(topic, MessageEncoding.Protobuf, schema_id)
         return self.ids[topic]
 
-    def json(self, topic: str) -> int:
+    def json(self, topic: str, schema: dict) -> int:
         if topic not in self.ids:
-            name = TOPICS[topic]
             schema_id = self.writer.register_schema(
-                name, SchemaEncoding.JSONSchema, json.dumps(JSON_SCHEMAS[name]).encode()
+                TOPICS[topic], SchemaEncoding.JSONSchema, json.dumps(schema).encode()
             )
             self.ids[topic] = self.writer.register_channel(topic, MessageEncoding.JSON, schema_id)
         return self.ids[topic]
@@ -105,7 +104,7 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
         row = {k: v for k, v in episode_row(cfg, result).items() if k != "seconds"}
         summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row}
         t_end = (steps - 1) * dt_ns
-        writer.add_message(ch.json("/episode/summary"), t_end, _dumps(summary), t_end)
+        writer.add_message(ch.json("/episode/summary", SUMMARY_SCHEMA), t_end, _dumps(summary), t_end)
         writer.finish()
 
 
@@ -162,56 +161,69 @@ def _event_blocks(event_steps: np.ndarray, steps: int, block: int):
             yield first, min(first + block, steps), edges[b], edges[b + 1]
 
 
-def _write_columns(writer: Writer, channel: int, first: int, last: int, dt_ns: int, columns: dict) -> None:
-    payload = {"first_step": first, "n_steps": last - first, **columns}
-    writer.add_message(channel, first * dt_ns, _dumps(payload), first * dt_ns, sequence=first)
+def _write_columns(
+    writer: Writer, channel: int, message, first: int, last: int, dt_ns: int, **columns
+) -> None:
+    """One event block: scalars set, repeated columns extended from numpy arrays."""
+    msg = message(first_step=first, n_steps=last - first)
+    for name, value in columns.items():
+        if isinstance(value, np.ndarray):
+            getattr(msg, name).extend(value.tolist())
+        else:
+            setattr(msg, name, value)
+    writer.add_message(channel, first * dt_ns, msg.SerializeToString(), first * dt_ns, sequence=first)
 
 
 def _write_weights(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
-    channel = ch.json("/robots/weight")
+    message = message_class(TOPICS["/robots/weight"])
+    channel = ch.protobuf("/robots/weight", message)
     w = trace.weight
     changed = np.ones_like(w, dtype=bool)
     changed[1:] = w[1:] != w[:-1]
     steps, robots = np.nonzero(changed)
-    values = w[steps, robots].astype(np.float64)
+    values = w[steps, robots]
     for first, last, lo, hi in _event_blocks(steps, w.shape[0], cfg.record.block_steps):
-        cols = {
-            "step": steps[lo:hi].tolist(),
-            "robot": robots[lo:hi].tolist(),
-            "weight": values[lo:hi].tolist(),
-        }
-        _write_columns(writer, channel, first, last, dt_ns, cols)
+        _write_columns(
+            writer,
+            channel,
+            message,
+            first,
+            last,
+            dt_ns,
+            step=steps[lo:hi],
+            robot=robots[lo:hi],
+            weight=values[lo:hi],
+        )
 
 
 def _write_decisions(writer: Writer, ch: _Channels, cfg: Config, decisions: np.ndarray, dt_ns: int) -> None:
-    dec_channel = ch.json("/robots/decision")
-    rew_channel = ch.json("/robots/reward")
+    dec_message, rew_message = (
+        message_class(TOPICS["/robots/decision"]),
+        message_class(TOPICS["/robots/reward"]),
+    )
+    dec_channel = ch.protobuf("/robots/decision", dec_message)
+    rew_channel = ch.protobuf("/robots/reward", rew_message)
     col = {name: k for k, name in enumerate(DECISION_FIELDS)}
     width = cfg.learn.max_robots_state + 1
     steps = decisions[:, col["step"]].astype(np.int64)
+    n_actions = decisions.shape[1] - N_DECISION_FIELDS
     for first, last, lo, hi in _event_blocks(steps, cfg.steps, cfg.record.block_steps):
         rows = decisions[lo:hi]
         ints = {
-            name: rows[:, col[name]].astype(np.int64).tolist()
+            name: rows[:, col[name]].astype(np.int64)
             for name in ("step", "robot", "prev_state", "state", "action")
         }
-        state = rows[:, col["state"]].astype(np.int64)
-        dec = {
-            **ints,
-            "state_targets": (state // width).tolist(),
-            "state_robots": (state % width).tolist(),
-            "weight": rows[:, col["weight"]].tolist(),
-            "q": rows[:, N_DECISION_FIELDS:].tolist(),
-            **{name: (rows[:, col[name]] != 0).tolist() for name in ("explored", "frozen", "froze_prev")},
-        }
-        _write_columns(writer, dec_channel, first, last, dt_ns, dec)
+        flags = {name: rows[:, col[name]] != 0 for name in ("explored", "frozen", "froze_prev")}
+        _write_columns(
+            writer, dec_channel, dec_message, first, last, dt_ns,
+            n_actions=n_actions, **ints, state_targets=ints["state"] // width, state_robots=ints["state"] % width,
+            weight=rows[:, col["weight"]], q=rows[:, N_DECISION_FIELDS:].ravel(), **flags,
+        )  # fmt: skip
         upd = rows[rows[:, col["prev_state"]] >= 0]
         if len(upd):
-            rew = {
-                "step": upd[:, col["step"]].astype(np.int64).tolist(),
-                "robot": upd[:, col["robot"]].astype(np.int64).tolist(),
-                "state": upd[:, col["prev_state"]].astype(np.int64).tolist(),
-                **{k: upd[:, col[f"reward_{k}"]].tolist() for k in ("tt", "nr", "sc", "wt")},
-                "total": upd[:, col["reward"]].tolist(),
-            }
-            _write_columns(writer, rew_channel, first, last, dt_ns, rew)
+            terms = {k: upd[:, col[f"reward_{k}"]] for k in ("tt", "nr", "sc", "wt")}
+            _write_columns(
+                writer, rew_channel, rew_message, first, last, dt_ns,
+                step=upd[:, col["step"]].astype(np.int64), robot=upd[:, col["robot"]].astype(np.int64),
+                state=upd[:, col["prev_state"]].astype(np.int64), **terms, total=upd[:, col["reward"]],
+            )  # fmt: skip

@@ -1,0 +1,60 @@
+"""``python -m museum.replay PATH.mcap [--save OUT.rrd]`` (or ``JOB_DIR --episode K``): watch an episode.
+
+Builds a rerun recording from the stored MCAP log alone, at full rate. Without ``--save`` it spawns the
+rerun viewer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def resolve(path: Path, episode: int | None) -> Path:
+    """The episode log named by a file, or by a job dir and an episode index."""
+    if path.is_dir():
+        if episode is None:
+            raise ValueError(f"{path} is a job dir; name the episode with --episode K")
+        candidate = path / "episodes" / f"ep_{episode:03d}.mcap"
+        if not candidate.exists():
+            found = (
+                sorted(p.name for p in (path / "episodes").glob("ep_*.mcap"))
+                if (path / "episodes").is_dir()
+                else []
+            )
+            raise ValueError(
+                f"{candidate} does not exist; this job dir has: {', '.join(found) or 'no episode logs'}"
+            )
+        return candidate
+    if not path.exists():
+        raise ValueError(f"{path} does not exist; give an episode log (.mcap) or a job dir with --episode K")
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="Replay an episode log in the rerun viewer.")
+    ap.add_argument("path", type=Path, help="an episode log (.mcap) or a job dir")
+    ap.add_argument("--episode", type=int, help="episode index, when PATH is a job dir")
+    ap.add_argument("--save", type=Path, help="write a .rrd file instead of spawning the viewer")
+    args = ap.parse_args(argv)
+    from museum.logs.reader import LogError, read_episode
+    from museum.logs.rerun_view import build_recording, recording_for, save_rrd
+
+    try:
+        log = read_episode(resolve(args.path, args.episode))
+    except (ValueError, LogError) as err:
+        print(f"museum.replay: {err}", file=sys.stderr)
+        return 2
+    if args.save:
+        print(save_rrd(log, args.save))
+        return 0
+    rec = recording_for(log)
+    rec.spawn()
+    build_recording(log, rec)
+    rec.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""Replay: a rerun recording built from the MCAP log alone passes `rerun rrd verify`."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from museum.job import run_job
+
+RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+
+
+def verify(path: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([RERUN, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture
+def learn_job(tmp_path, small_cfg):
+    cfg = small_cfg("learn", steps=1500)
+    cfg.episodes = 1
+    cfg.record.format = "mcap_rerun"
+    run_job(cfg, tmp_path / "job")
+    return tmp_path / "job"
+
+
+def test_replay_from_the_log_verifies(learn_job, tmp_path):
+    out = tmp_path / "replay.rrd"
+    proc = subprocess.run(
+        [sys.executable, "-m", "museum.replay", str(learn_job), "--episode", "0", "--save", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert out.stat().st_size > 10_000
+    checked = verify(out)
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+    listing = subprocess.run(
+        [RERUN, "rrd", "print", str(out)], capture_output=True, text=True, timeout=120
+    ).stdout
+    for entity in (
+        "/world/robots",
+        "/world/targets",
+        "/world/sensing",
+        "/world/observing",
+        "/world/arena",
+        "/robots/r0/weight",
+        "/robots/r1/reward/total",
+        "/robots/r0/q/t1r1/large",
+        "/robots/decisions",
+    ):
+        assert entity in listing, entity
+
+
+def test_native_recording_is_written_and_verifies(learn_job):
+    rrd = learn_job / "episodes" / "ep_000.rrd"
+    assert rrd.exists()
+    assert verify(rrd).returncode == 0
+
+
+def test_replay_names_a_missing_episode(learn_job):
+    proc = subprocess.run(
+        [sys.executable, "-m", "museum.replay", str(learn_job), "--episode", "7", "--save", "x.rrd"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2 and "ep_007.mcap" in proc.stderr and "ep_000.mcap" in proc.stderr
+    assert "Traceback" not in proc.stderr
