@@ -60,7 +60,7 @@ def _config_fields(config_yaml: str) -> dict:
         "sense_radius": sc.get("sense_radius"),
         "robot_sense_radius": sc.get("robot_sense_radius"),
         "robot_speed": sc.get("robot_speed"),
-        "motion_law": cfg.get("behaviour", {}).get("motion_law"),
+        "full_speed_force": cfg.get("behaviour", {}).get("full_speed_force"),
     }
     learn = cfg.get("learn", {})
     for key in ("alpha", "gamma", "reselect_steps", "freeze_margin", "q_init"):

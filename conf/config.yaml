@@ -7,11 +7,15 @@ defaults:
   - mode: learn
   - record: mcap
   - model: calibrated
+  - launcher: local
   - experiment: null
   - _self_
   - override hydra/job_logging: stdout
 
 hydra:
+  callbacks:
+    sweep_report:
+      _target_: museum.callbacks.SweepReport
   run:
     dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}
   sweep:
@@ -21,4 +25,4 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [experiment, workers, progress, resume, episodes, steps, record]
+        exclude_keys: [experiment, launcher, workers, progress, resume, episodes, steps, record]

@@ -63,8 +63,9 @@ class TeamConfig:
 
 @dataclass
 class BehaviourConfig:
-    motion_law: str = "direction"
-    """how force becomes velocity: 'direction' = full speed along F; 'clamp' = v_max * F / max(|F|, 1)"""
+    full_speed_force: float = 0.0
+    """velocity = v_max * speed_factor * F / max(|F|, full_speed_force): 1 is SPEC's clamp (a weak
+    force means a slow robot); 0 is full speed along F whatever its size (docs/model.md)"""
     attract_repel_below: float = 0.2
     """the target attraction profile repels closer than this, m"""
     attract_full_at: float = 0.5
@@ -301,7 +302,7 @@ def validate(cfg: Config) -> None:
         for i, f in enumerate(t.speed_factors):
             _pos(f"team.speed_factors[{i}]", f)
     b = cfg.behaviour
-    _choice("behaviour.motion_law", b.motion_law, ("direction", "clamp"))
+    _pos("behaviour.full_speed_force", b.full_speed_force, zero_ok=True)
     for name in ("attract_repel_below", "attract_full_at", "wall_range"):
         _pos(f"behaviour.{name}", getattr(b, name))
     for name in ("robot_repulsion_gain", "wall_gain", "wander_gain", "wander_turn_noise"):

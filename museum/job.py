@@ -11,7 +11,9 @@ import json
 import logging
 import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -122,6 +124,16 @@ class Progress:
             self.bar.close()
 
 
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def stop_on_sigterm() -> None:
+    """Make SIGTERM stop a job the way Ctrl-C does: finished episodes kept, the rest cancelled."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise_interrupt)
+
+
 def run_job(
     cfg: Config,
     job_dir: Path | None,
@@ -152,6 +164,7 @@ def run_job(
     progress = Progress(len(todo), label, cfg.progress)
     n_workers = worker_count(cfg)
     target_dir = str(job_dir) if job_dir is not None else None
+    stop_on_sigterm()
     try:
         if n_workers == 1 or len(todo) <= 1:
             for k in todo:
@@ -168,6 +181,12 @@ def run_job(
                 progress.update()
                 if on_episode:
                     on_episode(rows[k])
+    except KeyboardInterrupt:
+        shutdown_pool()  # cancel what has not started; every finished episode is already a complete file
+        if job_dir is not None:
+            info = {"status": "interrupted", "error": f"stopped after {len(rows)} of {cfg.episodes} episodes"}
+            write_atomic(job_dir / "job.json", json.dumps(info, indent=1))
+        raise
     finally:
         progress.close()
     ordered = [rows[k] for k in sorted(rows)]

@@ -19,7 +19,6 @@ from numba import njit
 
 APF, ALL, SELECTIVE, LEARN = 0, 1, 2, 3
 MODE_CODES = {"apf": APF, "all": ALL, "selective": SELECTIVE, "learn": LEARN}
-MOTION_DIRECTION, MOTION_CLAMP = 0, 1
 FREEZE_MEAN, FREEZE_UPDATED, FREEZE_SECOND = 0, 1, 2
 
 # Columns of the decision record (one row per learning decision); the Q row of the new state follows.
@@ -55,7 +54,7 @@ class KernelParams(NamedTuple):
     target_noise: float
     wander_noise: float
     wander_gain: float
-    motion_law: int
+    full_speed_force: float
     repel_below: float
     full_at: float
     robot_gain: float
@@ -390,12 +389,8 @@ def run_kernel(
                 fx += p.wander_gain * math.cos(wander_heading[i])
                 fy += p.wander_gain * math.sin(wander_heading[i])
             norm = math.sqrt(fx * fx + fy * fy)
-            if p.motion_law == MOTION_CLAMP:
-                scale = speed[i] / max(norm, 1.0)
-            elif norm > 1e-12:
-                scale = speed[i] / norm
-            else:
-                scale = 0.0
+            # full speed along F once |F| >= full_speed_force, proportionally slower below it
+            scale = speed[i] / max(norm, p.full_speed_force) if norm > 1e-12 else 0.0
             vel[i, 0] = scale * fx
             vel[i, 1] = scale * fy
 

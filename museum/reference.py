@@ -218,12 +218,9 @@ class World:
         return fx, fy
 
     def velocity(self, i: int, fx: float, fy: float) -> tuple[float, float]:
-        """motion_law 0: full speed along F; 1: v_max * F / max(|F|, 1)."""
+        """v = v_max * s_i * F / max(|F|, full_speed_force): full speed along F unless F is weak."""
         norm = math.sqrt(fx * fx + fy * fy)
-        if self.p.motion_law == 1:
-            scale = self.speed[i] / max(norm, 1.0)
-        else:
-            scale = self.speed[i] / norm if norm > 1e-12 else 0.0
+        scale = self.speed[i] / max(norm, self.p.full_speed_force) if norm > 1e-12 else 0.0
         return scale * fx, scale * fy
 
     def move(self, velocities, rng_wander, rng_targets) -> None:

@@ -1,7 +1,7 @@
 # @package _global_
 # The model this project calibrated so that the paper's claims hold (docs/model.md says why).
 behaviour:
-  motion_law: direction
+  full_speed_force: 0.0
 scenario:
   robot_sense_radius: 1.5
 learn:

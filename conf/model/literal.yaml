@@ -1,7 +1,7 @@
 # @package _global_
-# SPEC.md read literally (the prototype's model): one sensing radius, velocity clamp, weights 0.2/1/3.
+# SPEC.md read literally (the prototype's model): one sensing radius, velocity clamp v_max * F / max(|F|, 1), weights 0.2/1/3.
 behaviour:
-  motion_law: clamp
+  full_speed_force: 1.0
 scenario:
   robot_sense_radius: null
 learn:

@@ -1,0 +1,44 @@
+"""Hydra callbacks: what a sweep reports when it ends."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig
+
+log = logging.getLogger("museum")
+
+
+def sweep_status(sweep_dir: Path) -> dict:
+    """Every job dir under ``sweep_dir`` with its status ('complete', 'failed' or 'missing') and error."""
+    jobs = {}
+    for job_dir in sorted(p for p in Path(sweep_dir).iterdir() if p.is_dir() and (p / ".hydra").is_dir()):
+        try:
+            info = json.loads((job_dir / "job.json").read_text())
+        except (OSError, ValueError):
+            info = {"status": "missing", "error": "no job.json: the job did not finish"}
+        jobs[job_dir.name] = {"status": info.get("status"), "error": info.get("error")}
+    return jobs
+
+
+class SweepReport(Callback):
+    """At the end of a multirun, list the failed jobs with their errors and write ``sweep.json``."""
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        if not sweep_dir.is_dir():
+            return
+        from museum.atomic import write_atomic
+
+        jobs = sweep_status(sweep_dir)
+        write_atomic(sweep_dir / "sweep.json", json.dumps(jobs, indent=1))
+        bad = {name: job for name, job in jobs.items() if job["status"] != "complete"}
+        log.info(f"sweep {sweep_dir}: {len(jobs) - len(bad)} of {len(jobs)} jobs complete")
+        for name, job in bad.items():
+            log.error(f"  {job['status']}: {name}: {job['error']}")
+        if bad:
+            raise SystemExit(1)  # the other jobs finished; the exit status still says the sweep is not whole

@@ -1,0 +1,145 @@
+"""Sweeps: presets compose to the paper's jobs, launchers run them, failures and kills are handled."""
+
+import importlib.util
+import itertools
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from museum.config import from_dict, register_configs
+from museum.logs.reader import read_summary
+from pipelines.calibrate import CONF
+
+
+def preset_jobs(name: str) -> list[tuple[str, ...]]:
+    register_configs()
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        cfg = compose("config", overrides=[f"experiment={name}"], return_hydra_config=True)
+    params = cfg.hydra.sweeper.params
+    axes = [[f"{k}={v}" for v in str(vals).split(",")] for k, vals in params.items()]
+    return list(itertools.product(*axes)), cfg
+
+
+def test_paper_presets_list_the_papers_jobs():
+    jobs, cfg = preset_jobs("paper_simplest")
+    assert len(jobs) == 14 and (cfg.episodes, cfg.steps) == (30, 20000)
+    assert ("team=heterogeneous", "mode=sel10") in jobs and ("team=homogeneous", "mode=learn_nc") in jobs
+    jobs, cfg = preset_jobs("paper_extended")
+    assert len(jobs) == 16 and cfg.scenario.name == "extended" and cfg.scenario.arena == 6.0
+    assert {j[0] for j in jobs} == {f"scenario.n_robots={n}" for n in (3, 6, 9, 12)}
+    assert {j[1] for j in jobs} == {"mode=apf", "mode=all80", "mode=sel50", "mode=learn"}
+
+
+@pytest.mark.parametrize(
+    "arm, mode, ratio", [("all95", "all", 0.95), ("sel10", "selective", 0.1), ("learn_nc", "learn", None)]
+)
+def test_paper_arms_are_the_papers_parameters(arm, mode, ratio):
+    from omegaconf import OmegaConf
+
+    register_configs()
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        cfg = from_dict(OmegaConf.to_container(compose("config", overrides=[f"mode={arm}"]), resolve=True))
+    assert cfg.mode.name == mode and getattr(cfg.mode, "ratio", None) == ratio
+    if arm == "learn_nc":
+        assert cfg.mode.coordination is False
+
+
+def multirun(tmp_path, *args, timeout=240):
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "museum.run",
+            "-m",
+            f"hydra.sweep.dir={tmp_path}/sweep",
+            "progress=false",
+            *args,
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=timeout,
+    )
+
+
+def test_a_failing_job_is_reported_while_the_others_finish(tmp_path):
+    proc = multirun(tmp_path, "mode=all", "mode.ratio=0.5,1.5,0.8", "episodes=1", "steps=200")
+    assert proc.returncode == 1
+    status = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    assert [s["status"] for s in status.values()] == ["complete", "failed", "complete"]
+    failed = status["1_mode.ratio=1.5,mode=all"]["error"]
+    assert "mode.ratio=1.5" in failed
+    assert "mode.ratio=1.5" in proc.stdout + proc.stderr
+
+
+def test_joblib_launcher(tmp_path):
+    proc = multirun(tmp_path, "launcher=joblib", "mode=apf,selective", "episodes=2", "steps=200")
+    assert proc.returncode == 0, proc.stderr
+    jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir())
+    assert jobs == ["0_mode=apf", "1_mode=selective"]
+    assert (
+        read_summary(tmp_path / "sweep" / jobs[1] / "episodes" / "ep_001.mcap")["row"]["mode"] == "selective"
+    )
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None,
+    reason='the Ray launcher is an extra: pip install -e ".[ray]"',
+)
+def test_ray_launcher_on_a_local_ray(tmp_path):
+    proc = multirun(
+        tmp_path,
+        "launcher=ray",
+        "+hydra.launcher.ray.init.num_cpus=2",
+        "+hydra.launcher.ray.init.include_dashboard=false",
+        "mode=apf,learn",
+        "episodes=1",
+        "steps=200",
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert len(list((tmp_path / "sweep").glob("*/episodes/ep_000.mcap"))) == 2
+
+
+def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):
+    args = [
+        sys.executable,
+        "-m",
+        "museum.run",
+        f"hydra.run.dir={tmp_path}/run",
+        "progress=false",
+        "workers=1",
+        "mode=learn",
+        "episodes=400",
+        "steps=20000",
+    ]
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    episodes = tmp_path / "run" / "episodes"
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(episodes.glob("ep_*.mcap"))) < 3:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    assert proc.returncode != 0
+    done = sorted(episodes.glob("ep_*.mcap"))
+    assert 3 <= len(done) < 400
+    assert not list(episodes.glob(".*"))  # no temporary file left behind
+    for path in done:
+        read_summary(path)  # every file that exists is complete
+    assert json.loads((tmp_path / "run" / "job.json").read_text())["status"] == "interrupted"
+    kept = {p.name: p.stat().st_mtime_ns for p in done}
+    rerun = subprocess.run(
+        [*args[:-2], "episodes=" + str(len(done) + 2), "steps=20000"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert rerun.returncode == 0, rerun.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in done} == kept
+    assert len(list(episodes.glob("ep_*.mcap"))) == len(done) + 2
