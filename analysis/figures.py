@@ -111,3 +111,115 @@ def fig_vs_team_size(extended: pd.DataFrame, metric: str, ylabel: str):
     ax.legend()
     fig.tight_layout()
     return fig
+
+
+def _curve(frame: pd.DataFrame, column_of_row) -> np.ndarray:
+    """Stack one curve per episode; column_of_row(row) names the curve column to take from each row."""
+    curves = [
+        row[column_of_row(row)]
+        for _, row in frame.iterrows()
+        if isinstance(row.get(column_of_row(row)), list)
+    ]
+    return np.array(curves, dtype=float)
+
+
+def fig_learning_curves(simplest: pd.DataFrame):
+    """Beyond the paper: the tracker's and the other robot's weight, and Q(1,1, .), over the episode."""
+    learn = simplest[(simplest["mode"] == "learn") & (simplest["tracker"] >= 0)]
+    if learn.empty or "curve_weight_r0" not in learn:
+        return None
+    plt = _plt()
+    groups = [(t, c) for t in TEAMS for c in (True, False)]
+    groups = [
+        (t, c)
+        for t, c in groups
+        if not learn[(learn["team"] == t) & (learn["coordination"].astype(bool) == c)].empty
+    ]
+    fig, axes = plt.subplots(2, len(groups), figsize=(3.2 * len(groups), 5.6), squeeze=False, sharex=True)
+    for k, (team, coord) in enumerate(groups):
+        part = learn[(learn["team"] == team) & (learn["coordination"].astype(bool) == coord)]
+        tracker = _curve(part, lambda r: f"curve_weight_r{int(r['tracker'])}")
+        other = _curve(part, lambda r: f"curve_weight_r{1 - int(r['tracker'])}")
+        x = (np.arange(tracker.shape[1]) + 0.5) / tracker.shape[1] * 100
+        ax = axes[0, k]
+        ax.plot(x, tracker.mean(axis=0), label="final tracker")
+        ax.plot(x, other.mean(axis=0), label="the other robot")
+        ax.set_title(f"{team[:3]}, {'coord' if coord else 'no coord'} (n={len(part)})", fontsize=9)
+        q = np.concatenate([_curve(part, lambda r, i=i: f"curve_q11_r{i}") for i in (0, 1)])
+        for a, name in enumerate(("small", "mid", "large")[: q.shape[2]]):
+            axes[1, k].plot(x, q[:, :, a].mean(axis=0), label=name)
+        axes[1, k].set_xlabel("% of episode")
+    axes[0, 0].set_ylabel("mean attraction weight")
+    axes[1, 0].set_ylabel("mean Q(1,1, action)")
+    axes[0, -1].legend(fontsize=8)
+    axes[1, -1].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def fig_freeze_timing(simplest: pd.DataFrame):
+    """Beyond the paper: when state (1,1) froze, for the first and the second robot to freeze it."""
+    learn = simplest[(simplest["mode"] == "learn") & simplest["coordination"].astype(bool)]
+    if learn.empty or "freeze11_r0" not in learn:
+        return None
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    steps = learn[["freeze11_r0", "freeze11_r1"]].to_numpy(float, copy=True)
+    steps[steps < 0] = np.nan
+    first = np.fmin(steps[:, 0], steps[:, 1])  # NaN only when neither robot froze
+    second = np.maximum(steps[:, 0], steps[:, 1])  # NaN when either did not
+    bins = np.linspace(0, float(learn["steps"].max()), 21)
+    ax.hist(
+        [first[~np.isnan(first)], second[~np.isnan(second)]], bins=bins, label=["first robot", "second robot"]
+    )
+    ax.set_xlabel("step at which state (1,1) froze")
+    ax.set_ylabel("episodes")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+SENSITIVITY = ("sense_radius", "robot_sense_radius", "robot_speed", "target_speed", "full_speed_force", "alpha",
+               "gamma", "reselect_steps", "freeze_margin", "q_init")  # fmt: skip
+
+
+def varying_parameters(frame: pd.DataFrame) -> list[str]:
+    """The parameters the paper left open that take more than one value in ``frame``."""
+    return [p for p in SENSITIVITY if p in frame and frame[p].dropna().nunique() > 1]
+
+
+def sensitivity_rows(simplest: pd.DataFrame, param: str) -> pd.DataFrame:
+    """Rows that vary ``param`` alone: jobs tagged with it and the 'base' jobs (untagged runs: all)."""
+    if "tag" in simplest and simplest["tag"].fillna("").ne("").any():
+        return simplest[simplest["tag"].isin([param, "base"])]
+    return simplest
+
+
+def fig_sensitivity(simplest: pd.DataFrame):
+    """Beyond the paper: waste and equal-weight share vs each parameter varied alone, per arm."""
+    params = [
+        p for p in varying_parameters(simplest) if sensitivity_rows(simplest, p)[p].dropna().nunique() > 1
+    ]
+    if not params:
+        return None
+    plt = _plt()
+    fig, axes = plt.subplots(2, len(params), figsize=(4 * len(params), 6), squeeze=False)
+    for k, param in enumerate(params):
+        rows = sensitivity_rows(simplest, param)
+        for a in arm_order(rows["arm"]):
+            part = rows[rows["arm"] == a].dropna(subset=[param])
+            values = sorted(part[param].unique())
+            if len(values) < 2:
+                continue
+            waste = [part[part[param] == v]["waste_pct"].mean() for v in values]
+            axes[0, k].plot(values, waste, marker="o", label=a)
+            if a.startswith("learn"):
+                same = [100 * (part[part[param] == v]["weight_diff_level"] == 0).mean() for v in values]
+                axes[1, k].plot(values, same, marker="o", label=a)
+        axes[0, k].set_title(param)
+        axes[0, k].set_ylabel("waste %")
+        axes[1, k].set_ylabel("equal weights in (1,1), %")
+        axes[1, k].set_xlabel(param)
+    axes[0, -1].legend(fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -12,6 +12,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from museum.atomic import write_atomic
@@ -44,8 +45,42 @@ def row_from_log(path: Path) -> dict:
     row["steps"] = int(log.summary["steps"])
     row["job"] = str(path.parent.parent)
     row["path"] = str(path)
-    row.update(_config_fields(log.config_yaml))
+    fields = _config_fields(log.config_yaml)
+    row.update(fields)
+    if row.get("mode") == "learn":
+        row.update(learning_curves(log, fields.get("max_robots_state") or 3, fields.get("q_init", 10.0)))
     return row
+
+
+CURVE_BINS = 20
+
+
+def learning_curves(log, max_robots_state: int, q_init: float) -> dict:
+    """Per-episode learning history from the log: when each robot froze state (1,1), and binned curves
+    (``CURVE_BINS`` equal slices of the episode) of each robot's weight and Q(1,1, .) at the slice end.
+
+    Columns: ``freeze11_r<i>`` (step, -1 never); ``curve_weight_r<i>`` (mean weight in each slice);
+    ``curve_q11_r<i>`` (Q row of (1,1) at the end of each slice, q_init before its first decision).
+    """
+    out: dict = {}
+    steps, n_r = log.weight.shape
+    edges = np.linspace(0, steps, CURVE_BINS + 1).astype(int)
+    s11 = 1 * (max_robots_state + 1) + 1
+    dec = log.decisions
+    for i in range(n_r):
+        out[f"curve_weight_r{i}"] = [
+            float(log.weight[a:b, i].mean()) for a, b in zip(edges[:-1], edges[1:], strict=True)
+        ]
+        mine = dec[(dec["robot"] == i) & (dec["state"] == s11)] if len(dec) else dec
+        froze = dec[(dec["robot"] == i) & (dec["prev_state"] == s11) & dec["froze_prev"]] if len(dec) else dec
+        out[f"freeze11_r{i}"] = int(froze["step"].iloc[0]) if len(froze) else -1
+        n_a = len(mine["q"].iloc[0]) if len(mine) else 3
+        q_rows = np.array(mine["q"].tolist()) if len(mine) else np.empty((0, n_a))
+        at = (
+            np.searchsorted(mine["step"].to_numpy() if len(mine) else np.empty(0), edges[1:], side="left") - 1
+        )
+        out[f"curve_q11_r{i}"] = [q_rows[k].tolist() if k >= 0 else [q_init] * n_a for k in at]
+    return out
 
 
 def _config_fields(config_yaml: str) -> dict:
@@ -63,8 +98,9 @@ def _config_fields(config_yaml: str) -> dict:
         "full_speed_force": cfg.get("behaviour", {}).get("full_speed_force"),
     }
     learn = cfg.get("learn", {})
-    for key in ("alpha", "gamma", "reselect_steps", "freeze_margin", "q_init"):
+    for key in ("alpha", "gamma", "reselect_steps", "freeze_margin", "q_init", "max_robots_state"):
         out[key] = learn.get(key)
+    out["target_speed"] = cfg.get("targets", {}).get("speed")
     return out
 
 

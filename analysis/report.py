@@ -15,7 +15,17 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.figures import arm, arm_order, fig_vs_team_size, fig_waste, fig_weight_difference, mean_ci
+from analysis.figures import (
+    arm,
+    arm_order,
+    fig_freeze_timing,
+    fig_learning_curves,
+    fig_sensitivity,
+    fig_vs_team_size,
+    fig_waste,
+    fig_weight_difference,
+    mean_ci,
+)
 from analysis.load import load_rows
 from museum.atomic import write_atomic
 
@@ -217,9 +227,10 @@ def build_report(dirs: list[Path], out: Path) -> int:
         return 0
     out.mkdir(parents=True, exist_ok=True)
     df["arm"] = df.apply(arm, axis=1)
-    write_atomic(out / "episodes.csv", df.to_csv(index=False).encode())
+    table = df[[c for c in df.columns if not c.startswith("curve_")]]  # curves are lists: figures only
+    write_atomic(out / "episodes.csv", table.to_csv(index=False).encode())
     buf = io.BytesIO()
-    df.to_parquet(buf, index=False)
+    table.to_parquet(buf, index=False)
     write_atomic(out / "episodes.parquet", buf.getvalue())
     simplest, extended = df[df["scenario"] == "simplest"], df[df["scenario"] == "extended"]
     figures = {
@@ -235,6 +246,18 @@ def build_report(dirs: list[Path], out: Path) -> int:
         "fig5_busy_robots": (
             "Fig. 5: busy robots vs team size",
             fig_vs_team_size(extended, "busy_robots", "busy robots"),
+        ),
+        "fig6_learning_curves": (
+            "Beyond the paper: weights and Q(1,1) over the episode",
+            fig_learning_curves(simplest),
+        ),
+        "fig7_freeze_timing": (
+            "Beyond the paper: when state (1,1) froze (with coordination)",
+            fig_freeze_timing(simplest),
+        ),
+        "fig8_sensitivity": (
+            "Beyond the paper: sensitivity to what the paper left open (experiment=sensitivity)",
+            fig_sensitivity(simplest),
         ),
     }
     images = {}

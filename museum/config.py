@@ -184,6 +184,8 @@ class Config:
     """progress bar on a terminal (plain log lines otherwise)"""
     resume: bool = True
     """keep and skip episodes whose log is already complete in the job dir"""
+    tag: str = ""
+    """free label stored with every episode, e.g. which sensitivity variant a job is"""
 
 
 MODE_SCHEMAS: dict[str, type] = {

@@ -257,6 +257,7 @@ def episode_row(cfg: Config, result: EpisodeResult) -> dict:
         "scenario": cfg.scenario.name,
         "n_robots": cfg.scenario.n_robots,
         "n_targets": cfg.scenario.n_targets,
+        "tag": cfg.tag,
         "episode": result.episode,
         "seed": result.seed,
         **{k: result.metrics[k] for k in METRIC_NAMES},

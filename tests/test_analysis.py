@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -37,10 +38,62 @@ def test_report_holds_figures_and_escapes(tmp_path, small_cfg):
     n = build_report([tmp_path / "logs"], tmp_path / "out")
     assert n == 3
     page = (tmp_path / "out" / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 2  # Fig. 2 and Fig. 3; no extended data
+    figures = sorted(p.name for p in (tmp_path / "out").glob("fig*.png"))
+    assert figures == [
+        "fig2_weight_difference.png",
+        "fig3_waste.png",
+        "fig6_learning_curves.png",
+        "fig7_freeze_timing.png",
+    ]
+    assert page.count("data:image/png;base64,") == len(figures)  # no extended data, no sensitivity sweep
     assert "&lt;b&gt;hom&lt;/b&gt;" in page and "<b>hom</b>" not in page
     assert "junk.mcap" in page
     assert "Fig. 4" in (tmp_path / "out" / "report.md").read_text().split("## Missing")[1]
+
+
+def test_learning_history_from_the_log(tmp_path, small_cfg):
+    cfg = small_cfg("learn", steps=4000)
+    result = run_episode(cfg, 0, record=True)
+    path = tmp_path / "job" / "episodes" / "ep_000.mcap"
+    write_episode(path, cfg, result)
+    from analysis.load import CURVE_BINS, row_from_log
+
+    row = row_from_log(path)
+    s11 = 5
+    for i in (0, 1):
+        assert row[f"freeze11_r{i}"] == result.freeze_step[i, s11]
+        weights = result.trace.weight[:, i].reshape(CURVE_BINS, -1).mean(axis=1)
+        assert row[f"curve_weight_r{i}"] == pytest.approx(weights.tolist())
+        dec = result.trace.decisions
+        mine = dec[(dec[:, 1] == i) & (dec[:, 3] == s11)]
+        for b, edge in enumerate(np.linspace(0, 4000, CURVE_BINS + 1)[1:].astype(int)):
+            before = mine[mine[:, 0] < edge]
+            expected = before[-1, -3:].tolist() if len(before) else [10.0] * 3
+            assert row[f"curve_q11_r{i}"][b] == expected
+
+
+def test_sensitivity_uses_each_parameter_alone():
+    from analysis.figures import fig_sensitivity, sensitivity_rows
+
+    rows = []
+    for tag, radius, alpha in (("base", 1.0, 0.1), ("sense_radius", 0.8, 0.1), ("alpha", 1.0, 0.2)):
+        rows.append(
+            {
+                "tag": tag,
+                "sense_radius": radius,
+                "alpha": alpha,
+                "arm": "learn",
+                "mode": "learn",
+                "waste_pct": 10.0 * radius + alpha,
+                "weight_diff_level": 1,
+            }
+        )
+    df = pd.DataFrame(rows)
+    assert sorted(sensitivity_rows(df, "alpha")["tag"]) == ["alpha", "base"]
+    fig = fig_sensitivity(df)
+    assert [ax.get_title() for ax in fig.axes[:2]] == ["sense_radius", "alpha"]
+    line = fig.axes[0].get_lines()[0]
+    assert line.get_xdata().tolist() == [0.8, 1.0] and line.get_ydata().tolist() == pytest.approx([8.1, 10.1])
 
 
 def test_claim_verdicts_on_a_known_table():

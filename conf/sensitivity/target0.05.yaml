@@ -1,0 +1,5 @@
+# @package _global_
+# Sensitivity: target_speed = 0.05, everything else at its default.
+tag: target_speed
+targets:
+  speed: 0.05
