@@ -133,6 +133,8 @@ class LearnConfig:
     the best; 'second': best vs the second best"""
     freeze_min_updates: int = 0
     """coordination: no freeze before every action of the state has been updated this many times"""
+    freeze_tolerance: float = 0.0
+    """coordination: > 0 freezes only when the update just made moved its value by at most this (settled)"""
     gamma_steps: int = 0
     """0: discount gamma per decision (literal); k > 0: gamma ** (interval steps / k) (semi-MDP)"""
     reward_track: float = 0.005
@@ -339,6 +341,7 @@ def validate(cfg: Config) -> None:
     _pos("learn.freeze_margin", lc.freeze_margin, zero_ok=True)
     _choice("learn.freeze_rule", lc.freeze_rule, FREEZE_RULES)
     _int("learn.freeze_min_updates", lc.freeze_min_updates, 0, "a whole number >= 0")
+    _pos("learn.freeze_tolerance", lc.freeze_tolerance, zero_ok=True)
     _int("learn.gamma_steps", lc.gamma_steps, 0, "a whole number >= 0 (0 = per decision)")
     r = cfg.record
     _choice("record.format", r.format, ("mcap", "mcap_rerun", "none"))

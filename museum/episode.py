@@ -113,6 +113,7 @@ def kernel_params(cfg: Config) -> KernelParams:
             learn.freeze_rule
         ],
         freeze_min_updates=int(learn.freeze_min_updates),
+        freeze_tolerance=float(learn.freeze_tolerance),
         gamma_steps=int(learn.gamma_steps),
         r_tt=float(learn.reward_track),
         r_nr=float(learn.reward_near_robot),

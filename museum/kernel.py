@@ -73,6 +73,7 @@ class KernelParams(NamedTuple):
     freeze_margin: float
     freeze_rule: int
     freeze_min_updates: int
+    freeze_tolerance: float
     gamma_steps: int
     r_tt: float
     r_nr: float
@@ -114,9 +115,13 @@ def adjust_weight(w: float, conflict: bool, was_conflict: bool, p: KernelParams)
 
 
 @njit(cache=True, inline="always")
-def should_freeze(q: np.ndarray, updates: np.ndarray, updated: int, p: KernelParams) -> bool:
+def should_freeze(q: np.ndarray, updates: np.ndarray, updated: int, change: float, p: KernelParams) -> bool:
     """The coordination rule: the best value exceeds the mean (or, rule 'second', the second best)
-    by freeze_margin of its magnitude, once every action has been updated freeze_min_updates times."""
+    by freeze_margin of its magnitude, once every action has been updated freeze_min_updates times and,
+    with freeze_tolerance > 0, only if this update (of action ``updated``) moved its value by at most
+    that much (the value has settled)."""
+    if p.freeze_tolerance > 0.0 and abs(change) > p.freeze_tolerance:
+        return False
     best = 0
     for a in range(q.shape[0]):
         if q[a] > q[best]:
@@ -317,10 +322,11 @@ def run_kernel(
                             discount = p.gamma
                             if p.gamma_steps > 0:  # semi-MDP: discount by the interval's length
                                 discount = p.gamma ** ((t - last_decision[i]) / p.gamma_steps)
-                            q[i, s0, a0] += p.alpha * (reward + discount * best_next - q[i, s0, a0])
+                            change = p.alpha * (reward + discount * best_next - q[i, s0, a0])
+                            q[i, s0, a0] += change
                             updates[i, s0, a0] += 1
                             updated_q = q[i, s0, a0]
-                            if p.coordination and should_freeze(q[i, s0], updates[i, s0], a0, p):
+                            if p.coordination and should_freeze(q[i, s0], updates[i, s0], a0, change, p):
                                 frozen[i, s0] = True
                                 freeze_step[i, s0] = t
                                 froze_prev = True

@@ -106,11 +106,11 @@ class Learner(Controller):
                 discount = p.gamma
                 if p.gamma_steps > 0:
                     discount = p.gamma ** ((step - self.last_decision[robot]) / p.gamma_steps)
-                target = reward + discount * max(q[state])
-                q[s0, a0] += p.alpha * (target - q[s0, a0])
+                change = p.alpha * (reward + discount * max(q[state]) - q[s0, a0])
+                q[s0, a0] += change
                 self.updates[robot, s0, a0] += 1
                 updated_q = q[s0, a0]
-                if p.coordination and self.should_freeze(q[s0], self.updates[robot, s0], a0):
+                if p.coordination and self.should_freeze(q[s0], self.updates[robot, s0], a0, change):
                     self.frozen[robot, s0] = True
                     self.freeze_step[robot, s0] = step
                     froze = True
@@ -128,9 +128,12 @@ class Learner(Controller):
         self.state[robot], self.action[robot], self.last_decision[robot] = state, action, step
         self.acc[robot] = [0.0, 0.0, 0.0]
 
-    def should_freeze(self, values: np.ndarray, updates: np.ndarray, updated: int) -> bool:
+    def should_freeze(self, values: np.ndarray, updates: np.ndarray, updated: int, change: float) -> bool:
         """Best value above the mean (rule 'second': above the second best) by freeze_margin of its
-        magnitude, once every action has been updated freeze_min_updates times."""
+        magnitude, once every action has been updated freeze_min_updates times, and (freeze_tolerance > 0)
+        only when this update moved the updated value by at most freeze_tolerance."""
+        if self.p.freeze_tolerance > 0 and abs(change) > self.p.freeze_tolerance:
+            return False
         if min(updates) < self.p.freeze_min_updates:
             return False
         best = int(np.argmax(values))

@@ -92,20 +92,23 @@ def test_adjust_weight_one_step(decay, recovery, w, conflict, was, expected):
     ],
 )
 def test_freeze_threshold(q, expected):
-    assert should_freeze(np.array(q), np.zeros(3, np.int64), 2, params()) == expected
+    assert should_freeze(np.array(q), np.zeros(3, np.int64), 2, 0.0, params()) == expected
 
 
 def test_freeze_variants():
     q = np.array([10.0, 12.0, 14.5])  # mean 12.17: 14.5 - 12.17 = 2.33 < 3.04; second best 12: 2.5 < 3
     p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_rule="second", freeze_margin=0.2)))
-    assert should_freeze(q, np.ones(3, np.int64), 2, p)  # 2.5 > 0.2 * 12
-    assert not should_freeze(q, np.ones(3, np.int64), 2, params())
+    assert should_freeze(q, np.ones(3, np.int64), 2, 0.0, p)  # 2.5 > 0.2 * 12
+    assert not should_freeze(q, np.ones(3, np.int64), 2, 0.0, params())
     p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_min_updates=3)))
     q = np.array([10.0, 10.0, 14.5])
-    assert not should_freeze(q, np.array([3, 2, 5]), 2, p)  # action 1 updated only twice
-    assert should_freeze(q, np.array([3, 3, 5]), 2, p)
+    assert not should_freeze(q, np.array([3, 2, 5]), 2, 0.0, p)  # action 1 updated only twice
+    assert should_freeze(q, np.array([3, 3, 5]), 2, 0.0, p)
     p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_rule="updated")))
-    assert not should_freeze(q, np.ones(3, np.int64), 0, p)  # the updated action is not the best
+    assert not should_freeze(q, np.ones(3, np.int64), 0, 0.0, p)  # the updated action is not the best
+    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_tolerance=0.1)))
+    assert should_freeze(q, np.ones(3, np.int64), 2, -0.1, p)
+    assert not should_freeze(q, np.ones(3, np.int64), 2, 0.11, p)  # the value is still moving
 
 
 def test_q_update_on_timeout_by_hand():
