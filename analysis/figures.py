@@ -203,23 +203,36 @@ def fig_sensitivity(simplest: pd.DataFrame):
     if not params:
         return None
     plt = _plt()
-    fig, axes = plt.subplots(2, len(params), figsize=(4 * len(params), 6), squeeze=False)
+    arms = arm_order(simplest["arm"])
+    color = {a: f"C{k}" for k, a in enumerate(arms)}  # one colour per arm in every panel
+    cols = min(4, len(params))
+    rows = -(-len(params) // cols)
+    fig, axes = plt.subplots(2 * rows, cols, figsize=(4 * cols, 5.2 * rows), squeeze=False)
     for k, param in enumerate(params):
-        rows = sensitivity_rows(simplest, param)
-        for a in arm_order(rows["arm"]):
-            part = rows[rows["arm"] == a].dropna(subset=[param])
+        top, bottom = axes[2 * (k // cols), k % cols], axes[2 * (k // cols) + 1, k % cols]
+        data = sensitivity_rows(simplest, param)
+        for a in arms:
+            part = data[data["arm"] == a].dropna(subset=[param])
             values = sorted(part[param].unique())
             if len(values) < 2:
                 continue
-            waste = [part[part[param] == v]["waste_pct"].mean() for v in values]
-            axes[0, k].plot(values, waste, marker="o", label=a)
+            top.plot(
+                values,
+                [part[part[param] == v]["waste_pct"].mean() for v in values],
+                marker="o",
+                color=color[a],
+                label=a,
+            )
             if a.startswith("learn"):
                 same = [100 * (part[part[param] == v]["weight_diff_level"] == 0).mean() for v in values]
-                axes[1, k].plot(values, same, marker="o", label=a)
-        axes[0, k].set_title(param)
-        axes[0, k].set_ylabel("waste %")
-        axes[1, k].set_ylabel("equal weights in (1,1), %")
-        axes[1, k].set_xlabel(param)
-    axes[0, -1].legend(fontsize=8)
+                bottom.plot(values, same, marker="o", color=color[a], label=a)
+        top.set_title(param)
+        top.set_ylabel("waste %")
+        bottom.set_ylabel("equal weights (1,1) %")
+        bottom.set_xlabel(param)
+    for k in range(len(params), rows * cols):
+        axes[2 * (k // cols), k % cols].set_visible(False)
+        axes[2 * (k // cols) + 1, k % cols].set_visible(False)
+    axes[0, 0].legend(fontsize=8)
     fig.tight_layout()
     return fig

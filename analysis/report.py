@@ -142,6 +142,19 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
     return out
 
 
+def paper_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The runs the paper's claims and figures are about: untagged runs (the paper presets, one-off runs);
+    when there are none, the 'base' jobs of a sensitivity sweep. Tagged variants only feed Fig. 8."""
+    tag = df["tag"].fillna("") if "tag" in df else pd.Series("", index=df.index)
+    untagged = df[tag == ""]
+    return untagged if not untagged.empty else df[tag == "base"]
+
+
+# what must be equal for two episodes of different arms to be a pair (same start, same targets)
+PAIR_KEYS = ("scenario", "team", "n_robots", "n_targets", "seed", "steps", "episode", "sense_radius",
+             "robot_sense_radius", "robot_speed", "target_speed", "full_speed_force")  # fmt: skip
+
+
 def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     """Track %, tracker share and paired mode differences, each with a 95% CI."""
     from scipy import stats
@@ -183,12 +196,18 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
         out.append(("Tracker share in state (1,1)", pd.DataFrame(rows)))
     s = df[df["scenario"] == "simplest"]
     rows = []
+    keys = [k for k in PAIR_KEYS if k in s]
+
+    def by_pair(frame: pd.DataFrame) -> pd.Series:
+        indexed = frame.set_index(keys)["waste_pct"]
+        return indexed[~indexed.index.duplicated()]
+
     for team, t in s.groupby("team"):
-        base = t[t["arm"] == "learn"].set_index("episode")["waste_pct"]
+        base = by_pair(t[t["arm"] == "learn"])
         for a in arm_order(t["arm"]):
             if a == "learn" or base.empty:
                 continue
-            other = t[t["arm"] == a].set_index("episode")["waste_pct"]
+            other = by_pair(t[t["arm"] == a])
             common = base.index.intersection(other.index)
             if len(common) < 2:
                 continue
@@ -232,7 +251,9 @@ def build_report(dirs: list[Path], out: Path) -> int:
     buf = io.BytesIO()
     table.to_parquet(buf, index=False)
     write_atomic(out / "episodes.parquet", buf.getvalue())
-    simplest, extended = df[df["scenario"] == "simplest"], df[df["scenario"] == "extended"]
+    paper = paper_rows(df)
+    simplest, extended = paper[paper["scenario"] == "simplest"], paper[paper["scenario"] == "extended"]
+    all_simplest = df[df["scenario"] == "simplest"]
     figures = {
         "fig2_weight_difference": (
             "Fig. 2: learned weight difference in state (1,1)",
@@ -257,7 +278,7 @@ def build_report(dirs: list[Path], out: Path) -> int:
         ),
         "fig8_sensitivity": (
             "Beyond the paper: sensitivity to what the paper left open (experiment=sensitivity)",
-            fig_sensitivity(simplest),
+            fig_sensitivity(all_simplest),
         ),
     }
     images = {}
@@ -265,8 +286,8 @@ def build_report(dirs: list[Path], out: Path) -> int:
         if fig is not None:
             images[name] = _png(fig)
             write_atomic(out / f"{name}.png", images[name])
-    verdicts = claims(df)
-    tabs = tables(df)
+    verdicts = claims(paper)
+    tabs = tables(paper)
     missing = [title for name, (title, fig) in figures.items() if fig is None]
     md = [
         "# museum report",

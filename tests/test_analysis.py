@@ -91,7 +91,7 @@ def test_sensitivity_uses_each_parameter_alone():
     df = pd.DataFrame(rows)
     assert sorted(sensitivity_rows(df, "alpha")["tag"]) == ["alpha", "base"]
     fig = fig_sensitivity(df)
-    assert [ax.get_title() for ax in fig.axes[:2]] == ["sense_radius", "alpha"]
+    assert [ax.get_title() for ax in fig.axes[:2]] == ["sense_radius", "alpha"]  # the top row
     line = fig.axes[0].get_lines()[0]
     assert line.get_xdata().tolist() == [0.8, 1.0] and line.get_ydata().tolist() == pytest.approx([8.1, 10.1])
 
