@@ -13,6 +13,7 @@ import io
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from analysis.figures import (
@@ -155,6 +156,34 @@ PAIR_KEYS = ("scenario", "team", "n_robots", "n_targets", "seed", "steps", "epis
              "robot_sense_radius", "robot_speed", "target_speed", "full_speed_force")  # fmt: skip
 
 
+def first_freeze_table(learn: pd.DataFrame) -> pd.DataFrame:
+    """Per team: how often the first robot to freeze (1,1) froze each action, what the other ended with,
+    and how often robot 0 froze first (two-robot learning runs with coordination)."""
+    names = {0: "small", 1: "mid", 2: "large"}
+    cols = {"freeze11_r0", "freeze11_r1", "action11_r0", "action11_r1"}
+    coord = (
+        learn[learn["coordination"].astype(bool) & (learn["n_robots"] == 2)]
+        if cols <= set(learn)
+        else learn[:0]
+    )
+    rows = []
+    for team, g in coord.groupby("team"):
+        f = g[["freeze11_r0", "freeze11_r1"]].to_numpy(float, copy=True)
+        f[f < 0] = np.inf
+        froze = np.isfinite(f).any(axis=1)
+        first = np.argmin(f, axis=1)
+        acts = g[["action11_r0", "action11_r1"]].to_numpy(int)
+        row = {"team": team, "episodes": len(g), "someone froze": int(froze.sum()),
+               "robot 0 first %": round(100 * float(np.mean(first[froze] == 0)), 0) if froze.any() else np.nan}  # fmt: skip
+        for a in range(3):
+            mine = froze & (acts[np.arange(len(g)), first] == a)
+            other = acts[np.arange(len(g)), 1 - first][mine]
+            row[f"first froze {names[a]}"] = int(mine.sum())
+            row[f"... other ends {names[a]}"] = int((other == a).sum())
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     """Track %, tracker share and paired mode differences, each with a 95% CI."""
     from scipy import stats
@@ -194,6 +223,9 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
                 }
             )
         out.append(("Tracker share in state (1,1)", pd.DataFrame(rows)))
+        first = first_freeze_table(learn)
+        if not first.empty:
+            out.append(("Who froze state (1,1) first, and on what (with coordination)", first))
     s = df[df["scenario"] == "simplest"]
     rows = []
     keys = [k for k in PAIR_KEYS if k in s]

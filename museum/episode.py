@@ -244,6 +244,8 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
         result.learned = learned_weight_summary(greedy, weights_of_action)
         result.learned["visited_11"] = int((visits[:, s11] > 0).all())
         result.learned["frozen_11"] = int(frozen[:, s11].sum())
+        for i in range(n_r):  # each robot's greedy action in (1,1): who ended up the tracker, who the leaver
+            result.learned[f"action11_r{i}"] = int(greedy[i])
     result.seconds = time.perf_counter() - start
     return result
 

@@ -136,3 +136,31 @@ def test_nothing_readable_exits_nonzero(tmp_path):
     assert (
         proc.returncode == 1 and "no readable episode log" in proc.stderr and "Traceback" not in proc.stderr
     )
+
+
+def test_first_freeze_table_counts_by_hand():
+    from analysis.report import first_freeze_table
+
+    rows = [  # (freeze r0, freeze r1, action r0, action r1)
+        (100, 500, 0, 2),  # r0 first, froze small, other large
+        (900, 300, 2, 0),  # r1 first, froze small, other large
+        (200, -1, 0, 0),  # r0 first (r1 never), froze small, other small
+        (-1, -1, 1, 1),  # nobody froze
+    ]
+    df = pd.DataFrame(
+        [
+            {
+                "team": "homogeneous",
+                "coordination": True,
+                "n_robots": 2,
+                "freeze11_r0": a,
+                "freeze11_r1": b,
+                "action11_r0": c,
+                "action11_r1": d,
+            }
+            for a, b, c, d in rows
+        ]  # fmt: skip
+    )
+    t = first_freeze_table(df).iloc[0]
+    assert (t["episodes"], t["someone froze"], t["first froze small"], t["first froze large"]) == (4, 3, 3, 0)
+    assert t["... other ends small"] == 1 and t["robot 0 first %"] == pytest.approx(66.7, abs=0.5)
