@@ -1,5 +1,6 @@
-# Two commands a researcher needs: `make paper` (set up, then the four-mode sweep and its report)
-# and `make test` (set up, then the test suite). Both work on a machine with only Python 3.11+, git, make.
+# Two commands a researcher needs: `make paper` (set up, then the paper's whole protocol -- every mode,
+# both teams, 3-12 robots -- and its report from the logs) and `make test` (set up, then the test suite).
+# Both work on a machine with only Python 3.11+, git and make.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -15,8 +16,12 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-# The main job: every control mode on the simplest scenario, then the report from the stored logs.
+# The main job: both paper presets (30 x 20000 steps per cell, MCAP logs), then the report.
 paper: $(STAMP)
+	$(BIN)/python -m pipelines.paper --out outputs/paper
+
+# The four-mode sweep of the default configuration, with its report.
+sweep: $(STAMP)
 	$(BIN)/python -m museum.run -m mode=learn,apf,all,selective hydra.sweep.dir=outputs/sweep
 	$(BIN)/python -m analysis.report outputs/sweep --out outputs/sweep/report
 
@@ -30,4 +35,4 @@ bench: $(STAMP)
 	$(BIN)/python -m museum.bench
 
 clean:
-	rm -rf $(VENV) outputs/sweep
+	rm -rf $(VENV) outputs/sweep outputs/paper
