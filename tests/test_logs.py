@@ -89,3 +89,52 @@ def test_corrupt_and_foreign_files(learn_log, tmp_path):
     foreign.write_text("not an mcap file")
     with pytest.raises(LogError, match="notes.mcap"):
         read_episode(foreign)
+
+
+def test_reference_readers_decode_every_message(learn_log):
+    """The official MCAP reader with the protobuf decoder, using only the schemas in the file."""
+    import json
+
+    from mcap.decoder import DecoderFactory as McapDecoderFactory
+    from mcap_protobuf.decoder import DecoderFactory
+
+    class JsonDecoder(McapDecoderFactory):
+        def decoder_for(self, message_encoding, schema):
+            return json.loads if message_encoding == "json" else None
+
+    _, result, path = learn_log
+    counts: dict[str, int] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoder()])
+        for _schema, channel, _message, decoded in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic == "/robots/pose":
+                assert decoded.frame_id == "world" and len(decoded.poses) == 2
+            if channel.topic == "/robots/decision":
+                assert len(decoded.q) == 3 * len(decoded.step)
+            if channel.topic == "/episode/summary":
+                assert decoded["episode"] == 0
+    assert counts["/robots/pose"] == counts["/targets/pose"] == -(-1200 // 200)
+    assert counts["/world/state"] == -(-1200 // 1000)
+
+
+def test_rerun_mcap_loader_accepts_every_channel(learn_log):
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    _, _, path = learn_log
+    rerun = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    proc = subprocess.run([rerun, "mcap", "check", str(path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    for topic in TOPICS:
+        assert "ok" in proc.stdout and topic in proc.stdout
+
+
+def test_poses_at_every_step(tmp_path, small_cfg):
+    cfg = small_cfg("apf", steps=300)
+    cfg.record.pose_every = 1
+    path = tmp_path / "ep.mcap"
+    write_episode(path, cfg, run_episode(cfg, 0, record=True))
+    assert read_episode(path).pose_messages == 2 * 300
