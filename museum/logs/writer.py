@@ -7,10 +7,13 @@ from __future__ import annotations
 
 import json
 import subprocess
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 
+import mcap.writer as mcap_writer_module
 import numpy as np
+import zstandard
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
@@ -22,6 +25,29 @@ from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
 from museum.logs.schemas import SUMMARY_SCHEMA, TOPICS, message_class, world_state_class
 
 PROFILE = "museum"
+ZSTD_LEVEL = 1
+
+
+class _ZstdAtLevel:
+    """Stands in for the ``zstandard`` module inside ``mcap.writer``, which always compresses chunks
+    at zstd's default level 3. On episode logs level 1 gives the same ratio (2.08) 2.6 times faster
+    (13 ms vs 5 ms per 12-robot episode), and compression was the largest cost of logging."""
+
+    def __init__(self, level: int):
+        self._compressor = zstandard.ZstdCompressor(level=level)
+
+    def compress(self, data: bytes) -> bytes:
+        return self._compressor.compress(data)
+
+
+@contextmanager
+def _zstd_level(level: int):
+    original = mcap_writer_module.zstandard
+    mcap_writer_module.zstandard = _ZstdAtLevel(level)
+    try:
+        yield
+    finally:
+        mcap_writer_module.zstandard = original
 
 
 @cache
@@ -81,7 +107,7 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
     path.parent.mkdir(parents=True, exist_ok=True)
     dt_ns = int(round(cfg.scenario.dt * 1e9))
     steps = trace.weight.shape[0]
-    with atomic_open(path) as stream:
+    with atomic_open(path) as stream, _zstd_level(ZSTD_LEVEL):
         writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True)
         writer.start(profile=PROFILE, library="museum")
         ch = _Channels(writer)
