@@ -143,3 +143,15 @@ def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):
     assert rerun.returncode == 0, rerun.stderr
     assert {p.name: p.stat().st_mtime_ns for p in done} == kept
     assert len(list(episodes.glob("ep_*.mcap"))) == len(done) + 2
+
+
+def test_calibrate_summary_line_by_hand():
+    from pipelines.calibrate import summarise
+
+    rows = [
+        {"track_pct": 100.0, "waste_pct": 10.0, "weight_diff_level": 0, "tracker": -1},
+        {"track_pct": 90.0, "waste_pct": 30.0, "weight_diff_level": 2, "tracker": 0},
+        {"track_pct": 95.0, "waste_pct": 20.0, "weight_diff_level": 2, "tracker": 1},
+        {"track_pct": 95.0, "waste_pct": 20.0, "weight_diff_level": 1, "tracker": 0},
+    ]
+    assert summarise(rows) == "track  95.0 waste  20.0 same 0.25 r0> 0.50 levels [1, 1, 2]"
