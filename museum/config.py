@@ -131,12 +131,16 @@ class LearnConfig:
     freeze_rule: str = "mean"
     """'mean': best vs mean of Q(s,.) (literal paper); 'updated': same, only when the updated action is
     the best; 'second': best vs the second best"""
-    freeze_min_updates: int = 0
-    """coordination: no freeze before every action of the state has been updated this many times"""
+    freeze_min_updates: int = 10
+    """coordination: no freeze before every action of the state has been updated this many times
+    ("when it feels it has learned enough"; 0 = SPEC's literal rule)"""
     freeze_tolerance: float = 0.0
     """coordination: > 0 freezes only when the update just made moved its value by at most this (settled)"""
     gamma_steps: int = 0
     """0: discount gamma per decision (literal); k > 0: gamma ** (interval steps / k) (semi-MDP)"""
+    time_unit: float = 100.0
+    """time units per step in the time-based rewards TT, NR, WT ("0.005 * track target time"):
+    1 = steps (SPEC), 0.1 = seconds, 100 = milliseconds (Webots' clock; docs/model.md)"""
     reward_track: float = 0.005
     """TT per step tracking at least one target"""
     reward_near_robot: float = -0.01
@@ -338,6 +342,7 @@ def validate(cfg: Config) -> None:
     _int("learn.max_targets_state", lc.max_targets_state, 1, "a whole number >= 1")
     _int("learn.max_robots_state", lc.max_robots_state, 1, "a whole number >= 1")
     _pos("learn.explore", lc.explore, zero_ok=True)
+    _pos("learn.time_unit", lc.time_unit)
     _pos("learn.freeze_margin", lc.freeze_margin, zero_ok=True)
     _choice("learn.freeze_rule", lc.freeze_rule, FREEZE_RULES)
     _int("learn.freeze_min_updates", lc.freeze_min_updates, 0, "a whole number >= 0")

@@ -11,8 +11,14 @@ from museum.kernel import adjust_weight, attraction_profile, repulsion_profile, 
 from museum.reference import Learner, Sensed, World
 
 
+LITERAL_LEARNING = LearnConfig(
+    time_unit=1.0, freeze_min_updates=0
+)  # SPEC's numbers, which the hand values use
+
+
 def params(**mode_kw):
-    return kernel_params(Config(mode=AdjustMode(**mode_kw) if mode_kw else LearnMode()))
+    mode = AdjustMode(**mode_kw) if mode_kw else LearnMode()
+    return kernel_params(Config(mode=mode, learn=LITERAL_LEARNING))
 
 
 @pytest.mark.parametrize(
@@ -97,16 +103,22 @@ def test_freeze_threshold(q, expected):
 
 def test_freeze_variants():
     q = np.array([10.0, 12.0, 14.5])  # mean 12.17: 14.5 - 12.17 = 2.33 < 3.04; second best 12: 2.5 < 3
-    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_rule="second", freeze_margin=0.2)))
+    p = kernel_params(
+        Config(
+            mode=LearnMode(), learn=LearnConfig(freeze_rule="second", freeze_margin=0.2, freeze_min_updates=0)
+        )
+    )
     assert should_freeze(q, np.ones(3, np.int64), 2, 0.0, p)  # 2.5 > 0.2 * 12
     assert not should_freeze(q, np.ones(3, np.int64), 2, 0.0, params())
     p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_min_updates=3)))
     q = np.array([10.0, 10.0, 14.5])
     assert not should_freeze(q, np.array([3, 2, 5]), 2, 0.0, p)  # action 1 updated only twice
     assert should_freeze(q, np.array([3, 3, 5]), 2, 0.0, p)
-    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_rule="updated")))
+    p = kernel_params(
+        Config(mode=LearnMode(), learn=LearnConfig(freeze_rule="updated", freeze_min_updates=0))
+    )
     assert not should_freeze(q, np.ones(3, np.int64), 0, 0.0, p)  # the updated action is not the best
-    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_tolerance=0.1)))
+    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(freeze_tolerance=0.1, freeze_min_updates=0)))
     assert should_freeze(q, np.ones(3, np.int64), 2, -0.1, p)
     assert not should_freeze(q, np.ones(3, np.int64), 2, 0.11, p)  # the value is still moving
 
@@ -144,3 +156,9 @@ def test_state_change_reward_by_hand():
     tt, nr, sc, wt, total = row[10:15]
     assert (tt, nr, sc, wt) == pytest.approx((5 * 0.005, 4 * -0.01, 2.0, 4 * -0.1))
     assert total == pytest.approx(tt + nr + sc + wt)
+
+
+def test_time_unit_scales_only_the_time_based_rewards():
+    p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(time_unit=100.0)))
+    assert (p.r_tt, p.r_nr, p.r_wt) == pytest.approx((0.5, -1.0, -10.0))
+    assert (p.r_sc_t, p.r_sc_r) == (0.5, 2.0)  # the state-change reward counts targets and robots, not time

@@ -6,3 +6,5 @@ scenario:
   robot_sense_radius: 1.5
 learn:
   weights: [0.1, 1.0, 3.0]
+  time_unit: 100.0  # "track target time" in ms: TT, NR, WT per step x 100; SC unchanged
+  freeze_min_updates: 10  # freeze only once every action of the state has been tried 10 times

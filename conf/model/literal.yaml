@@ -6,3 +6,5 @@ scenario:
   robot_sense_radius: null
 learn:
   weights: [0.2, 1.0, 3.0]
+  time_unit: 1.0
+  freeze_min_updates: 0
