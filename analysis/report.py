@@ -207,7 +207,8 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
             }
         )
     out.append(("Per arm (mean ± 95% CI)", pd.DataFrame(rows)))
-    learn = df[(df["mode"] == "learn") & df["tracker"].notna()]
+    # the tracker and the (1,1) weight difference are the two-robot (simplest) scenario's measures
+    learn = df[(df["mode"] == "learn") & df["tracker"].notna() & (df["n_robots"] == 2)]
     if not learn.empty:
         rows = []
         for (team, a), g in learn.groupby(["team", "arm"]):
