@@ -116,8 +116,8 @@ class LearnConfig:
 
     weights: list[float] = field(default_factory=lambda: [0.1, 1.0, 3.0])
     """attraction weight of each action: small, mid, large"""
-    alpha: float = 0.1
-    """learning rate"""
+    alpha: float = 0.3
+    """learning rate (not in the paper; SPEC's 0.1 is model=literal, docs/model.md: why 0.3)"""
     gamma: float = 0.9
     """discount per decision"""
     q_init: float = 10.0

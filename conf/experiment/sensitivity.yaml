@@ -11,4 +11,4 @@ hydra:
     params:
       team: homogeneous,heterogeneous
       mode: sel50,learn,learn_nc
-      +sensitivity: base,sense_r0.8,sense_r1.2,robot_r1.25,robot_r2.0,speed0.15,speed0.3,target0.05,target0.15,N50,N200,alpha0.05,alpha0.2,gamma0.8,gamma0.95,freeze0.15,freeze0.4
+      +sensitivity: base,sense_r0.8,sense_r1.2,robot_r1.25,robot_r2.0,speed0.15,speed0.3,target0.05,target0.15,N50,N200,alpha0.1,alpha0.5,gamma0.8,gamma0.95,freeze0.15,freeze0.4

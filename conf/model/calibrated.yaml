@@ -8,3 +8,4 @@ learn:
   weights: [0.1, 1.0, 3.0]
   time_unit: 100.0  # "track target time" in ms: TT, NR, WT per step x 100; SC unchanged
   freeze_min_updates: 10  # freeze only once every action of the state has been tried 10 times
+  alpha: 0.3  # the learners follow each other's changing policies faster (not in the paper)

@@ -8,3 +8,4 @@ learn:
   weights: [0.2, 1.0, 3.0]
   time_unit: 1.0
   freeze_min_updates: 0
+  alpha: 0.1

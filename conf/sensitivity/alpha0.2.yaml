@@ -1,5 +1,0 @@
-# @package _global_
-# Sensitivity: alpha = 0.2, everything else at its default.
-tag: alpha
-learn:
-  alpha: 0.2
