@@ -12,7 +12,7 @@ from museum.reference import Learner, Sensed, World
 
 
 LITERAL_LEARNING = LearnConfig(
-    time_unit=1.0, freeze_min_updates=0
+    time_unit=1.0, freeze_min_updates=0, alpha=0.1
 )  # SPEC's numbers, which the hand values use
 
 
