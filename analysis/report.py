@@ -31,6 +31,22 @@ from analysis.load import load_rows
 from museum.atomic import write_atomic
 
 
+def tracker_verdict(share: float, half: float, paper: float, faster_claim: bool) -> str:
+    """The heterogeneous claim is that the faster robot is the tracker *more often* (60%): agreeing needs
+    a share above one half and compatible with 60%; the homogeneous claim is an even split (46.7%)."""
+    if faster_claim:
+        if share - half > 50:
+            return "agrees"
+        if share + half < paper:
+            return "differs"
+        return (
+            "agrees"
+            if share > 50 and abs(share - paper) <= half
+            else "inconclusive: cannot tell 50% from 60% at this n"
+        )
+    return "agrees" if abs(share - 50) <= half else "differs"
+
+
 def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
     """(paper's claim, our numbers, verdict) for every claim whose data is present."""
     out = []
@@ -99,16 +115,16 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                     )
                 )
             lc = learn[learn["coordination"].astype(bool)]
-            for team, paper, lo, hi in (("heterogeneous", 60, 50, 100), ("homogeneous", 46.7, 30, 70)):
+            for team, paper in (("heterogeneous", 60.0), ("homogeneous", 46.7)):
                 t = lc[lc["team"] == team]
                 if t.empty:
                     continue
-                share = 100 * float((t["tracker"] == 0).mean())
+                share, half = (100 * v for v in mean_ci((t["tracker"] == 0).astype(float)))
                 out.append(
                     (
                         f"{team}: robot 0 {'(30% faster) ' if team == 'heterogeneous' else ''}is the tracker in {paper}% of trials",
-                        f"{share:.0f}% (n={len(t)})",
-                        "agrees" if lo <= share <= hi else "differs",
+                        f"{share:.0f}% ± {half:.0f} (n={len(t)})",
+                        tracker_verdict(share, half, paper, team == "heterogeneous"),
                     )
                 )
     e = df[df["scenario"] == "extended"]
@@ -270,6 +286,11 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+def _css(verdict: str) -> str:
+    """The verdict's first word (agrees, differs, inconclusive) as its CSS class."""
+    return verdict.split()[0].strip(",:")
+
+
 def build_report(dirs: list[Path], out: Path) -> int:
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable)."""
     df, problems = load_rows(dirs)
@@ -351,15 +372,14 @@ def build_report(dirs: list[Path], out: Path) -> int:
     h = [
         "<!doctype html><html><head><meta charset='utf-8'><title>museum report</title>",
         "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}"
-        "td,th{border:1px solid #ccc;padding:3px 6px}.differs{color:#b00}.agrees{color:#070}</style></head><body>",
+        "td,th{border:1px solid #ccc;padding:3px 6px}.differs{color:#b00}.agrees{color:#070}.inconclusive{color:#a60}</style></head><body>",
         "<h1>museum report</h1>",
         f"<p>{len(df)} episodes from {df['job'].nunique()} jobs.</p>",
         "<h2>Claims</h2>",
         "<table><tr><th>paper</th><th>ours</th><th>verdict</th></tr>",
     ]
     h += [
-        f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(v.split(',')[0])}'>{e(v)}</td></tr>"
-        for c, n, v in verdicts
+        f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(_css(v))}'>{e(v)}</td></tr>" for c, n, v in verdicts
     ]
     h.append("</table>")
     for name, (title, _fig) in figures.items():

@@ -164,3 +164,19 @@ def test_first_freeze_table_counts_by_hand():
     t = first_freeze_table(df).iloc[0]
     assert (t["episodes"], t["someone froze"], t["first froze small"], t["first froze large"]) == (4, 3, 3, 0)
     assert t["... other ends small"] == 1 and t["robot 0 first %"] == pytest.approx(66.7, abs=0.5)
+
+
+@pytest.mark.parametrize(
+    "share, half, faster, verdict",
+    [
+        (70, 10, True, "agrees"),
+        (33, 16, True, "differs"),
+        (50, 19, True, "inconclusive"),
+        (47, 19, False, "agrees"),
+        (90, 10, False, "differs"),
+    ],  # fmt: skip
+)
+def test_tracker_verdicts(share, half, faster, verdict):
+    from analysis.report import tracker_verdict
+
+    assert tracker_verdict(share, half, 60.0 if faster else 46.7, faster).startswith(verdict)

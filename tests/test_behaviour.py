@@ -10,7 +10,6 @@ from museum.episode import kernel_params
 from museum.kernel import adjust_weight, attraction_profile, repulsion_profile, should_freeze
 from museum.reference import Learner, Sensed, World
 
-
 LITERAL_LEARNING = LearnConfig(
     time_unit=1.0, freeze_min_updates=0, alpha=0.1
 )  # SPEC's numbers, which the hand values use
