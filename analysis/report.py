@@ -115,6 +115,21 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                     )
                 )
             lc = learn[learn["coordination"].astype(bool)]
+            by_team = {t: g["weight_diff"].to_numpy(float) for t, g in lc.groupby("team")}
+            if {"homogeneous", "heterogeneous"} <= set(by_team):
+                hom, het = by_team["homogeneous"], by_team["heterogeneous"]
+                gap = float(hom.mean() - het.mean())
+                half = 1.96 * float(np.sqrt(hom.var(ddof=1) / len(hom) + het.var(ddof=1) / len(het)))
+                verdict = (
+                    "agrees" if gap > half else ("differs" if gap < -half else "inconclusive: within noise")
+                )
+                out.append(
+                    (
+                        "Fig. 2: homogeneous teams learn larger weight differences than heterogeneous ones",
+                        f"mean difference {hom.mean():.2f} vs {het.mean():.2f} ({gap:+.2f} ± {half:.2f})",
+                        verdict,
+                    )
+                )
             for team, paper in (("heterogeneous", 60.0), ("homogeneous", 46.7)):
                 t = lc[lc["team"] == team]
                 if t.empty:
