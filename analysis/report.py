@@ -115,7 +115,11 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                     )
                 )
             lc = learn[learn["coordination"].astype(bool)]
-            by_team = {t: g["weight_diff"].to_numpy(float) for t, g in lc.groupby("team")}
+            by_team = (
+                {t: g["weight_diff"].to_numpy(float) for t, g in lc.groupby("team")}
+                if "weight_diff" in lc
+                else {}
+            )
             if {"homogeneous", "heterogeneous"} <= set(by_team):
                 hom, het = by_team["homogeneous"], by_team["heterogeneous"]
                 gap = float(hom.mean() - het.mean())
