@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from omegaconf import MISSING
 
 MODES = ("apf", "all", "selective", "learn")
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+"""the YAML config tree that ``python -m museum.run`` composes (an editable install keeps it beside the package)"""
 
 
 class ConfigError(ValueError):

@@ -15,11 +15,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
-
-CONF = Path(__file__).resolve().parent.parent / "conf"
 
 
 def compose(overrides: list[str]):
@@ -28,10 +25,10 @@ def compose(overrides: list[str]):
     from hydra import initialize_config_dir
     from omegaconf import OmegaConf
 
-    from museum.config import from_dict, register_configs
+    from museum.config import CONF_DIR, from_dict, register_configs
 
     register_configs()
-    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = hydra_compose("config", overrides=overrides)
     return from_dict(OmegaConf.to_container(cfg, resolve=True))
 

@@ -26,11 +26,10 @@ def planned_episodes(preset: str, overrides: list[str]) -> int:
     """Episodes the preset's sweep will run: jobs (the product of its sweeper params) x episodes."""
     from hydra import compose, initialize_config_dir
 
-    from museum.config import register_configs
-    from pipelines.calibrate import CONF
+    from museum.config import CONF_DIR, register_configs
 
     register_configs()
-    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = compose(
             "config", overrides=[f"experiment=paper_{preset}", *overrides], return_hydra_config=True
         )

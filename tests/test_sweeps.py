@@ -11,14 +11,13 @@ import time
 import pytest
 from hydra import compose, initialize_config_dir
 
-from museum.config import from_dict, register_configs
+from museum.config import CONF_DIR, from_dict, register_configs
 from museum.logs.reader import read_summary
-from pipelines.calibrate import CONF
 
 
 def preset_jobs(name: str) -> list[tuple[str, ...]]:
     register_configs()
-    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = compose("config", overrides=[f"experiment={name}"], return_hydra_config=True)
     params = cfg.hydra.sweeper.params
     axes = [[f"{k}={v}" for v in str(vals).split(",")] for k, vals in params.items()]
@@ -42,7 +41,7 @@ def test_paper_arms_are_the_papers_parameters(arm, mode, ratio):
     from omegaconf import OmegaConf
 
     register_configs()
-    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = from_dict(OmegaConf.to_container(compose("config", overrides=[f"mode={arm}"]), resolve=True))
     assert cfg.mode.name == mode and getattr(cfg.mode, "ratio", None) == ratio
     if arm == "learn_nc":
