@@ -1,12 +1,15 @@
 """Structured configs (the schema of every Hydra config group) and their validation.
 
 Every number of the model lives here as a default, so any of them can be changed from the command
-line. The YAML files in ``conf/`` only pick values; these dataclasses say what is allowed.
+line. The YAML files in ``conf/`` only pick values; these dataclasses say what is allowed: each numeric
+field declares its range once (``num``), its docstring states it, and ``validate`` -- called by
+``Config(...)``, ``from_dict`` (Hydra) and ``run_job`` alike -- checks every field against it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,72 +20,146 @@ MODES = ("apf", "all", "selective", "learn")
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 """the YAML config tree that ``python -m museum.run`` composes (an editable install keeps it beside the package)"""
 
+BIG = 1e9
+"""the largest magnitude any model quantity may take: larger values are typos, and would overflow
+log timestamps (steps x dt in ns) or the float32 positions of the logs"""
+MAX_STATES = 256
+"""the logs store the learning state index of each robot as uint8"""
+MAX_TARGETS = 32
+"""observation masks are uint32: one bit per target"""
+
 
 class ConfigError(ValueError):
     """A user's configuration is invalid; the message names the value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """The allowed values of a numeric field: finite, ``low`` to ``high``, either end open or closed."""
+
+    low: float
+    high: float
+    low_open: bool = False
+    high_open: bool = False
+    integer: bool = False
+
+    def interval(self) -> str:
+        """'[1, 32]', '(0, 1]', '[0, 1e9]' -- as each field's docstring states it."""
+        return f"{'(' if self.low_open else '['}{_fmt(self.low)}, {_fmt(self.high)}{')' if self.high_open else ']'}"
+
+    def text(self) -> str:
+        """'an integer in [1, 32]', 'a number in (0, 1]' ..."""
+        return f"{'an integer' if self.integer else 'a number'} in {self.interval()}"
+
+    def check(self, where: str, value: Any) -> None:
+        """Raise ConfigError unless ``value`` is of the right kind, finite and in range."""
+        ok_kind = isinstance(value, int) if self.integer else isinstance(value, int | float)
+        if isinstance(value, bool) or not ok_kind:
+            raise ConfigError(f"{where}={value!r} is not {'an integer' if self.integer else 'a number'}; "
+                              f"{where} must be {self.text()}.")  # fmt: skip
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"{where}={value!r} is not finite; {where} must be {self.text()}.")
+        too_low = value <= self.low if self.low_open else value < self.low
+        too_high = value >= self.high if self.high_open else value > self.high
+        if too_low or too_high:
+            raise ConfigError(f"{where}={value!r} is out of range; {where} must be {self.text()}.")
+
+
+def _fmt(x: float) -> str:
+    """A bound as people write it: 32, 0.5, 1e5, 1e9, 2**128."""
+    if x == 2**128 - 1:
+        return "2**128 - 1"
+    if abs(x) >= 1e5:
+        mantissa, exponent = f"{x:e}".split("e")
+        return f"{'-' if x < 0 else ''}{float(mantissa.lstrip('-')):g}e{int(exponent)}"
+    return f"{x:g}"
+
+
+def num(default: Any = MISSING, *, factory: Any = None, **bounds: Any) -> Any:
+    """A numeric dataclass field with its range: ``num(4.0, gt=0, le=1e5)``; lists check each item."""
+    low_open, high_open = "gt" in bounds, "lt" in bounds
+    rng = Range(
+        low=bounds.get("gt", bounds.get("ge", -BIG)),
+        high=bounds.get("lt", bounds.get("le", BIG)),
+        low_open=low_open,
+        high_open=high_open,
+        integer=bool(bounds.get("integer", False)),
+    )
+    if factory is not None:
+        return field(default_factory=factory, metadata={"range": rng})
+    return field(default=default, metadata={"range": rng})
+
+
+def choice(default: str, options: tuple[str, ...]) -> Any:
+    """A string field that takes one of ``options``."""
+    return field(default=default, metadata={"choices": options})
+
+
+FREEZE_RULES = ("mean", "updated", "second")
 
 
 @dataclass
 class ScenarioConfig:
     name: str = "simplest"
     """label of the scenario (simplest: 4 m, 1 target, 2 robots; extended: 6 m, 3 targets)"""
-    arena: float = 4.0
-    """side of the square walled arena, m"""
-    n_robots: int = 2
-    """team size"""
-    n_targets: int = 1
-    """number of moving targets"""
-    sense_radius: float = 1.0
-    """a robot detects (observes, i.e. tracks) targets closer than this, m"""
-    robot_sense_radius: float | None = 1.5
-    """a robot detects other robots closer than this, m; None = sense_radius (docs/model.md: why 1.5)"""
-    robot_speed: float = 0.2
-    """v_max of a robot with speed factor 1, m/s"""
-    body_diameter: float = 0.1
-    """diameter of every robot and target disc, m"""
-    dt: float = 0.1
-    """simulation time step, s"""
+    arena: float = num(4.0, gt=0, le=1e5)
+    """side of the square walled arena, m; in (0, 1e5]"""
+    n_robots: int = num(2, ge=1, le=10**6, integer=True)
+    """team size; an integer in [1, 1e6] (memory is checked before a run)"""
+    n_targets: int = num(1, ge=1, le=MAX_TARGETS, integer=True)
+    """number of moving targets; an integer in [1, 32]"""
+    sense_radius: float = num(1.0, gt=0, le=1e5)
+    """a robot detects (observes, i.e. tracks) targets closer than this, m; in (0, 1e5]"""
+    robot_sense_radius: float | None = num(1.5, gt=0, le=1e5)
+    """a robot detects other robots closer than this, m; None = sense_radius (docs/model.md: why 1.5);
+    in (0, 1e5]"""
+    robot_speed: float = num(0.2, gt=0, le=1e3)
+    """v_max of a robot with speed factor 1, m/s; in (0, 1000]"""
+    body_diameter: float = num(0.1, gt=0, le=1e5)
+    """diameter of every robot and target disc, m; in (0, 1e5], and less than the arena"""
+    dt: float = num(0.1, gt=0, le=10)
+    """simulation time step, s; in (0, 10]"""
 
 
 @dataclass
 class TargetsConfig:
-    motion: str = "random_walk"
+    motion: str = choice("random_walk", ("random_walk",))
     """target motion model: random_walk (constant speed, Gaussian heading noise, reflect off walls)"""
-    speed: float = 0.1
-    """target speed, m/s"""
-    heading_noise: float = 0.1
-    """standard deviation of the heading change per step, rad"""
+    speed: float = num(0.1, ge=0, le=1e3)
+    """target speed, m/s; in [0, 1000]"""
+    heading_noise: float = num(0.1, ge=0, le=100)
+    """standard deviation of the heading change per step, rad; in [0, 100]"""
 
 
 @dataclass
 class TeamConfig:
     name: str = "homogeneous"
     """label of the team"""
-    lead_speed_factor: float = 1.0
-    """speed factor of robot 0 (heterogeneous team: 1.3, i.e. 30% faster); the others have 1"""
-    speed_factors: list[float] | None = None
-    """explicit speed factor per robot; overrides lead_speed_factor when given"""
+    lead_speed_factor: float = num(1.0, gt=0, le=1e3)
+    """speed factor of robot 0 (heterogeneous team: 1.3, i.e. 30% faster); the others have 1; in (0, 1000]"""
+    speed_factors: list[float] | None = num(None, gt=0, le=1e3)
+    """explicit speed factor per robot, each in (0, 1000]; overrides lead_speed_factor when given"""
 
 
 @dataclass
 class BehaviourConfig:
-    full_speed_force: float = 0.0
+    full_speed_force: float = num(0.0, ge=0, le=BIG)
     """velocity = v_max * speed_factor * F / max(|F|, full_speed_force): 1 is SPEC's clamp (a weak
-    force means a slow robot); 0 is full speed along F whatever its size (docs/model.md)"""
-    attract_repel_below: float = 0.2
-    """the target attraction profile repels closer than this, m"""
-    attract_full_at: float = 0.5
-    """the target attraction reaches 1 at this distance and stays 1 to the sensing radius, m"""
-    robot_repulsion_gain: float = 1.0
-    """robot repulsion magnitude at contact; falls linearly to 0 at the sensing radius"""
-    wall_range: float = 0.3
-    """walls repel robots closer than this (centre to wall), m"""
-    wall_gain: float = 1.0
-    """wall repulsion magnitude at the wall; falls linearly to 0 at wall_range"""
-    wander_gain: float = 1.0
-    """magnitude of the wander force used when no target is detected"""
-    wander_turn_noise: float = 0.05
-    """standard deviation of the wander heading change per step, rad"""
+    force means a slow robot); 0 is full speed along F whatever its size (docs/model.md); in [0, 1e9]"""
+    attract_repel_below: float = num(0.2, gt=0, le=1e5)
+    """the target attraction profile repels closer than this, m; in (0, 1e5]"""
+    attract_full_at: float = num(0.5, gt=0, le=1e5)
+    """the target attraction reaches 1 at this distance and stays 1 to the sensing radius, m; in (0, 1e5]"""
+    robot_repulsion_gain: float = num(1.0, ge=0, le=BIG)
+    """robot repulsion magnitude at contact; falls linearly to 0 at the sensing radius; in [0, 1e9]"""
+    wall_range: float = num(0.3, gt=0, le=1e5)
+    """walls repel robots closer than this (centre to wall), m; in (0, 1e5]"""
+    wall_gain: float = num(1.0, ge=0, le=BIG)
+    """wall repulsion magnitude at the wall; falls linearly to 0 at wall_range; in [0, 1e9]"""
+    wander_gain: float = num(1.0, ge=0, le=BIG)
+    """magnitude of the wander force used when no target is detected; in [0, 1e9]"""
+    wander_turn_noise: float = num(0.05, ge=0, le=100)
+    """standard deviation of the wander heading change per step, rad; in [0, 100]"""
 
 
 @dataclass
@@ -95,13 +172,13 @@ class ApfMode:
 class AdjustMode:
     name: str = "all"
     """'all' (every robot in conflict decreases) or 'selective' (only the farther robot decreases)"""
-    ratio: float = 0.8
-    """weight decrease ratio (AWDR for all, SWDR for selective), in (0, 1]"""
-    decay: str = "step"
+    ratio: float = num(0.8, gt=0, le=1)
+    """weight decrease ratio (AWDR for all, SWDR for selective); in (0, 1]"""
+    decay: str = choice("step", ("step", "event"))
     """'step': multiply every step while in conflict; 'event': once when a conflict starts"""
-    floor: float = 0.01
-    """the weight never falls below this"""
-    recovery: str = "reset"
+    floor: float = num(0.01, ge=0, le=1)
+    """the weight never falls below this; in [0, 1]"""
+    recovery: str = choice("reset", ("reset", "none"))
     """'reset': weight back to 1 when the conflict ends; 'none': keep the decreased weight"""
 
 
@@ -117,58 +194,60 @@ class LearnMode:
 class LearnConfig:
     """Parameters of the learning controller (used when mode=learn)."""
 
-    weights: list[float] = field(default_factory=lambda: [0.1, 1.0, 3.0])
-    """attraction weight of each action: small, mid, large"""
-    alpha: float = 0.3
-    """learning rate (not in the paper; SPEC's 0.1 is model=literal, docs/model.md: why 0.3)"""
-    gamma: float = 0.9
-    """discount per decision"""
-    q_init: float = 10.0
-    """initial value of every state-action pair"""
-    reselect_steps: int = 100
-    """N: reselect the action when the state has not changed for this many steps"""
-    explore: float = 1.0
-    """half-width of the uniform exploration noise added to Q at selection (never stored)"""
-    freeze_margin: float = 0.25
-    """coordination: freeze when the best value exceeds the mean by this fraction of |mean|"""
-    freeze_rule: str = "mean"
+    weights: list[float] = num(factory=lambda: [0.1, 1.0, 3.0], ge=0, le=BIG)
+    """attraction weight of each action: small, mid, large; 1 to 255 weights, each in [0, 1e9]"""
+    alpha: float = num(0.3, gt=0, le=1)
+    """learning rate (not in the paper; SPEC's 0.1 is model=literal, docs/model.md: why 0.3); in (0, 1]"""
+    gamma: float = num(0.9, ge=0, lt=1)
+    """discount per decision; in [0, 1)"""
+    q_init: float = num(10.0, ge=-BIG, le=BIG)
+    """initial value of every state-action pair; in [-1e9, 1e9]"""
+    reselect_steps: int = num(100, ge=1, le=10**9, integer=True)
+    """N: reselect the action when the state has not changed for this many steps; an integer in [1, 1e9]"""
+    explore: float = num(1.0, ge=0, le=BIG)
+    """half-width of the uniform exploration noise added to Q at selection (never stored); in [0, 1e9]"""
+    freeze_margin: float = num(0.25, ge=0, le=BIG)
+    """coordination: freeze when the best value exceeds the mean by this fraction of |mean|; in [0, 1e9]"""
+    freeze_rule: str = choice("mean", FREEZE_RULES)
     """'mean': best vs mean of Q(s,.) (literal paper); 'updated': same, only when the updated action is
     the best; 'second': best vs the second best"""
-    freeze_min_updates: int = 10
+    freeze_min_updates: int = num(10, ge=0, le=10**9, integer=True)
     """coordination: no freeze before every action of the state has been updated this many times
-    ("when it feels it has learned enough"; 0 = SPEC's literal rule)"""
-    freeze_tolerance: float = 0.0
-    """coordination: > 0 freezes only when the update just made moved its value by at most this (settled)"""
-    gamma_steps: int = 0
-    """0: discount gamma per decision (literal); k > 0: gamma ** (interval steps / k) (semi-MDP)"""
-    time_unit: float = 100.0
+    ("when it feels it has learned enough"; 0 = SPEC's literal rule); an integer in [0, 1e9]"""
+    freeze_tolerance: float = num(0.0, ge=0, le=BIG)
+    """coordination: > 0 freezes only when the update just made moved its value by at most this (settled);
+    in [0, 1e9]"""
+    gamma_steps: int = num(0, ge=0, le=10**9, integer=True)
+    """0: discount gamma per decision (literal); k > 0: gamma ** (interval steps / k) (semi-MDP);
+    an integer in [0, 1e9]"""
+    time_unit: float = num(100.0, gt=0, le=1e6)
     """time units per step in the time-based rewards TT, NR, WT ("0.005 * track target time"):
-    1 = steps (SPEC), 0.1 = seconds, 100 = milliseconds (Webots' clock; docs/model.md)"""
-    reward_track: float = 0.005
-    """TT per step tracking at least one target"""
-    reward_near_robot: float = -0.01
-    """NR per step with at least one robot detected"""
-    reward_sc_target: float = 0.5
-    """SC per target gained at a state change"""
-    reward_sc_robot: float = 2.0
-    """SC penalty per robot gained at a state change"""
-    reward_waste: float = -0.1
-    """WT per step tracking a target that a detected robot also tracks"""
-    max_targets_state: int = 3
-    """cap on the target count in the state"""
-    max_robots_state: int = 3
-    """cap on the robot count in the state"""
+    1 = steps (SPEC), 0.1 = seconds, 100 = milliseconds (Webots' clock; docs/model.md); in (0, 1e6]"""
+    reward_track: float = num(0.005, ge=-BIG, le=BIG)
+    """TT per step tracking at least one target; in [-1e9, 1e9]"""
+    reward_near_robot: float = num(-0.01, ge=-BIG, le=BIG)
+    """NR per step with at least one robot detected; in [-1e9, 1e9]"""
+    reward_sc_target: float = num(0.5, ge=-BIG, le=BIG)
+    """SC per target gained at a state change; in [-1e9, 1e9]"""
+    reward_sc_robot: float = num(2.0, ge=-BIG, le=BIG)
+    """SC penalty per robot gained at a state change; in [-1e9, 1e9]"""
+    reward_waste: float = num(-0.1, ge=-BIG, le=BIG)
+    """WT per step tracking a target that a detected robot also tracks; in [-1e9, 1e9]"""
+    max_targets_state: int = num(3, ge=1, le=MAX_TARGETS, integer=True)
+    """cap on the target count in the state; an integer in [1, 32], with at most 256 states in all"""
+    max_robots_state: int = num(3, ge=1, le=MAX_STATES - 1, integer=True)
+    """cap on the robot count in the state; an integer in [1, 255], with at most 256 states in all"""
 
 
 @dataclass
 class RecordConfig:
-    format: str = "mcap"
+    format: str = choice("mcap", ("mcap", "mcap_rerun", "none"))
     """'mcap' (one MCAP log per episode), 'mcap_rerun' (also a native .rrd), 'none'"""
-    pose_every: int = 200
+    pose_every: int = num(200, ge=1, le=10**9, integer=True)
     """steps between foxglove.PosesInFrame messages (the full-rate truth is in /world/state); each
-    message costs about as much as 10 steps of simulation in the Python MCAP writer"""
-    block_steps: int = 1000
-    """steps per /world/state message"""
+    message costs about as much as 10 steps of simulation in the Python MCAP writer; an integer in [1, 1e9]"""
+    block_steps: int = num(1000, ge=1, le=10**7, integer=True)
+    """steps per /world/state message; an integer in [1, 1e7]"""
 
 
 @dataclass
@@ -181,20 +260,25 @@ class Config:
     """control mode: one of the schemas ApfMode, AdjustMode, LearnMode (config group ``mode``)"""
     learn: LearnConfig = field(default_factory=LearnConfig)
     record: RecordConfig = field(default_factory=RecordConfig)
-    episodes: int = 30
-    """episodes per configuration"""
-    steps: int = 20000
-    """steps per episode"""
-    seed: int = 0
-    """episode k of every configuration depends only on (seed, k)"""
-    workers: int = 0
-    """worker processes for the episodes of a job; 0 = one per core"""
+    episodes: int = num(30, ge=1, le=10**6, integer=True)
+    """episodes per configuration; an integer in [1, 1e6]"""
+    steps: int = num(20000, ge=1, le=10**12, integer=True)
+    """steps per episode; an integer in [1, 1e12] (memory is checked before a run)"""
+    seed: int = num(0, ge=0, le=2**128 - 1, integer=True)
+    """episode k of every configuration depends only on (seed, k); an integer in [0, 2**128 - 1]"""
+    workers: int = num(0, ge=0, le=4096, integer=True)
+    """worker processes for the episodes of a job; 0 = one per core; an integer in [0, 4096]"""
     progress: bool = True
     """progress bar on a terminal (plain log lines otherwise)"""
     resume: bool = True
-    """keep and skip episodes whose log is already complete in the job dir"""
+    """keep and skip episodes whose log is already complete and of this same configuration"""
     tag: str = ""
     """free label stored with every episode, e.g. which sensitivity variant a job is"""
+
+    def __post_init__(self) -> None:
+        # a Config built in Python is checked as strictly as one composed by Hydra
+        if self.mode is not MISSING and not isinstance(self.mode, str):
+            validate(self)
 
 
 MODE_SCHEMAS: dict[str, type] = {
@@ -202,6 +286,14 @@ MODE_SCHEMAS: dict[str, type] = {
     "all": AdjustMode,
     "selective": AdjustMode,
     "learn": LearnMode,
+}
+SECTIONS: dict[str, type] = {
+    "scenario": ScenarioConfig,
+    "team": TeamConfig,
+    "targets": TargetsConfig,
+    "behaviour": BehaviourConfig,
+    "learn": LearnConfig,
+    "record": RecordConfig,
 }
 
 
@@ -235,7 +327,9 @@ def _check_keys(where: str, given: dict, schema: type) -> None:
         )
 
 
-def _build(schema: type, given: dict, where: str) -> Any:
+def _build(schema: type, given: Any, where: str) -> Any:
+    if not isinstance(given, dict):
+        raise ConfigError(f"{where}={given!r} is not a group of settings; give {where}.<field>=<value>.")
     _check_keys(where, given, schema)
     return schema(**given)
 
@@ -244,120 +338,85 @@ def from_dict(raw: dict) -> Config:
     """Build and validate a Config from a plain (resolved) dict, e.g. ``OmegaConf.to_container(cfg)``."""
     raw = {k: v for k, v in raw.items() if k not in ("experiment", "hydra")}
     _check_keys("", raw, Config)
-    mode_raw = dict(raw.get("mode") or {})
+    mode_raw = raw.get("mode") or {}
+    if not isinstance(mode_raw, dict):
+        raise ConfigError(f"mode={mode_raw!r} is not allowed; choose one of: {', '.join(MODES)}.")
     mode_name = mode_raw.get("name")
     _choice("mode", mode_name, MODES)
-    sub = {
-        "scenario": _build(ScenarioConfig, dict(raw.get("scenario") or {}), "scenario"),
-        "team": _build(TeamConfig, dict(raw.get("team") or {}), "team"),
-        "targets": _build(TargetsConfig, dict(raw.get("targets") or {}), "targets"),
-        "behaviour": _build(BehaviourConfig, dict(raw.get("behaviour") or {}), "behaviour"),
-        "mode": _build(MODE_SCHEMAS[mode_name], mode_raw, "mode"),
-        "learn": _build(LearnConfig, dict(raw.get("learn") or {}), "learn"),
-        "record": _build(RecordConfig, dict(raw.get("record") or {}), "record"),
-    }
+    sub = {name: _build(schema, raw.get(name) or {}, name) for name, schema in SECTIONS.items()}
+    sub["mode"] = _build(MODE_SCHEMAS[mode_name], dict(mode_raw), "mode")
     top = {k: v for k, v in raw.items() if k not in sub}
-    cfg = Config(**sub, **top)
-    validate(cfg)
-    return cfg
+    return Config(**sub, **top)  # Config.__post_init__ validates
 
 
-def _int(where: str, value: Any, low: int, what: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{where}={value!r} is not an integer; {where} must be {what}.")
-    if value < low:
-        raise ConfigError(f"{where}={value!r} is out of range; {where} must be {what}.")
-
-
-def _pos(where: str, value: Any, zero_ok: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"{where}={value!r} is not a number; {where} must be a positive number.")
-    if value < 0 or (value == 0 and not zero_ok):
-        raise ConfigError(
-            f"{where}={value!r} is out of range; {where} must be {'>= 0' if zero_ok else '> 0'}."
-        )
+def _check_fields(where: str, section: Any) -> None:
+    """Every declared range and choice of one dataclass instance."""
+    for f in dataclasses.fields(section):
+        value = getattr(section, f.name)
+        name = f"{where}.{f.name}" if where else f.name
+        if "choices" in f.metadata:
+            _choice(name, value, f.metadata["choices"])
+        rng = f.metadata.get("range")
+        if rng is None or value is None:  # None only where the annotation allows it (checked by OmegaConf)
+            continue
+        if isinstance(value, list | tuple):
+            for i, item in enumerate(value):
+                rng.check(f"{name}[{i}]", item)
+        else:
+            rng.check(name, value)
 
 
 def validate(cfg: Config) -> None:
-    """Raise ConfigError naming the first bad value and what is allowed."""
-    _int("episodes", cfg.episodes, 1, "a whole number >= 1")
-    _int("steps", cfg.steps, 1, "a whole number >= 1")
-    _int("seed", cfg.seed, 0, "a whole number >= 0")
-    _int("workers", cfg.workers, 0, "a whole number >= 0 (0 = one per core)")
+    """Raise ConfigError naming the first bad value and what is allowed (the one place every way of
+    building a config goes through: ``Config(...)``, ``from_dict``, ``run_job``)."""
+    for name, schema in SECTIONS.items():
+        if not isinstance(getattr(cfg, name), schema):
+            raise ConfigError(f"{name} must be a {schema.__name__}, not {getattr(cfg, name)!r}.")
+    m = cfg.mode
+    if not isinstance(m, ApfMode | AdjustMode | LearnMode):
+        raise ConfigError(f"mode={m!r} is not allowed; choose one of: {', '.join(MODES)}.")
+    _choice(
+        "mode", m.name, {ApfMode: ("apf",), AdjustMode: ("all", "selective"), LearnMode: ("learn",)}[type(m)]
+    )
+    for where in ("", *SECTIONS, "mode"):
+        _check_fields(where, getattr(cfg, where) if where else cfg)
+    for flag in ("progress", "resume"):
+        if not isinstance(getattr(cfg, flag), bool):
+            raise ConfigError(f"{flag}={getattr(cfg, flag)!r} is not allowed; {flag} must be true or false.")
     s = cfg.scenario
-    _int("scenario.n_robots", s.n_robots, 1, "a whole number >= 1")
-    _int("scenario.n_targets", s.n_targets, 1, "a whole number between 1 and 32")
-    if s.n_targets > 32:
-        raise ConfigError(f"scenario.n_targets={s.n_targets} is out of range; it must be between 1 and 32.")
-    for name in ("arena", "sense_radius", "robot_speed", "body_diameter", "dt"):
-        _pos(f"scenario.{name}", getattr(s, name))
-    if s.robot_sense_radius is not None:
-        _pos("scenario.robot_sense_radius", s.robot_sense_radius)
     free = (s.arena - s.body_diameter) ** 2
     if s.body_diameter >= s.arena or (s.n_robots + s.n_targets) * 2 * s.body_diameter**2 > free:
         raise ConfigError(
             f"scenario.arena={s.arena} is too small for {s.n_robots} robots and {s.n_targets} targets "
             f"of diameter {s.body_diameter}; use a larger arena or fewer bodies."
         )
-    _choice("targets.motion", cfg.targets.motion, ("random_walk",))
-    _pos("targets.speed", cfg.targets.speed, zero_ok=True)
-    _pos("targets.heading_noise", cfg.targets.heading_noise, zero_ok=True)
     t = cfg.team
-    _pos("team.lead_speed_factor", t.lead_speed_factor)
-    if t.speed_factors is not None:
-        if len(t.speed_factors) != s.n_robots:
-            raise ConfigError(
-                f"team.speed_factors has {len(t.speed_factors)} entries; it needs one per robot "
-                f"(scenario.n_robots={s.n_robots})."
-            )
-        for i, f in enumerate(t.speed_factors):
-            _pos(f"team.speed_factors[{i}]", f)
+    if t.speed_factors is not None and len(t.speed_factors) != s.n_robots:
+        raise ConfigError(
+            f"team.speed_factors has {len(t.speed_factors)} entries; it needs one per robot "
+            f"(scenario.n_robots={s.n_robots})."
+        )
     b = cfg.behaviour
-    _pos("behaviour.full_speed_force", b.full_speed_force, zero_ok=True)
-    for name in ("attract_repel_below", "attract_full_at", "wall_range"):
-        _pos(f"behaviour.{name}", getattr(b, name))
-    for name in ("robot_repulsion_gain", "wall_gain", "wander_gain", "wander_turn_noise"):
-        _pos(f"behaviour.{name}", getattr(b, name), zero_ok=True)
     if not s.body_diameter <= b.attract_repel_below < b.attract_full_at:
         raise ConfigError(
             f"behaviour.attract_repel_below={b.attract_repel_below} and attract_full_at={b.attract_full_at} "
             f"must satisfy body_diameter <= attract_repel_below < attract_full_at."
         )
-    m = cfg.mode
-    if isinstance(m, AdjustMode):
-        _choice("mode", m.name, ("all", "selective"))
-        if isinstance(m.ratio, bool) or not isinstance(m.ratio, int | float) or not 0 < m.ratio <= 1:
-            raise ConfigError(f"mode.ratio={m.ratio!r} is out of range; it must be in (0, 1].")
-        _choice("mode.decay", m.decay, ("step", "event"))
-        _choice("mode.recovery", m.recovery, ("reset", "none"))
-        if not 0 <= m.floor <= 1:
-            raise ConfigError(f"mode.floor={m.floor!r} is out of range; it must be in [0, 1].")
     lc = cfg.learn
-    if len(lc.weights) < 1:
-        raise ConfigError("learn.weights is empty; give at least one attraction weight.")
-    for i, w in enumerate(lc.weights):
-        _pos(f"learn.weights[{i}]", w, zero_ok=True)
-    if not 0 < lc.alpha <= 1:
-        raise ConfigError(f"learn.alpha={lc.alpha!r} is out of range; it must be in (0, 1].")
-    if not 0 <= lc.gamma < 1:
-        raise ConfigError(f"learn.gamma={lc.gamma!r} is out of range; it must be in [0, 1).")
-    _int("learn.reselect_steps", lc.reselect_steps, 1, "a whole number >= 1")
-    _int("learn.max_targets_state", lc.max_targets_state, 1, "a whole number >= 1")
-    _int("learn.max_robots_state", lc.max_robots_state, 1, "a whole number >= 1")
-    _pos("learn.explore", lc.explore, zero_ok=True)
-    _pos("learn.time_unit", lc.time_unit)
-    _pos("learn.freeze_margin", lc.freeze_margin, zero_ok=True)
-    _choice("learn.freeze_rule", lc.freeze_rule, FREEZE_RULES)
-    _int("learn.freeze_min_updates", lc.freeze_min_updates, 0, "a whole number >= 0")
-    _pos("learn.freeze_tolerance", lc.freeze_tolerance, zero_ok=True)
-    _int("learn.gamma_steps", lc.gamma_steps, 0, "a whole number >= 0 (0 = per decision)")
-    r = cfg.record
-    _choice("record.format", r.format, ("mcap", "mcap_rerun", "none"))
-    _int("record.pose_every", r.pose_every, 1, "a whole number >= 1")
-    _int("record.block_steps", r.block_steps, 1, "a whole number >= 1")
-
-
-FREEZE_RULES = ("mean", "updated", "second")
+    if not 1 <= len(lc.weights) <= 255:
+        raise ConfigError(f"learn.weights has {len(lc.weights)} entries; give 1 to 255 attraction weights.")
+    n_states = (lc.max_targets_state + 1) * (lc.max_robots_state + 1)
+    if n_states > MAX_STATES:
+        raise ConfigError(
+            f"learn.max_targets_state={lc.max_targets_state} and learn.max_robots_state={lc.max_robots_state} "
+            f"give {n_states} learning states; the logs store a state index in one byte, so "
+            f"(max_targets_state + 1) * (max_robots_state + 1) must be at most {MAX_STATES}."
+        )
+    if cfg.record.format != "none" and cfg.steps * s.dt * 1e9 >= 2**63:
+        raise ConfigError(
+            f"steps={cfg.steps} with scenario.dt={s.dt} is {cfg.steps * s.dt:.3g} s of simulated time, "
+            "more than a log's nanosecond timestamps hold (292 years); use fewer steps or record=none."
+        )
 
 
 def speed_factors(cfg: Config) -> list[float]:
@@ -365,3 +424,50 @@ def speed_factors(cfg: Config) -> list[float]:
     if cfg.team.speed_factors is not None:
         return [float(f) for f in cfg.team.speed_factors]
     return [float(cfg.team.lead_speed_factor)] + [1.0] * (cfg.scenario.n_robots - 1)
+
+
+IDENTITY_EXCLUDES = ("episodes", "workers", "progress", "resume", "record.format")
+"""fields that do not change what an episode log holds: how many episodes a job runs, how it runs them,
+and whether it also writes a .rrd view"""
+
+
+def flatten(tree: dict, prefix: str = "") -> dict[str, Any]:
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``; lists stay values."""
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, f"{name}."))
+        else:
+            out[name] = value
+    return out
+
+
+def identity(cfg: Config) -> dict[str, Any]:
+    """Every field that fixes what episode k's log holds (the model, seed, steps, tag, log layout),
+    flat and JSON-ready. Two configs give the same episode k exactly when their identities are equal."""
+    flat = flatten(dataclasses.asdict(cfg))
+    for where, section in (("", cfg), *((name, getattr(cfg, name)) for name in (*SECTIONS, "mode"))):
+        for f in dataclasses.fields(section):
+            rng = f.metadata.get("range")
+            key = f"{where}.{f.name}" if where else f.name
+            if rng is not None and not rng.integer and flat.get(key) is not None:  # 4 and 4.0: one value
+                value = flat[key]
+                flat[key] = [float(v) for v in value] if isinstance(value, list) else float(value)
+    return {k: v for k, v in sorted(flat.items()) if k not in IDENTITY_EXCLUDES}
+
+
+def identity_hash(ident: dict[str, Any]) -> str:
+    """A short stable hash of an identity (stored in each log; equal hashes = same configuration)."""
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def identity_diff(old: dict[str, Any], new: dict[str, Any], limit: int = 6) -> str:
+    """'learn.alpha 0.3 -> 0.9, scenario.sense_radius 1.0 -> 1.4' (fields that differ, first ``limit``)."""
+    names = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+    parts = [f"{k} {old.get(k, '(absent)')!r} -> {new.get(k, '(absent)')!r}" for k in names[:limit]]
+    more = f" and {len(names) - limit} more" if len(names) > limit else ""
+    return ", ".join(parts) + more
