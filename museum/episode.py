@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from museum.config import AdjustMode, Config, LearnMode, speed_factors
+from museum.config import AdjustMode, Config, ConfigError, LearnMode, speed_factors
 from museum.kernel import (
     FREEZE_MEAN,
     FREEZE_SECOND,
@@ -21,6 +21,7 @@ from museum.kernel import (
     MODE_CODES,
     N_DECISION_FIELDS,
     KernelParams,
+    new_carry,
     run_kernel,
 )
 from museum.metrics import METRIC_NAMES, learned_weight_summary, metrics_from_sums
@@ -52,16 +53,51 @@ class Scene:
     wander_heading: np.ndarray
 
 
-def place_bodies(rng: np.random.Generator, n: int, arena: float, diameter: float, placed: list) -> np.ndarray:
+PLACEMENT_TRIES = 1000
+"""rejected draws allowed per body before placement gives up (the arena is then too crowded)"""
+
+
+class PlacementGrid:
+    """Bodies placed so far, bucketed in square cells one diameter wide: a new body can only overlap a
+    body in its own or one of the 8 neighbouring cells, so each test is O(1) instead of O(bodies)."""
+
+    def __init__(self, diameter: float):
+        self.diameter = diameter
+        self.cells: dict[tuple[int, int], list[np.ndarray]] = {}
+
+    def _cell(self, xy: np.ndarray) -> tuple[int, int]:
+        return int(xy[0] // self.diameter), int(xy[1] // self.diameter)
+
+    def is_free(self, xy: np.ndarray) -> bool:
+        cx, cy = self._cell(xy)
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for other in self.cells.get((cx + dx, cy + dy), ()):
+                    if np.hypot(*(xy - other)) < self.diameter:
+                        return False
+        return True
+
+    def add(self, xy: np.ndarray) -> None:
+        self.cells.setdefault(self._cell(xy), []).append(xy)
+
+
+def place_bodies(
+    rng: np.random.Generator, n: int, arena: float, diameter: float, placed: PlacementGrid
+) -> np.ndarray:
     """Uniform positions inside the walls, rejecting any that overlaps a body already placed."""
     out = np.empty((n, 2))
     r = diameter / 2
     for i in range(n):
-        while True:
+        for _ in range(PLACEMENT_TRIES):
             xy = rng.uniform(r, arena - r, size=2)
-            if all(np.hypot(*(xy - other)) >= diameter for other in placed):
+            if placed.is_free(xy):
                 break
-        placed.append(xy)
+        else:
+            raise ConfigError(
+                f"could not place body {i + 1} of {n} without overlap in {PLACEMENT_TRIES} tries: "
+                f"scenario.arena={arena} is too crowded for bodies of diameter {diameter}; use a larger arena."
+            )
+        placed.add(xy)
         out[i] = xy
     return out
 
@@ -69,7 +105,7 @@ def place_bodies(rng: np.random.Generator, n: int, arena: float, diameter: float
 def initial_scene(cfg: Config, streams: Streams) -> Scene:
     """Targets first (so they do not depend on the team), then robots, none overlapping."""
     s = cfg.scenario
-    placed: list = []
+    placed = PlacementGrid(s.body_diameter)
     target_xy = place_bodies(streams.init, s.n_targets, s.arena, s.body_diameter, placed)
     robot_xy = place_bodies(streams.init, s.n_robots, s.arena, s.body_diameter, placed)
     target_heading = streams.targets.uniform(-np.pi, np.pi, size=s.n_targets)
@@ -152,6 +188,48 @@ class Trace:
     decisions: np.ndarray  # (n_decisions, N_DECISION_FIELDS + n_a) float64, see kernel.DECISION_FIELDS
 
 
+CHUNK_PAIR_STEPS = 2_000_000
+"""work per kernel call, in (robot, body) pairs x steps: about 10 ms, so that Ctrl-C and SIGTERM, which
+Python handles only between calls into compiled code, stop an episode within a fraction of a second"""
+
+
+def chunk_steps(n_robots: int, n_targets: int) -> int:
+    """Steps per kernel call (the result does not depend on it: the loop carries its state across)."""
+    return max(1, CHUNK_PAIR_STEPS // (n_robots * (n_robots + n_targets)))
+
+
+def simulate(
+    p: KernelParams,
+    steps: int,
+    speed: np.ndarray,
+    weights_of_action: np.ndarray,
+    scene: Scene,
+    streams: Streams,
+    weights: np.ndarray,
+    q: np.ndarray,
+    frozen: np.ndarray,
+    freeze_step: np.ndarray,
+    visits: np.ndarray,
+    updates: np.ndarray,
+    sums: np.ndarray,
+    rec: Trace,
+) -> int:
+    """Run the compiled loop over ``steps`` steps in chunks (arrays updated in place); returns the number of
+    decision rows written into ``rec.decisions``."""
+    n_r, n_t = scene.robot_xy.shape[0], scene.target_xy.shape[0]
+    carry = new_carry(n_r)
+    chunk = chunk_steps(n_r, n_t)
+    n_dec = 0
+    for t_start in range(0, steps, chunk):
+        n_dec = run_kernel(
+            p, t_start, min(t_start + chunk, steps), carry, n_dec, speed, weights_of_action, scene.robot_xy,
+            scene.target_xy, scene.target_heading, scene.wander_heading, streams.targets, streams.wander,
+            streams.explore, weights, q, frozen, freeze_step, visits, updates, sums, rec.robot_xy,
+            rec.target_xy, rec.observed, rec.weight, rec.state, rec.decisions,
+        )  # fmt: skip
+    return n_dec
+
+
 @dataclass
 class EpisodeResult:
     """Metrics and learning outcome of one episode (and its trace when recorded)."""
@@ -167,6 +245,22 @@ class EpisodeResult:
     learned: dict[str, float] = field(default_factory=dict)
     trace: Trace | None = None
     seconds: float = 0.0
+
+
+def memory_estimate(cfg: Config, record: bool) -> int:
+    """Bytes one episode of ``cfg`` holds at its peak: the kernel's distance tables, the learning tables,
+    and when recording the full-rate trace, its worst-case decision record and the writer's copy."""
+    s = cfg.scenario
+    n_r, n_t, steps = s.n_robots, s.n_targets, cfg.steps
+    n_a = len(cfg.learn.weights) if isinstance(cfg.mode, LearnMode) else 1
+    n_s = (cfg.learn.max_targets_state + 1) * (cfg.learn.max_robots_state + 1)
+    kernel = 8 * (n_r * n_r + n_r * n_t) + 200 * n_r
+    tables = n_r * n_s * (17 + 16 * n_a)  # q and updates per action; frozen, freeze_step, visits per state
+    if not record:
+        return kernel + tables
+    per_step = n_r * (2 * 4 + 4 + 4 + 1) + n_t * 2 * 4
+    decisions = steps * n_r * (N_DECISION_FIELDS + n_a) * 8 if isinstance(cfg.mode, LearnMode) else 0
+    return kernel + tables + 2 * steps * per_step + decisions
 
 
 def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResult:
@@ -200,32 +294,10 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
         decisions=np.empty((rec_steps * n_r if learning else 0, N_DECISION_FIELDS + n_a)),
     )
     speed = np.asarray(speed_factors(cfg)) * s.robot_speed
-    n_dec = run_kernel(
-        p,
-        steps,
-        speed,
-        weights_of_action,
-        scene.robot_xy,
-        scene.target_xy,
-        scene.target_heading,
-        scene.wander_heading,
-        streams.targets,
-        streams.wander,
-        streams.explore,
-        weights,
-        q,
-        frozen,
-        freeze_step,
-        visits,
-        updates,
-        sums,
-        rec.robot_xy,
-        rec.target_xy,
-        rec.observed,
-        rec.weight,
-        rec.state,
-        rec.decisions,
-    )
+    n_dec = simulate(
+        p, steps, speed, weights_of_action, scene, streams, weights, q, frozen, freeze_step, visits, updates,
+        sums, rec,
+    )  # fmt: skip
     rec.decisions = rec.decisions[:n_dec].copy()
     result = EpisodeResult(
         episode=episode,

@@ -84,6 +84,33 @@ class KernelParams(NamedTuple):
     cap_r: int
 
 
+class Carry(NamedTuple):
+    """The loop's per-robot memory from one step to the next, so an episode can run in chunks of steps
+    (``run_kernel(..., t_start, t_end, ...)``) and return to Python in between -- where signals are
+    handled -- with exactly the result of one call over every step."""
+
+    was_conflict: np.ndarray  # (n_r,) bool: in conflict in the previous step (event decay)
+    cur_state: np.ndarray  # (n_r,) int64 learning state of the current decision
+    cur_action: np.ndarray  # (n_r,) int64 action of the current decision
+    last_decision: np.ndarray  # (n_r,) int64 step of the current decision
+    acc_tt: np.ndarray  # (n_r,) reward terms accumulated since the current decision
+    acc_nr: np.ndarray
+    acc_wt: np.ndarray
+
+
+def new_carry(n_robots: int) -> Carry:
+    """The loop's memory before step 0."""
+    return Carry(
+        was_conflict=np.zeros(n_robots, dtype=np.bool_),
+        cur_state=np.zeros(n_robots, dtype=np.int64),
+        cur_action=np.zeros(n_robots, dtype=np.int64),
+        last_decision=np.zeros(n_robots, dtype=np.int64),
+        acc_tt=np.zeros(n_robots),
+        acc_nr=np.zeros(n_robots),
+        acc_wt=np.zeros(n_robots),
+    )
+
+
 @njit(cache=True, inline="always")
 def attraction_profile(d: float, contact: float, repel_below: float, full_at: float) -> float:
     """Signed magnitude of a target's pull at distance d: -1..0 below repel_below, 0..1 up to full_at."""
@@ -165,7 +192,10 @@ def select_action(q: np.ndarray, frozen: bool, explore: float, rng) -> tuple[int
 @njit(cache=True)
 def run_kernel(
     p: KernelParams,
-    steps: int,
+    t_start: int,
+    t_end: int,
+    carry: Carry,
+    n_dec: int,
     speed: np.ndarray,  # (n_r,) m/s
     action_weights: np.ndarray,  # (n_a,)
     robot_xy: np.ndarray,  # (n_r, 2) in/out
@@ -189,7 +219,9 @@ def run_kernel(
     rec_state: np.ndarray,  # (steps or 0, n_r) uint8
     rec_decisions: np.ndarray,  # (capacity or 0, N_DECISION_FIELDS + n_a) float64
 ) -> int:
-    """Run ``steps`` steps; returns the number of decision rows written (0 unless learning and recording)."""
+    """Run steps ``t_start`` to ``t_end - 1`` (record arrays are indexed by step); ``n_dec`` decision rows
+    are already written. Returns the number of decision rows written so far (0 unless learning and
+    recording)."""
     n_r = robot_xy.shape[0]
     n_t = target_xy.shape[0]
     n_a = action_weights.shape[0]
@@ -207,22 +239,21 @@ def run_kernel(
     n_seen_r = np.zeros(n_r, dtype=np.int64)
     conflict = np.zeros(n_r, dtype=np.bool_)
     conflict_far = np.zeros(n_r, dtype=np.bool_)
-    was_conflict = np.zeros(n_r, dtype=np.bool_)
+    was_conflict = carry.was_conflict
     observers = np.zeros(n_t, dtype=np.int64)
     vel = np.empty((n_r, 2))
     # learning bookkeeping, one entry per robot
-    cur_state = np.zeros(n_r, dtype=np.int64)
-    cur_action = np.zeros(n_r, dtype=np.int64)
-    last_decision = np.zeros(n_r, dtype=np.int64)
-    acc_tt = np.zeros(n_r)
-    acc_nr = np.zeros(n_r)
-    acc_wt = np.zeros(n_r)
-    n_dec = 0
-    if p.mode != LEARN:
+    cur_state = carry.cur_state
+    cur_action = carry.cur_action
+    last_decision = carry.last_decision
+    acc_tt = carry.acc_tt
+    acc_nr = carry.acc_nr
+    acc_wt = carry.acc_wt
+    if p.mode != LEARN and t_start == 0:
         for i in range(n_r):
             weights[i] = 1.0
 
-    for t in range(steps):
+    for t in range(t_start, t_end):
         # --- sensing: every distance once, from positions at the start of the step
         for i in range(n_r):
             for j in range(n_t):

@@ -28,7 +28,7 @@ def fixed_policy_episode(
 ) -> tuple[float, list[float], list[float]]:
     """Waste %, reward per 100 steps of each robot, % of steps in (1,1), for one episode of fixed play."""
     from museum import episode as ep
-    from museum.kernel import N_DECISION_FIELDS, run_kernel
+    from museum.kernel import N_DECISION_FIELDS
 
     streams = ep.episode_streams(cfg.seed, k)
     scene = ep.initial_scene(cfg, streams)
@@ -51,12 +51,9 @@ def fixed_policy_episode(
     )
     sums = np.zeros(4)
     speed = np.asarray(ep.speed_factors(cfg)) * cfg.scenario.robot_speed
-    n = run_kernel(
-        p, steps, speed, ep.action_weights(cfg), scene.robot_xy, scene.target_xy, scene.target_heading,
-        scene.wander_heading, streams.targets, streams.wander, streams.explore, np.ones(n_r), q,
-        np.zeros((n_r, n_s), bool), np.full((n_r, n_s), -1), np.zeros((n_r, n_s), np.int64),
-        np.zeros((n_r, n_s, 3), np.int64), sums, trace.robot_xy, trace.target_xy, trace.observed, trace.weight,
-        trace.state, trace.decisions,
+    n = ep.simulate(
+        p, steps, speed, ep.action_weights(cfg), scene, streams, np.ones(n_r), q, np.zeros((n_r, n_s), bool),
+        np.full((n_r, n_s), -1), np.zeros((n_r, n_s), np.int64), np.zeros((n_r, n_s, 3), np.int64), sums, trace,
     )  # fmt: skip
     d = trace.decisions[:n]
     pay = [100 * d[d[:, 1] == i, 14].sum() / steps for i in range(n_r)]

@@ -85,3 +85,19 @@ def test_metrics_on_a_scripted_trajectory():
     assert m["waste_pct"] == pytest.approx(100 * 2 / 4)  # steps 0 and 3
     assert m["tracked_targets"] == pytest.approx((1 + 2 + 0 + 2) / 4)
     assert m["busy_robots"] == pytest.approx((2 + 2 + 0 + 3) / 4)
+
+
+@pytest.mark.parametrize("mode", ["all", "learn"])
+def test_chunked_episode_equals_one_call(small_cfg, monkeypatch, mode):
+    """Running the loop in chunks (so signals are handled between them) changes nothing, bit for bit."""
+    import museum.episode as ep
+
+    cfg = small_cfg(mode, steps=1500)
+    whole = run_episode(cfg, 0, record=True)
+    monkeypatch.setattr(ep, "CHUNK_PAIR_STEPS", 7 * 2 * 3)  # 7 steps per call at 2 robots, 1 target
+    assert ep.chunk_steps(2, 1) == 7
+    chunked = run_episode(cfg, 0, record=True)
+    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
+        np.testing.assert_array_equal(getattr(whole.trace, name), getattr(chunked.trace, name))
+    np.testing.assert_array_equal(whole.q, chunked.q)
+    assert whole.metrics == chunked.metrics
