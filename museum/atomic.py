@@ -30,3 +30,40 @@ def write_atomic(path: str | Path, data: bytes | str) -> None:
     """Write ``data`` (text as UTF-8) to ``path`` atomically."""
     with atomic_open(path) as stream:
         stream.write(data.encode() if isinstance(data, str) else data)
+
+
+def os_error_text(err: OSError) -> str:
+    """One line for an environment fault: the path and the system's words ('No space left on device')."""
+    path = f" {err.filename}" if err.filename else ""
+    reason = err.strerror or str(err)
+    return f"cannot write or read{path}: {reason}"
+
+
+def remove_stale_temp_files(folder: Path) -> list[Path]:
+    """Remove ``.NAME.tmp<pid>`` files of ``atomic_open`` whose process is gone (killed mid-write).
+
+    Files of a live process are kept: another run may be writing them right now."""
+    removed = []
+    try:
+        entries = list(Path(folder).iterdir())
+    except OSError:
+        return removed
+    for path in entries:
+        name = path.name
+        if not name.startswith(".") or ".tmp" not in name:
+            continue
+        pid = name.rsplit(".tmp", 1)[1]
+        if pid.isdigit() and not _alive(int(pid)) and path.is_file():
+            path.unlink(missing_ok=True)
+            removed.append(path)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -13,13 +13,23 @@ from omegaconf import DictConfig
 log = logging.getLogger("museum")
 
 
+def _read(path: Path) -> dict | None:
+    try:
+        info = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return info if isinstance(info, dict) else None
+
+
 def sweep_status(sweep_dir: Path) -> dict:
-    """Every job dir under ``sweep_dir`` with its status ('complete', 'failed' or 'missing') and error."""
+    """Every job dir under ``sweep_dir`` with its status ('complete', 'failed', 'interrupted' or 'missing')
+    and error: a failure recorded by this sweep first, else the job's own job.json."""
+    from museum.run import failure_path
+
     jobs = {}
     for job_dir in sorted(p for p in Path(sweep_dir).iterdir() if p.is_dir() and (p / ".hydra").is_dir()):
-        try:
-            info = json.loads((job_dir / "job.json").read_text())
-        except (OSError, ValueError):
+        info = _read(failure_path(job_dir)) or _read(job_dir / "job.json")
+        if info is None:
             info = {"status": "missing", "error": "no job.json: the job did not finish"}
         jobs[job_dir.name] = {"status": info.get("status"), "error": info.get("error")}
     return jobs
@@ -35,7 +45,10 @@ class SweepReport(Callback):
         from museum.atomic import write_atomic
 
         jobs = sweep_status(sweep_dir)
-        write_atomic(sweep_dir / "sweep.json", json.dumps(jobs, indent=1))
+        try:
+            write_atomic(sweep_dir / "sweep.json", json.dumps(jobs, indent=1))
+        except OSError as err:
+            log.error(f"could not write {sweep_dir / 'sweep.json'}: {err.strerror}")
         bad = {name: job for name, job in jobs.items() if job["status"] != "complete"}
         log.info(f"sweep {sweep_dir}: {len(jobs) - len(bad)} of {len(jobs)} jobs complete")
         for name, job in bad.items():

@@ -2,38 +2,87 @@
 
 ``run_job`` is the plain function behind ``python -m museum.run``; tests call it directly. A job dir holds
 ``episodes/ep_<k>.mcap`` (one per episode, written atomically), ``summary.csv`` (one row per episode) and
-``job.json`` (config, status, timings). Complete episode logs already in the dir are kept and skipped.
+``job.json`` (config, status, timings). Complete episode logs already in the dir are kept and skipped --
+only when they were written by this same configuration (``museum.config.identity``); a log of another
+configuration stops the job before anything is run or written (docs/reliability.md).
 """
 
 from __future__ import annotations
 
+import ctypes
 import json
 import logging
 import multiprocessing
 import os
+import re
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
 
-from museum.atomic import write_atomic
-from museum.config import Config, LearnMode
-from museum.episode import episode_row, run_episode
+from museum.atomic import os_error_text, remove_stale_temp_files, write_atomic
+from museum.config import Config, ConfigError, LearnMode, identity, identity_diff, identity_hash, validate
+from museum.episode import episode_row, memory_estimate, run_episode
 from museum.metrics import METRIC_NAMES
 
 log = logging.getLogger("museum")
 
 _POOL: tuple[int, Executor] | None = None
+POOL_RESTARTS = 2
+"""times a job replaces a pool whose worker died (killed by the OS) before it gives up"""
+EPISODE_FILE = re.compile(r"^ep_(\d+)\.mcap$")
+
+
+class JobError(Exception):
+    """A job cannot start or go on; the message says why and what to do (shown without a traceback)."""
 
 
 def worker_count(cfg: Config) -> int:
     """Worker processes for a job: cfg.workers, or one per core; never more than the episodes."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     return max(1, min(cfg.workers or cores, cfg.episodes))
+
+
+# --- worker processes -------------------------------------------------------------------------------
+
+_IN_EPISODE = False
+
+
+def _stop_episode(signum, frame) -> None:
+    """SIGTERM in a worker: abandon the episode at the next chunk boundary (its temp file is removed);
+    an idle worker ignores it and exits when the pool shuts down."""
+    if _IN_EPISODE:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+
+def _die_with_parent(parent: int) -> None:
+    """A worker must not outlive its job process (killed by -9 or the OOM killer): the kernel sends it
+    SIGKILL when the parent dies (Linux), and a watchdog thread checks the parent elsewhere."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="museum-parent-watch").start()
+
+
+def _worker_init(parent: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the process group; the job decides
+    signal.signal(signal.SIGTERM, _stop_episode)
+    _die_with_parent(parent)
 
 
 def _pool(n: int) -> Executor:
@@ -44,55 +93,181 @@ def _pool(n: int) -> Executor:
             _POOL[1].shutdown(cancel_futures=True)
         # fork: the workers inherit the compiled kernel instead of importing and loading it again
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        _POOL = (n, ProcessPoolExecutor(n, mp_context=multiprocessing.get_context(method)))
+        pool = ProcessPoolExecutor(
+            n,
+            mp_context=multiprocessing.get_context(method),
+            initializer=_worker_init,
+            initargs=(os.getpid(),),
+        )
+        _POOL = (n, pool)
     return _POOL[1]
 
 
 def shutdown_pool() -> None:
-    """Stop the worker processes (cancelling episodes not yet started)."""
+    """Stop the worker processes once their running episodes end (cancelling those not yet started)."""
     global _POOL
     if _POOL is not None:
         _POOL[1].shutdown(wait=True, cancel_futures=True)
         _POOL = None
 
 
+def stop_pool() -> None:
+    """Stop the worker processes now: running episodes are abandoned between two chunks (within a fraction
+    of a second), their temp files removed; finished episode logs are complete files already."""
+    global _POOL
+    if _POOL is None:
+        return
+    pool = _POOL[1]
+    _POOL = None
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        try:
+            proc.terminate()
+        except (OSError, AttributeError):
+            pass
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 def episode_path(job_dir: Path, k: int) -> Path:
     """Where episode k's log lives."""
-    return job_dir / "episodes" / f"ep_{k:03d}.mcap"
+    return Path(job_dir) / "episodes" / f"ep_{k:03d}.mcap"
 
 
 def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | None) -> dict:
     """Worker body: simulate episode k and write its log (when recording); returns its row."""
-    recording = job_dir is not None and cfg.record.format != "none"
-    result = run_episode(cfg, k, record=recording)
-    if recording:
-        from museum.logs.writer import write_episode
+    global _IN_EPISODE
+    _IN_EPISODE = True
+    try:
+        recording = job_dir is not None and cfg.record.format != "none"
+        result = run_episode(cfg, k, record=recording)
+        if recording:
+            from museum.logs.writer import write_episode
 
-        path = episode_path(Path(job_dir), k)
-        write_episode(path, cfg, result, config_yaml=config_yaml)
-        if cfg.record.format == "mcap_rerun":
-            # the recording is a view of the log just written, so it can never disagree with it
-            from museum.logs.reader import read_episode
-            from museum.logs.rerun_view import save_rrd
+            path = episode_path(Path(job_dir), k)
+            write_episode(path, cfg, result, config_yaml=config_yaml)
+            if cfg.record.format == "mcap_rerun":
+                # the recording is a view of the log just written, so it can never disagree with it
+                from museum.logs.reader import read_episode
+                from museum.logs.rerun_view import save_rrd
 
-            save_rrd(read_episode(path), path.with_suffix(".rrd"))
-    return episode_row(cfg, result)
+                save_rrd(read_episode(path), path.with_suffix(".rrd"))
+        return episode_row(cfg, result)
+    finally:
+        _IN_EPISODE = False
 
 
-def _existing_row(cfg: Config, job_dir: Path, k: int) -> dict | None:
-    """The row of a complete episode log already in the job dir, or None to (re)run it."""
-    path = episode_path(job_dir, k)
-    if not path.exists():
-        return None
+# --- what is already in the job dir -----------------------------------------------------------------
+
+
+def _episode_logs(job_dir: Path) -> dict[int, Path]:
+    """Every ``episodes/ep_<k>.mcap`` entry by k; an entry that is not a file stops the job."""
+    folder = job_dir / "episodes"
+    if not folder.is_dir():
+        return {}
+    found = {}
+    for path in sorted(folder.iterdir()):
+        m = EPISODE_FILE.match(path.name)
+        if not m:
+            continue
+        if not path.is_file():
+            what = "a broken link" if path.is_symlink() and not path.exists() else "not a regular file"
+            raise JobError(
+                f"{path} is {what}, where episode {int(m[1])}'s log belongs; move it out of the job dir "
+                "(museum deletes nothing it did not write) and rerun."
+            )
+        found[int(m[1])] = path
+    return found
+
+
+def _read_identity(path: Path) -> tuple[dict | None, dict | None]:
+    """(summary, identity) of a complete museum log, (None, None) for an incomplete or foreign file."""
     from museum.logs.reader import LogError, read_summary
 
     try:
         summary = read_summary(path)
     except LogError:
-        return None
-    if summary.get("episode") != k or summary.get("seed") != cfg.seed or summary.get("steps") != cfg.steps:
-        return None
-    return summary.get("row")
+        return None, None
+    ident = summary.get("identity")
+    return summary, ident if isinstance(ident, dict) else {}
+
+
+def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
+    """Rows of the complete logs of this configuration for episodes 0..episodes-1.
+
+    With ``resume``, a complete log of another configuration raises JobError naming the fields that differ.
+    With ``resume=false`` nothing is kept, and complete museum logs of other episodes (k >= episodes) are
+    removed, so the job dir ends up holding exactly this run's episodes."""
+    want = identity(cfg)
+    want_hash = identity_hash(want)
+    rows: dict[int, dict] = {}
+    mismatched: list[tuple[int, str]] = []
+    for k, path in _episode_logs(job_dir).items():
+        summary, ident = _read_identity(path)
+        if summary is None:
+            continue  # incomplete or foreign: rewritten if it is one of ours to run, else left alone
+        same = ident and identity_hash(ident) == want_hash and summary.get("episode") == k
+        if not cfg.resume:
+            if k >= cfg.episodes:
+                path.unlink()
+                path.with_suffix(".rrd").unlink(missing_ok=True)
+            continue
+        if k >= cfg.episodes:
+            continue  # not counted; kept
+        if not same:
+            why = identity_diff(ident, want) if ident else "the log has no configuration record"
+            mismatched.append((k, why))
+        elif cfg.record.format != "mcap_rerun" or path.with_suffix(".rrd").is_file():
+            rows[k] = summary["row"]
+    if mismatched:
+        first_k, why = mismatched[0]
+        raise JobError(
+            f"{job_dir} holds {len(mismatched)} episode log(s) of another configuration "
+            f"(ep_{first_k:03d}.mcap: {why}); nothing was run or written. Results are kept only for the "
+            "configuration that made them: run into a new dir (hydra.run.dir=... or hydra.sweep.dir=...), "
+            "or pass resume=false to redo this dir's episodes with the new configuration."
+        )
+    return rows
+
+
+def complete_on_disk(cfg: Config, job_dir: Path) -> int:
+    """How many of episodes 0..episodes-1 have a complete log of this configuration in the job dir."""
+    want = identity_hash(identity(cfg))
+    n = 0
+    for k, path in _episode_logs(job_dir).items():
+        summary, ident = _read_identity(path)
+        if k < cfg.episodes and summary is not None and ident and identity_hash(ident) == want:
+            n += 1
+    return n
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (MemAvailable), or the physical memory."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:.3g} GiB" if n >= 2**30 else f"{n / 2**20:.3g} MiB"
+
+
+def check_memory(cfg: Config, n_workers: int, recording: bool) -> None:
+    """Refuse, before allocating anything, a job whose episodes cannot fit in memory."""
+    one = memory_estimate(cfg, recording)
+    need = one * n_workers
+    limit = available_memory()
+    if need > limit:
+        raise ConfigError(
+            f"this job needs about {_gib(need)} of memory ({_gib(one)} per episode x {n_workers} worker(s)), "
+            f"more than the {_gib(limit)} available (steps={cfg.steps}, scenario.n_robots={cfg.scenario.n_robots}, "
+            f"record={cfg.record.format}); use fewer steps or robots, record=none, or workers=1."
+        )
+
+
+# --- progress and signals ---------------------------------------------------------------------------
 
 
 class Progress:
@@ -134,6 +309,20 @@ def stop_on_sigterm() -> None:
         signal.signal(signal.SIGTERM, _raise_interrupt)
 
 
+# --- the job ----------------------------------------------------------------------------------------
+
+
+def _prepare(cfg: Config, job_dir: Path) -> dict[int, dict]:
+    """Check the job dir and what it holds before anything is written; returns the rows to keep."""
+    if job_dir.exists() and not job_dir.is_dir():
+        raise JobError(f"{job_dir} exists and is not a directory; give a run or sweep dir that is one.")
+    rows = existing_rows(cfg, job_dir)
+    (job_dir / "episodes").mkdir(parents=True, exist_ok=True)
+    remove_stale_temp_files(job_dir / "episodes")
+    remove_stale_temp_files(job_dir)
+    return rows
+
+
 def run_job(
     cfg: Config,
     job_dir: Path | None,
@@ -143,56 +332,85 @@ def run_job(
     """Run every episode of ``cfg`` (resuming from complete logs in ``job_dir``); returns rows by episode.
 
     ``job_dir=None`` runs without writing anything. ``config_yaml`` is the resolved config to store in
-    each log (defaults to the dataclass as YAML).
+    each log (defaults to the dataclass as YAML). Raises ConfigError for a bad config, JobError when the
+    job dir or the machine cannot take the job, KeyboardInterrupt on Ctrl-C or SIGTERM.
     """
+    validate(cfg)  # a Config changed after it was built is checked again
     start = time.perf_counter()
-    rows: dict[int, dict] = {}
-    if job_dir is not None:
-        job_dir = Path(job_dir)
-        (job_dir / "episodes").mkdir(parents=True, exist_ok=True)
-        if config_yaml is None:
-            from omegaconf import OmegaConf
-
-            config_yaml = OmegaConf.to_yaml(OmegaConf.create(asdict(cfg)))
-        if cfg.resume and cfg.record.format != "none":
-            for k in range(cfg.episodes):
-                row = _existing_row(cfg, job_dir, k)
-                if row is not None:
-                    rows[k] = row
-    todo = [k for k in range(cfg.episodes) if k not in rows]
-    label = _label(cfg)
-    progress = Progress(len(todo), label, cfg.progress)
+    recording = job_dir is not None and cfg.record.format != "none"
     n_workers = worker_count(cfg)
-    target_dir = str(job_dir) if job_dir is not None else None
-    stop_on_sigterm()
+    check_memory(cfg, n_workers, recording)
+    rows: dict[int, dict] = {}
     try:
-        if n_workers == 1 or len(todo) <= 1:
-            for k in todo:
-                rows[k] = run_and_record(cfg, k, target_dir, config_yaml)
-                progress.update()
-                if on_episode:
-                    on_episode(rows[k])
-        else:
-            pool = _pool(n_workers)
-            futures = {pool.submit(run_and_record, cfg, k, target_dir, config_yaml): k for k in todo}
-            for future in as_completed(futures):
-                k = futures[future]
-                rows[k] = future.result()
-                progress.update()
-                if on_episode:
-                    on_episode(rows[k])
-    except KeyboardInterrupt:
-        shutdown_pool()  # cancel what has not started; every finished episode is already a complete file
         if job_dir is not None:
-            info = {"status": "interrupted", "error": f"stopped after {len(rows)} of {cfg.episodes} episodes"}
-            write_atomic(job_dir / "job.json", json.dumps(info, indent=1))
-        raise
-    finally:
-        progress.close()
-    ordered = [rows[k] for k in sorted(rows)]
-    if job_dir is not None:
-        _write_summary(job_dir, cfg, ordered, time.perf_counter() - start, len(todo))
-    return ordered
+            job_dir = Path(job_dir)
+            rows = _prepare(cfg, job_dir)
+            if config_yaml is None:
+                from omegaconf import OmegaConf
+
+                config_yaml = OmegaConf.to_yaml(OmegaConf.create(asdict(cfg)))
+        todo = [k for k in range(cfg.episodes) if k not in rows]
+        progress = Progress(len(todo), _label(cfg), cfg.progress)
+        stop_on_sigterm()
+        try:
+            _run_episodes(cfg, todo, rows, n_workers, job_dir, config_yaml, progress, on_episode)
+        except KeyboardInterrupt:
+            stop_pool()  # abandon running episodes now; every finished one is already a complete file
+            if job_dir is not None:
+                done = complete_on_disk(cfg, job_dir)
+                info = {"status": "interrupted", "complete": done, "episodes": cfg.episodes,
+                        "error": f"stopped with {done} of {cfg.episodes} episode logs complete"}  # fmt: skip
+                write_atomic(job_dir / "job.json", json.dumps(info, indent=1))
+            raise
+        finally:
+            progress.close()
+        ordered = [rows[k] for k in sorted(rows)]
+        if job_dir is not None:
+            _write_summary(job_dir, cfg, ordered, time.perf_counter() - start, len(todo))
+        return ordered
+    except OSError as err:
+        stop_pool()
+        raise JobError(
+            f"{os_error_text(err)}; complete episode logs already written are kept, rerun to resume."
+        ) from err
+
+
+def _run_episodes(cfg, todo, rows, n_workers, job_dir, config_yaml, progress, on_episode) -> None:
+    target_dir = str(job_dir) if job_dir is not None else None
+
+    def done(k: int, row: dict) -> None:
+        rows[k] = row
+        progress.update()
+        if on_episode:
+            on_episode(row)
+
+    if n_workers == 1 or len(todo) <= 1:
+        for k in todo:
+            done(k, run_and_record(cfg, k, target_dir, config_yaml))
+        return
+    pending = list(todo)
+    for _attempt in range(POOL_RESTARTS + 1):
+        pool = _pool(n_workers)
+        futures = {pool.submit(run_and_record, cfg, k, target_dir, config_yaml): k for k in pending}
+        try:
+            for future in as_completed(futures):
+                done(futures[future], future.result())
+            return
+        except BrokenProcessPool:
+            # a worker died (kill -9, the OOM killer): keep what finished, replace the pool, redo the rest
+            global _POOL
+            _POOL = None
+            for future, k in futures.items():
+                if k not in rows and future.done() and not future.cancelled() and future.exception() is None:
+                    done(k, future.result())
+            pending = [k for k in pending if k not in rows]
+            log.warning(
+                f"{_label(cfg)}: a worker process died; restarting the pool and redoing {len(pending)} episodes"
+            )
+    raise JobError(
+        f"worker processes died {POOL_RESTARTS + 1} times (killed by the OS, e.g. out of memory?); "
+        f"{len(rows)} of {cfg.episodes} episodes are complete and kept, rerun to resume."
+    )
 
 
 def _label(cfg: Config) -> str:
@@ -219,6 +437,7 @@ def _write_summary(job_dir: Path, cfg: Config, rows: list[dict], seconds: float,
         "episodes": len(rows),
         "simulated": simulated,
         "seconds": round(seconds, 3),
+        "config_hash": identity_hash(identity(cfg)),
         "config": asdict(cfg),
     }
     write_atomic(job_dir / "job.json", json.dumps(info, indent=1))

@@ -1,7 +1,8 @@
 """``python -m museum.run``: run the episodes of one configuration (or, with -m, a sweep of them).
 
 The Hydra entry point is thin: it turns the composed config into a validated ``Config`` and calls
-``museum.job.run_job``, the plain function the tests call.
+``museum.job.run_job``, the plain function the tests call. A user's mistake or an environment fault is
+one paragraph on stderr and exit status 2 (bad config) or 1 (the job could not run), never a traceback.
 """
 
 from __future__ import annotations
@@ -17,24 +18,36 @@ from museum.config import ConfigError, from_dict, register_configs
 
 log = logging.getLogger("museum")
 
+PARENT_ENV = "MUSEUM_PARENT_PID"
+"""set by a pipeline that starts this run: the run stops (as on SIGTERM) once that process is gone"""
+FAILURES = ".museum_failures"
+"""folder of a sweep dir holding one JSON record per failed job (the job's own dir is left as it was)"""
+
+
+def failure_path(job_dir: Path) -> Path:
+    """Where a sweep records that the job in ``job_dir`` failed."""
+    return job_dir.parent / FAILURES / f"{job_dir.name}.json"
+
 
 def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
-    """Validate, run the job into Hydra's output dir, print its table. Errors: see ``main``."""
+    """Validate, run the job into Hydra's output dir, print its table. Errors: see the module doc."""
     from hydra.core.hydra_config import HydraConfig
 
-    from museum.job import format_table, run_job
+    from museum.job import JobError, format_table, run_job
 
     hc = HydraConfig.get()
     job_dir = Path(hc.runtime.output_dir)
     multirun = hc.mode is not None and hc.mode.name == "MULTIRUN"
+    if multirun:
+        failure_path(job_dir).unlink(missing_ok=True)
     try:
         config = from_dict(OmegaConf.to_container(cfg, resolve=True))
         rows = run_job(config, job_dir, config_yaml=OmegaConf.to_yaml(cfg, resolve=True))
-    except ConfigError as err:
+    except (ConfigError, JobError) as err:
         if not multirun:
             print(f"museum.run: {err}", file=sys.stderr)
-            sys.exit(2)
-        _record_failure(job_dir, f"ConfigError: {err}")
+            sys.exit(2 if isinstance(err, ConfigError) else 1)
+        _record_failure(job_dir, f"{type(err).__name__}: {err}")
         return None
     except Exception as err:  # one failing job must not stop the rest of a sweep
         if not multirun:
@@ -51,9 +64,13 @@ def _record_failure(job_dir: Path, error: str) -> None:
 
     from museum.atomic import write_atomic
 
-    job_dir.mkdir(parents=True, exist_ok=True)
-    write_atomic(job_dir / "job.json", json.dumps({"status": "failed", "error": error}, indent=1))
     log.error("job %s failed: %s", job_dir.name, error)
+    path = failure_path(job_dir)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(path, json.dumps({"status": "failed", "error": error}, indent=1))
+    except OSError as err:  # a full or read-only disk: the line above is all we can leave
+        log.error("could not record the failure in %s: %s", path, err.strerror)
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="config")
@@ -61,6 +78,42 @@ def main(cfg: DictConfig) -> None:
     run_from_hydra(cfg)
 
 
-if __name__ == "__main__":
+def _stop_with_parent() -> None:
+    """When started by a pipeline (PARENT_ENV), SIGTERM ourselves once it dies, even by kill -9."""
+    import os
+    import signal
+    import threading
+    import time
+
+    parent = os.environ.get(PARENT_ENV, "")
+    if not parent.isdigit():
+        return
+
+    def watch() -> None:
+        while os.getppid() == int(parent):
+            time.sleep(0.5)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, daemon=True, name="museum-parent-watch").start()
+
+
+def cli() -> None:
+    """Entry point: Hydra's main, with Ctrl-C and SIGTERM ending in one line instead of a traceback."""
+    from museum.job import stop_on_sigterm
+
     register_configs()
-    main()
+    stop_on_sigterm()
+    _stop_with_parent()
+    try:
+        main()
+    except KeyboardInterrupt:
+        print(
+            "museum.run: stopped; every finished episode log is kept (job.json counts them), "
+            "rerun the same command to resume.",
+            file=sys.stderr,
+        )
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    cli()

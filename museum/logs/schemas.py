@@ -112,8 +112,13 @@ SUMMARY_SCHEMA = {
         "seed": {"type": "integer"},
         "steps": {"type": "integer"},
         "row": {"type": "object", "description": "the job's row: identifying config fields and metrics"},
+        "config_hash": {"type": "string", "description": "hash of 'identity' (museum.config.identity_hash)"},
+        "identity": {
+            "type": "object",
+            "description": "every config field that fixes this episode's log, flat (museum.config.identity)",
+        },
     },
-    "required": ["episode", "seed", "steps", "row"],
+    "required": ["episode", "seed", "steps", "row", "config_hash", "identity"],
 }
 
 # topic -> schema name, for every topic an episode log has (learn-only topics listed below)

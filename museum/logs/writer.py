@@ -19,7 +19,7 @@ from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
 from museum.atomic import atomic_open
-from museum.config import Config
+from museum.config import Config, identity, identity_hash
 from museum.episode import EpisodeResult, episode_row
 from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
 from museum.logs.schemas import SUMMARY_SCHEMA, TOPICS, message_class, world_state_class
@@ -128,7 +128,9 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
             _write_decisions(writer, ch, cfg, trace.decisions, dt_ns)
         # the job's own row, so the analysis sees what the job printed (minus wall time: not reproducible)
         row = {k: v for k, v in episode_row(cfg, result).items() if k != "seconds"}
-        summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row}
+        ident = identity(cfg)
+        summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row,
+                   "config_hash": identity_hash(ident), "identity": ident}  # fmt: skip
         t_end = (steps - 1) * dt_ns
         writer.add_message(ch.json("/episode/summary", SUMMARY_SCHEMA), t_end, _dumps(summary), t_end)
         writer.finish()
