@@ -1,16 +1,20 @@
 """``python -m pipelines.paper [--out DIR] [--fresh] [overrides ...]``: the whole paper in one folder.
 
 Runs the ``paper_simplest`` and ``paper_extended`` sweeps (Hydra multiruns into DIR/simplest and
-DIR/extended), then the report into DIR/report. Rerunning resumes: complete episode logs are kept and
-skipped (the sweep dirs are fixed, so the same jobs land in the same dirs); ``--fresh`` starts over.
-Extra arguments are Hydra overrides for both sweeps, e.g. ``episodes=10 steps=5000`` or
-``launcher=joblib``. Ctrl-C or SIGTERM stops cleanly; every finished episode is kept.
+DIR/extended), then the report into DIR/report. Rerunning resumes: complete episode logs of the same
+configuration are kept and skipped (the sweep dirs are fixed, so the same jobs land in the same dirs);
+``--fresh`` starts over, deleting only what museum wrote there. Extra arguments are Hydra overrides for
+both sweeps, e.g. ``episodes=10 steps=5000`` or ``launcher=joblib``; every job's config is checked before
+anything runs. Ctrl-C or SIGTERM stops cleanly; every finished episode is kept.
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import json
+import os
+import re
 import shutil
 import signal
 import subprocess
@@ -20,10 +24,16 @@ import time
 from pathlib import Path
 
 PRESETS = ("simplest", "extended")
+MARKER = ".museum-paper"
+"""file in DIR that says museum's paper pipeline made this folder (``--fresh`` deletes only in such)"""
 
 
-def planned_episodes(preset: str, overrides: list[str]) -> int:
-    """Episodes the preset's sweep will run: jobs (the product of its sweeper params) x episodes."""
+class PipelineError(Exception):
+    """The pipeline cannot start; the message names the value and what to do."""
+
+
+def preset_jobs(preset: str, overrides: list[str]) -> tuple[list[list[str]], object]:
+    """The override list of every job of the preset's sweep, and the composed preset config."""
     from hydra import compose, initialize_config_dir
 
     from museum.config import CONF_DIR, register_configs
@@ -34,10 +44,124 @@ def planned_episodes(preset: str, overrides: list[str]) -> int:
             "config", overrides=[f"experiment=paper_{preset}", *overrides], return_hydra_config=True
         )
     params = cfg.hydra.sweeper.params or {}
-    jobs = 1
-    for value in params.values():
-        jobs *= len(str(value).split(","))
-    return jobs * int(cfg.episodes)
+    axes = [[f"{k}={v}" for v in str(vals).split(",")] for k, vals in params.items()]
+    return [list(job) for job in itertools.product(*axes)], cfg
+
+
+def check_overrides(overrides: list[str]) -> int:
+    """Compose and validate every job of both presets; returns the planned episodes. Raises PipelineError."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from museum.config import CONF_DIR, ConfigError, from_dict
+
+    total = 0
+    for preset in PRESETS:
+        try:
+            jobs, cfg = preset_jobs(preset, overrides)
+            with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+                for job in jobs:
+                    composed = compose("config", overrides=[f"experiment=paper_{preset}", *overrides, *job])
+                    from_dict(OmegaConf.to_container(composed, resolve=True))
+        except ConfigError as err:
+            raise PipelineError(f"{err} (paper_{preset}, job {' '.join(job)})") from err
+        except Exception as err:  # Hydra's and OmegaConf's own errors name the override
+            cause = f": {err.__cause__}" if err.__cause__ and str(err.__cause__) not in str(err) else ""
+            text = " ".join(f"{err}{cause}".split()).split(" Config search path")[0]
+            text = text.split("    full_key:")[0]
+            raise PipelineError(f"invalid override in {' '.join(overrides) or '(none)'}: {text}") from err
+        total += len(jobs) * int(cfg.episodes)
+    return total
+
+
+# --- what museum wrote in DIR (so that --fresh deletes nothing else) ---------------------------------
+
+_TEMP = r"\..+\.tmp\d+"
+_OWNED = {
+    "out": {"dirs": {"simplest": "sweep", "extended": "sweep", "report": "report"}, "files": [re.escape(MARKER)]},
+    "sweep": {"dirs": {}, "files": [r"multirun\.yaml", r"sweep\.json", _TEMP], "job_dirs": True,
+              "extra_dirs": {".museum_failures": "failures"}},
+    "failures": {"dirs": {}, "files": [r".+\.json", _TEMP]},
+    "job": {"dirs": {".hydra": "hydra", "episodes": "episodes"},
+            "files": [r"summary\.csv", r"job\.json", r".+\.log", _TEMP]},
+    "hydra": {"dirs": {}, "files": [r"(config|hydra|overrides)\.yaml"]},
+    "episodes": {"dirs": {}, "files": [r"ep_\d+\.(mcap|rrd)", r"\.museum_rows\.json", _TEMP]},
+    "report": {"dirs": {}, "files": [r"episodes\.(csv|parquet)", r"fig\w+\.png", r"report\.(md|html)", _TEMP]},
+}  # fmt: skip
+
+
+def foreign_entries(folder: Path, kind: str = "out") -> list[Path]:
+    """Everything under ``folder`` that museum's paper pipeline does not write (links count as foreign)."""
+    rules = _OWNED[kind]
+    out = []
+    for entry in sorted(folder.iterdir()):
+        name = entry.name
+        if entry.is_symlink():
+            out.append(entry)
+        elif entry.is_dir():
+            sub = rules["dirs"].get(name) or rules.get("extra_dirs", {}).get(name)
+            if sub is None and rules.get("job_dirs") and (entry / ".hydra").is_dir():
+                sub = "job"
+            if sub is None:
+                out.append(entry)
+            else:
+                out.extend(foreign_entries(entry, sub))
+        elif not any(re.fullmatch(p, name) for p in rules["files"]):
+            out.append(entry)
+    return out
+
+
+def clear_for_fresh(out: Path) -> None:
+    """Delete museum's earlier results in ``out``; refuse, deleting nothing, if it holds anything else."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise PipelineError(f"--out {out} exists and is not a directory; give a folder for the results.")
+    entries = list(out.iterdir())
+    if not entries:
+        return
+    if not (out / MARKER).is_file():
+        raise PipelineError(
+            f"--fresh refuses to empty {out}: it is not a folder made by pipelines.paper (no {MARKER} "
+            "file) and holds other files; nothing was deleted. Give a new or empty --out folder."
+        )
+    foreign = foreign_entries(out)
+    if foreign:
+        shown = ", ".join(str(p) for p in foreign[:5]) + (
+            f" and {len(foreign) - 5} more" if len(foreign) > 5 else ""
+        )
+        raise PipelineError(
+            f"--fresh refuses to empty {out}: it holds files museum did not write ({shown}); nothing was "
+            "deleted. Move them elsewhere, or give another --out folder."
+        )
+    for entry in entries:
+        if entry.name == MARKER:
+            continue
+        shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
+
+
+def prepare_out(out: Path, fresh: bool) -> None:
+    """Create (or check) the output folder and its marker. Raises PipelineError."""
+    if out.exists() and not out.is_dir():
+        raise PipelineError(f"--out {out} exists and is not a directory; give a folder for the results.")
+    if fresh:
+        clear_for_fresh(out)
+    from museum.atomic import write_atomic
+
+    new = not out.exists() or not any(out.iterdir())
+    out.mkdir(parents=True, exist_ok=True)
+    if new or (out / MARKER).is_file():
+        write_atomic(out / MARKER, json.dumps({"written_by": "museum pipelines.paper"}))
+    elif not os.access(out, os.W_OK):
+        raise OSError(13, "Permission denied", str(out))
+
+
+def hydra_quote(value: str) -> str:
+    """A value for a Hydra override, quoted so that commas, quotes and spaces in it stay literal."""
+    return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+# --- running the sweeps -------------------------------------------------------------------------------
 
 
 def _progress(out: Path, total: int, stop: threading.Event) -> None:
@@ -62,8 +186,11 @@ def _progress(out: Path, total: int, stop: threading.Event) -> None:
 
 
 def _run(cmd: list[str]) -> int:
-    """Run a sweep; SIGTERM or Ctrl-C here stops it the same way and waits for it to save its work."""
-    proc = subprocess.Popen(cmd)
+    """Run a sweep; SIGTERM or Ctrl-C here stops it the same way and waits for it to save its work.
+    The child also stops by itself if this process dies (kill -9): see ``museum.run``."""
+    from museum.run import PARENT_ENV
+
+    proc = subprocess.Popen(cmd, env={**os.environ, PARENT_ENV: str(os.getpid())})
     try:
         return proc.wait()
     except KeyboardInterrupt:
@@ -75,24 +202,30 @@ def _run(cmd: list[str]) -> int:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Reproduce the paper: both sweeps, then the report.")
     ap.add_argument("--out", type=Path, default=Path("outputs/paper"), help="folder for everything")
-    ap.add_argument("--fresh", action="store_true", help="delete DIR's earlier results first")
+    ap.add_argument("--fresh", action="store_true", help="delete museum's earlier results in DIR first")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both sweeps")
     args = ap.parse_args(argv)
-    if args.fresh and args.out.exists():
-        shutil.rmtree(args.out)
-    args.out.mkdir(parents=True, exist_ok=True)
+    from museum.atomic import os_error_text
     from museum.job import stop_on_sigterm
 
+    try:
+        total = check_overrides(args.overrides)  # before anything is deleted or written
+        prepare_out(args.out, args.fresh)
+    except PipelineError as err:
+        print(f"pipelines.paper: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f"pipelines.paper: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
+        return 1
     stop_on_sigterm()
     start = time.perf_counter()
-    total = sum(planned_episodes(p, args.overrides) for p in PRESETS)
     stop = threading.Event()
     watcher = threading.Thread(target=_progress, args=(args.out, total, stop), daemon=True)
     watcher.start()
     try:
         for preset in PRESETS:
             cmd = [sys.executable, "-m", "museum.run", "-m", f"experiment=paper_{preset}",
-                   f"hydra.sweep.dir={args.out / preset}", *args.overrides]  # fmt: skip
+                   f"hydra.sweep.dir={hydra_quote(str(args.out / preset))}", *args.overrides]  # fmt: skip
             print(f"[paper] {' '.join(cmd[2:])}", flush=True)
             status = _run(cmd)
             if status != 0:
