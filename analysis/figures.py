@@ -6,7 +6,21 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from analysis.stats import error_bars, mean_interval
+
 TEAMS = ("homogeneous", "heterogeneous")
+
+
+def team_order(teams) -> list[str]:
+    """The paper's two teams first, then any other team name the logs hold (a team is a free label)."""
+    present = {str(t) for t in teams}
+    return [t for t in TEAMS if t in present] + sorted(present - set(TEAMS))
+
+
+def _slots(n: int) -> tuple[float, list[float]]:
+    """Bar width and offsets for ``n`` bars side by side in one unit."""
+    width = 0.76 / max(n, 1)
+    return width, [(k - (n - 1) / 2) * width for k in range(n)]
 
 
 def arm(row) -> str:
@@ -21,16 +35,6 @@ def arm(row) -> str:
 def arm_order(labels) -> list[str]:
     key = {"apf": 0, "all": 1, "selective": 2, "learn": 3}
     return sorted(set(labels), key=lambda s: (key.get(s.split()[0], 9), s))
-
-
-def mean_ci(values) -> tuple[float, float]:
-    """Mean and half-width of its 95% confidence interval (Student t)."""
-    from scipy import stats
-
-    v = np.asarray(values, dtype=float)
-    if v.size < 2:
-        return float(v.mean()) if v.size else float("nan"), float("nan")
-    return float(v.mean()), float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
 
 
 def _plt():
@@ -52,12 +56,14 @@ def fig_weight_difference(simplest: pd.DataFrame):
     levels = np.arange(max(3, int(learn["weight_diff_level"].max()) + 1))
     for ax, coord in zip(axes, (False, True), strict=True):
         part = learn[learn["coordination"].astype(bool) == coord]
-        for k, team in enumerate(TEAMS):
+        teams = team_order(learn["team"])
+        width, offsets = _slots(len(teams))
+        for team, offset in zip(teams, offsets, strict=True):
             t = part[part["team"] == team]
             if t.empty:
                 continue
             freq = [100 * np.mean(t["weight_diff_level"] == lv) for lv in levels]
-            ax.bar(levels + (k - 0.5) * 0.38, freq, width=0.38, label=team)
+            ax.bar(levels + offset, freq, width=width, label=team)
         ax.set_title("with coordination" if coord else "without coordination")
         ax.set_xlabel("weight difference level in state (1,1)")
         ax.set_xticks(levels)
@@ -75,21 +81,16 @@ def fig_waste(simplest: pd.DataFrame):
     arms = arm_order(simplest["arm"])
     fig, ax = plt.subplots(figsize=(9, 3.8))
     x = np.arange(len(arms))
-    for k, team in enumerate(TEAMS):
+    teams = team_order(simplest["team"])
+    width, offsets = _slots(len(teams))
+    for team, offset in zip(teams, offsets, strict=True):
         t = simplest[simplest["team"] == team]
-        if t.empty:
-            continue
-        stats = [mean_ci(t[t["arm"] == a]["waste_pct"]) for a in arms]
-        ax.bar(
-            x + (k - 0.5) * 0.38,
-            [s[0] for s in stats],
-            0.38,
-            yerr=[s[1] for s in stats],
-            capsize=3,
-            label=team,
-        )
+        stats = [mean_interval(t[t["arm"] == a]["waste_pct"]) for a in arms]
+        ax.bar(x + offset, [s[0] for s in stats], width, yerr=error_bars(stats), capsize=3, label=team)
     ax.set_xticks(x, arms, rotation=20)
     ax.set_ylabel("waste time (% of episode)")
+    ax.set_ylim(0, 100)
+    ax.set_title("bars: 95% bootstrap interval (none below 5 episodes)", fontsize=8)
     ax.legend()
     fig.tight_layout()
     return fig
@@ -104,8 +105,8 @@ def fig_vs_team_size(extended: pd.DataFrame, metric: str, ylabel: str):
     for a in arm_order(extended["arm"]):
         part = extended[extended["arm"] == a]
         sizes = sorted(part["n_robots"].unique())
-        stats = [mean_ci(part[part["n_robots"] == n][metric]) for n in sizes]
-        ax.errorbar(sizes, [s[0] for s in stats], yerr=[s[1] for s in stats], marker="o", capsize=3, label=a)
+        stats = [mean_interval(part[part["n_robots"] == n][metric]) for n in sizes]
+        ax.errorbar(sizes, [s[0] for s in stats], yerr=error_bars(stats), marker="o", capsize=3, label=a)
     ax.set_xlabel("number of robots")
     ax.set_ylabel(ylabel)
     ax.legend()
@@ -129,7 +130,7 @@ def fig_learning_curves(simplest: pd.DataFrame):
     if learn.empty or "curve_weight_r0" not in learn:
         return None
     plt = _plt()
-    groups = [(t, c) for t in TEAMS for c in (True, False)]
+    groups = [(t, c) for t in team_order(learn["team"]) for c in (True, False)]
     groups = [
         (t, c)
         for t, c in groups
@@ -159,8 +160,10 @@ def fig_learning_curves(simplest: pd.DataFrame):
 
 def fig_freeze_timing(simplest: pd.DataFrame):
     """Beyond the paper: when state (1,1) froze, for the first and the second robot to freeze it."""
-    learn = simplest[(simplest["mode"] == "learn") & simplest["coordination"].astype(bool)]
-    if learn.empty or "freeze11_r0" not in learn:
+    learn = simplest[
+        (simplest["mode"] == "learn") & simplest["coordination"].astype(bool) & (simplest["n_robots"] == 2)
+    ]
+    if learn.empty or not {"freeze11_r0", "freeze11_r1"} <= set(learn):
         return None
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 3.5))

@@ -16,36 +16,69 @@ import numpy as np
 import pandas as pd
 
 from museum.atomic import write_atomic
-from museum.metrics import episode_metrics
+from museum.metrics import METRIC_NAMES, episode_metrics
 
 CACHE = ".museum_rows.json"
 
 
-def find_logs(dirs: list[Path]) -> list[Path]:
-    """Every ``ep_*.mcap`` below the given dirs (or the files themselves), sorted."""
+# every row has these columns, so a report on logs without (say) a learning run lacks values, not columns
+COLUMNS = ("mode", "ratio", "coordination", "team", "scenario", "n_robots", "n_targets", "tag", "episode", "seed",
+           *METRIC_NAMES, "weight_diff_level", "weight_diff", "tracker", "visited_11", "frozen_11", "steps", "job",
+           "path", "config_id", "identity")  # fmt: skip
+
+
+def find_logs(dirs: list[Path]) -> tuple[list[Path], list[str]]:
+    """Every ``*.mcap`` file below the given dirs (or the files themselves), sorted; and a problem line for
+    each ``*.mcap`` entry that is not a readable file (a directory, a broken link)."""
     found: set[Path] = set()
+    problems: list[str] = []
     for d in dirs:
         d = Path(d)
-        if d.is_file():
-            found.add(d.resolve())
-        else:
-            found.update(p.resolve() for p in d.rglob("*.mcap") if not p.name.startswith("."))
-    return sorted(found)
+        candidates = [d] if not d.is_dir() else [p for p in d.rglob("*.mcap") if not p.name.startswith(".")]
+        for p in candidates:
+            if p.is_file():
+                found.add(p.resolve())
+            else:
+                problems.append(f"{p}: not an episode log (a directory or a broken link)")
+    return sorted(found), problems
 
 
 def row_from_log(path: Path) -> dict:
     """One row of an episode log; raises museum.logs.reader.LogError for a bad file."""
-    from museum.logs.reader import read_episode
+    from museum.logs.reader import LogError
+
+    try:
+        return _row_from_log(path)
+    except LogError:
+        raise
+    except Exception as err:  # a museum profile but contents this version does not understand
+        raise LogError(
+            f"{path}: not a museum episode log this version can read ({type(err).__name__}: {err})"
+        ) from err
+
+
+def _row_from_log(path: Path) -> dict:
+    from museum.config import identity_hash
+    from museum.logs.reader import LogError, read_episode
 
     log = read_episode(path)
     row = dict(log.summary["row"])
+    ident = log.summary.get("identity")
+    if isinstance(ident, dict):
+        ident = {k: v for k, v in ident.items() if k != "seed"}  # an arm pools seeds, nothing else
+        row["config_id"] = identity_hash(ident)
+        row["identity"] = json.dumps(ident, sort_keys=True)
+    row["seed"] = str(row["seed"])  # seeds go up to 2**128: text fits every output (CSV, parquet, JSON)
     n_targets = int(row["n_targets"])
     recomputed = episode_metrics(log.observed, n_targets)
     row.update(recomputed)
     row["steps"] = int(log.summary["steps"])
     row["job"] = str(path.parent.parent)
     row["path"] = str(path)
-    fields = _config_fields(log.config_yaml)
+    try:
+        fields = _config_fields(log.config_yaml)
+    except Exception as err:
+        raise LogError(f"{path}: its config metadata is not valid YAML ({type(err).__name__})") from err
     row.update(fields)
     if row.get("mode") == "learn":
         row.update(learning_curves(log, fields.get("max_robots_state") or 3, fields.get("q_init", 10.0)))
@@ -104,6 +137,25 @@ def _config_fields(config_yaml: str) -> dict:
     return out
 
 
+def _read_cache(path: Path) -> dict:
+    """The row cache of one folder; anything unreadable or odd in it is ignored (and rebuilt)."""
+    try:
+        content = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    return content if isinstance(content, dict) else {}
+
+
+def _valid_hit(hit, st) -> bool:
+    return (
+        isinstance(hit, dict)
+        and isinstance(hit.get("row"), dict)
+        and hit.get("size") == st.st_size
+        and hit.get("mtime_ns") == st.st_mtime_ns
+        and "config_id" in hit["row"]  # rows cached by an older version are read again
+    )
+
+
 def _safe_row(path: Path) -> tuple[dict | None, str | None]:
     from museum.logs.reader import LogError
 
@@ -115,21 +167,21 @@ def _safe_row(path: Path) -> tuple[dict | None, str | None]:
 
 def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[str]]:
     """All readable episodes as a DataFrame, and the problems (one line per unreadable file)."""
-    logs = find_logs(dirs)
+    logs, problems = find_logs(dirs)
     caches: dict[Path, dict] = {}
     rows: list[dict] = []
-    problems: list[str] = []
     todo: list[Path] = []
     for path in logs:
         cache_path = path.parent / CACHE
         if cache_path not in caches:
-            try:
-                caches[cache_path] = json.loads(cache_path.read_text())
-            except (OSError, ValueError):
-                caches[cache_path] = {}
-        st = path.stat()
+            caches[cache_path] = _read_cache(cache_path)
+        try:
+            st = path.stat()
+        except OSError as err:
+            problems.append(f"{path}: cannot be read ({err.strerror})")
+            continue
         hit = caches[cache_path].get(path.name)
-        if hit and hit["size"] == st.st_size and hit["mtime_ns"] == st.st_mtime_ns:
+        if _valid_hit(hit, st):
             rows.append(hit["row"])
         else:
             todo.append(path)
@@ -157,6 +209,9 @@ def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[st
             except OSError:
                 pass  # a read-only log dir still gets its report, just without a cache
     frame = pd.DataFrame(rows)
+    for column in COLUMNS:
+        if column not in frame:
+            frame[column] = None
     if not frame.empty:
         frame = frame.sort_values(["scenario", "team", "n_robots", "mode", "episode"], kind="stable")
     return frame.reset_index(drop=True), problems

@@ -10,6 +10,7 @@ import argparse
 import base64
 import html
 import io
+import json
 import sys
 from pathlib import Path
 
@@ -25,33 +26,42 @@ from analysis.figures import (
     fig_vs_team_size,
     fig_waste,
     fig_weight_difference,
-    mean_ci,
+    varying_parameters,
 )
 from analysis.load import load_rows
+from analysis.stats import difference_interval, fmt_interval, has_interval, mean_interval, share_interval
 from museum.atomic import write_atomic
+from museum.config import identity_diff
 
 
-def tracker_verdict(share: float, half: float, paper: float, faster_claim: bool) -> str:
+def tracker_verdict(share: float, low: float, high: float, paper: float, faster_claim: bool) -> str:
     """The heterogeneous claim is that the faster robot is the tracker *more often* (60%): agreeing needs
-    a share above one half and compatible with 60%; the homogeneous claim is an even split (46.7%)."""
+    a share above one half and compatible with 60%; the homogeneous claim is an even split (46.7%).
+    Shares and interval ends in %."""
+    if not has_interval(low):
+        return "inconclusive: too few episodes for an interval"
     if faster_claim:
-        if share - half > 50:
+        if low > 50:
             return "agrees"
-        if share + half < paper:
+        if high < paper:
             return "differs"
         return (
             "agrees"
-            if share > 50 and abs(share - paper) <= half
+            if share > 50 and low <= paper <= high
             else "inconclusive: cannot tell 50% from 60% at this n"
         )
-    return "agrees" if abs(share - 50) <= half else "differs"
+    return "agrees" if low <= 50 <= high else "differs"
 
 
-def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
-    """(paper's claim, our numbers, verdict) for every claim whose data is present."""
-    out = []
+def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str]]:
+    """(paper's claim, our numbers, verdict) for every claim whose data is present; the claims whose data
+    is absent are appended to ``missing`` with what they need."""
+    out: list[tuple[str, str, str]] = []
+    missing = [] if missing is None else missing
     s = df[df["scenario"] == "simplest"]
-    if not s.empty:
+    if s.empty:
+        missing.append("Claims of the simplest scenario (Fig. 2, Fig. 3): need scenario=simplest runs")
+    else:
         tr = s.groupby("arm")["track_pct"].mean()
         ok = bool((tr >= 95).all())
         out.append(
@@ -64,10 +74,15 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
         for team in ("homogeneous", "heterogeneous"):
             t = s[s["team"] == team]
             if t.empty:
+                missing.append(f"Fig. 3 claims ({team}): need team={team} runs")
                 continue
             w = t.groupby("arm")["waste_pct"].mean()
             heur = w[[a for a in w.index if a.split()[0] in ("all", "selective")]]
-            if "apf" in w and len(heur):
+            if not ("apf" in w and len(heur)):
+                missing.append(
+                    f"Fig. 3 ({team}) APF vs heuristics: needs mode=apf and mode=all or selective runs"
+                )
+            else:
                 ok = w["apf"] > 2 * heur.max()
                 out.append(
                     (
@@ -84,7 +99,9 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                         "agrees" if spread >= 5 else "differs",
                     )
                 )
-            if "learn" in w and len(heur):
+            if not ("learn" in w and len(heur)):
+                missing.append(f"Fig. 3 ({team}) learning vs heuristics: needs mode=learn and heuristic runs")
+            else:
                 ok = w["learn"] <= heur.max() + 2
                 extra = " (paper: slightly better than the heuristics)" if team == "heterogeneous" else ""
                 out.append(
@@ -100,7 +117,11 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                     )
                 )
         learn = s[s["mode"] == "learn"]
-        if not learn.empty and learn["weight_diff_level"].notna().any():
+        if learn.empty or not learn["weight_diff_level"].notna().any():
+            missing.append(
+                "Fig. 2 claims (weights in state (1,1), tracker share): need mode=learn runs of 2+ robots"
+            )
+        else:
             for coord, want in ((True, "none"), (False, "some")):
                 part = learn[learn["coordination"].astype(bool) == coord]
                 if part.empty:
@@ -120,17 +141,22 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                 if "weight_diff" in lc
                 else {}
             )
-            if {"homogeneous", "heterogeneous"} <= set(by_team):
-                hom, het = by_team["homogeneous"], by_team["heterogeneous"]
-                gap = float(hom.mean() - het.mean())
-                half = 1.96 * float(np.sqrt(hom.var(ddof=1) / len(hom) + het.var(ddof=1) / len(het)))
-                verdict = (
-                    "agrees" if gap > half else ("differs" if gap < -half else "inconclusive: within noise")
+            if not {"homogeneous", "heterogeneous"} <= set(by_team):
+                missing.append(
+                    "Fig. 2 homogeneous vs heterogeneous weight difference: needs mode=learn runs of both teams"
                 )
+            else:
+                hom, het = by_team["homogeneous"], by_team["heterogeneous"]
+                gap, lo, hi = difference_interval(hom, het)
+                if not has_interval(lo):
+                    verdict = "inconclusive: too few episodes for an interval"
+                else:
+                    verdict = "agrees" if lo > 0 else ("differs" if hi < 0 else "inconclusive: within noise")
                 out.append(
                     (
                         "Fig. 2: homogeneous teams learn larger weight differences than heterogeneous ones",
-                        f"mean difference {hom.mean():.2f} vs {het.mean():.2f} ({gap:+.2f} ± {half:.2f})",
+                        f"mean difference {hom.mean():.2f} vs {het.mean():.2f} "
+                        f"(gap {fmt_interval(gap, lo, hi, min(len(hom), len(het)), 2)})",
                         verdict,
                     )
                 )
@@ -138,16 +164,18 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                 t = lc[lc["team"] == team]
                 if t.empty:
                     continue
-                share, half = (100 * v for v in mean_ci((t["tracker"] == 0).astype(float)))
+                share, lo, hi = (100 * v for v in share_interval(t["tracker"] == 0))
                 out.append(
                     (
                         f"{team}: robot 0 {'(30% faster) ' if team == 'heterogeneous' else ''}is the tracker in {paper}% of trials",
-                        f"{share:.0f}% ± {half:.0f} (n={len(t)})",
-                        tracker_verdict(share, half, paper, team == "heterogeneous"),
+                        f"{fmt_interval(share, lo, hi, len(t), 0)} % (n={len(t)}, Wilson)",
+                        tracker_verdict(share, lo, hi, paper, team == "heterogeneous"),
                     )
                 )
     e = df[df["scenario"] == "extended"]
-    if not e.empty:
+    if e.empty:
+        missing.append("Claims of the extended scenario (Fig. 4, Fig. 5): need scenario=extended runs")
+    else:
         tt = e.groupby("arm")["tracked_targets"].mean()
         out.append(
             (
@@ -158,7 +186,9 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
         )
         busy = e.groupby("arm")["busy_robots"].mean()
         heur = busy[[a for a in busy.index if a.split()[0] in ("all", "selective")]]
-        if "apf" in busy and len(heur):
+        if not ("apf" in busy and len(heur)):
+            missing.append("Fig. 5 APF vs heuristics (extended): needs mode=apf and heuristic runs")
+        else:
             out.append(
                 (
                     "Fig. 5: pure APF keeps more robots busy than the heuristics and learning",
@@ -166,7 +196,9 @@ def claims(df: pd.DataFrame) -> list[tuple[str, str, str]]:
                     "agrees" if busy["apf"] > max(heur.max(), busy.get("learn", -1)) else "differs",
                 )
             )
-        if "learn" in busy and len(heur):
+        if not ("learn" in busy and len(heur)):
+            missing.append("Fig. 5 learning vs heuristics (extended): needs mode=learn and heuristic runs")
+        else:
             gap = busy["learn"] - heur.mean()
             out.append(
                 (
@@ -226,9 +258,6 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     out = []
     rows = []
     for (scen, team, n, a), g in df.groupby(["scenario", "team", "n_robots", "arm"]):
-        m, ci = mean_ci(g["track_pct"])
-        w, wci = mean_ci(g["waste_pct"])
-        b, bci = mean_ci(g["busy_robots"])
         rows.append(
             {
                 "scenario": scen,
@@ -236,25 +265,26 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
                 "robots": n,
                 "arm": a,
                 "episodes": len(g),
-                "track %": f"{m:.1f} ± {ci:.1f}",
-                "waste %": f"{w:.1f} ± {wci:.1f}",
-                "busy": f"{b:.2f} ± {bci:.2f}",
+                "track %": fmt_interval(*mean_interval(g["track_pct"]), len(g)),
+                "waste %": fmt_interval(*mean_interval(g["waste_pct"]), len(g)),
+                "busy": fmt_interval(*mean_interval(g["busy_robots"]), len(g), 2),
             }
         )
-    out.append(("Per arm (mean ± 95% CI)", pd.DataFrame(rows)))
+    out.append(("Per arm (mean [95% bootstrap interval])", pd.DataFrame(rows)))
     # the tracker and the (1,1) weight difference are the two-robot (simplest) scenario's measures
     learn = df[(df["mode"] == "learn") & df["tracker"].notna() & (df["n_robots"] == 2)]
     if not learn.empty:
         rows = []
         for (team, a), g in learn.groupby(["team", "arm"]):
-            share, ci = mean_ci((g["tracker"] == 0).astype(float))
             same = float((g["weight_diff_level"] == 0).mean())
             rows.append(
                 {
                     "team": team,
                     "arm": a,
                     "episodes": len(g),
-                    "robot 0 tracker %": f"{100 * share:.0f} ± {100 * ci:.0f}",
+                    "robot 0 tracker % [Wilson]": fmt_interval(
+                        *share_interval(g["tracker"] == 0), len(g), 0, 100
+                    ),
                     "equal weights %": f"{100 * same:.0f}",
                 }
             )
@@ -280,14 +310,13 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
             if len(common) < 2:
                 continue
             d = base[common] - other[common]
-            m, ci = mean_ci(d)
             p = float(stats.ttest_rel(base[common], other[common]).pvalue) if d.std() > 0 else float("nan")
             rows.append(
                 {
                     "team": team,
                     "learn minus": a,
                     "pairs": len(common),
-                    "waste diff (points)": f"{m:+.1f} ± {ci:.1f}",
+                    "waste diff (points)": fmt_interval(*mean_interval(d), len(common)),
                     "paired t-test p": f"{p:.3g}",
                 }
             )
@@ -310,6 +339,45 @@ def _css(verdict: str) -> str:
     return verdict.split()[0].strip(",:")
 
 
+# what one arm's episodes share in the claims and figures: more than one configuration in a cell is mixing
+CELL_KEYS = ("scenario", "team", "n_robots", "n_targets", "arm", "tag")
+
+
+def split_mixed(frame: pd.DataFrame, keys: tuple[str, ...]) -> tuple[pd.DataFrame, list[str]]:
+    """Drop every cell (rows equal on ``keys``) whose episodes come from more than one configuration
+    (``config_id``: every config field but the seed); returns the rest and one problem line per cell."""
+    if frame.empty:
+        return frame, []
+    keys = tuple(k for k in keys if k in frame)
+    ids = frame["config_id"].fillna("unknown")
+    problems, bad = [], pd.Series(False, index=frame.index)
+    for cell, g in frame.groupby(list(keys), dropna=False):
+        configs = ids[g.index]
+        if configs.nunique() < 2:
+            continue
+        bad[g.index] = True
+        top = configs.value_counts().index[:2]
+        first, second = (json.loads(g.loc[configs == c, "identity"].iloc[0] or "{}") for c in top)
+        cell_text = ", ".join(
+            f"{k}={v}" for k, v in zip(keys, cell if isinstance(cell, tuple) else (cell,), strict=True)
+        )
+        problems.append(
+            f"not pooled: {cell_text} holds {len(g)} episodes of {configs.nunique()} configurations "
+            f"(differing in {identity_diff(first, second)}); report each configuration from its own dirs"
+        )
+    return frame[~bad], problems
+
+
+def md_escape(text: object) -> str:
+    """Text from logs, safe in markdown: HTML entities, and markdown's own punctuation backslashed."""
+    out = html.escape(str(text), quote=False)
+    return "".join("\\" + c if c in "\\`*[]|" else c for c in out)
+
+
+def _md_table(t: pd.DataFrame) -> str:
+    return t.rename(columns=md_escape).map(md_escape).to_markdown(index=False)
+
+
 def build_report(dirs: list[Path], out: Path) -> int:
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable)."""
     df, problems = load_rows(dirs)
@@ -319,14 +387,19 @@ def build_report(dirs: list[Path], out: Path) -> int:
         return 0
     out.mkdir(parents=True, exist_ok=True)
     df["arm"] = df.apply(arm, axis=1)
-    table = df[[c for c in df.columns if not c.startswith("curve_")]]  # curves are lists: figures only
+    table = df[
+        [c for c in df.columns if not c.startswith("curve_") and c != "identity"]
+    ]  # lists: figures only
     write_atomic(out / "episodes.csv", table.to_csv(index=False).encode())
     buf = io.BytesIO()
     table.to_parquet(buf, index=False)
     write_atomic(out / "episodes.parquet", buf.getvalue())
-    paper = paper_rows(df)
+    paper, mixed = split_mixed(paper_rows(df), CELL_KEYS)
+    all_simplest, mixed_variants = split_mixed(
+        df[df["scenario"] == "simplest"], CELL_KEYS + tuple(varying_parameters(df))
+    )
+    problems += mixed + [p for p in mixed_variants if p not in mixed]
     simplest, extended = paper[paper["scenario"] == "simplest"], paper[paper["scenario"] == "extended"]
-    all_simplest = df[df["scenario"] == "simplest"]
     figures = {
         "fig2_weight_difference": (
             "Fig. 2: learned weight difference in state (1,1)",
@@ -359,33 +432,27 @@ def build_report(dirs: list[Path], out: Path) -> int:
         if fig is not None:
             images[name] = _png(fig)
             write_atomic(out / f"{name}.png", images[name])
-    verdicts = claims(paper)
-    tabs = tables(paper)
-    missing = [title for name, (title, fig) in figures.items() if fig is None]
-    md = [
-        "# museum report",
-        "",
-        f"{len(df)} episodes from {df['job'].nunique()} jobs.",
-        "",
-        "## Claims",
-        "",
-        "| paper | ours | verdict |",
-        "|---|---|---|",
+    missing = [
+        f"{title}: no data for it in these logs" for name, (title, fig) in figures.items() if fig is None
     ]
-    md += [f"| {c} | {n} | {v} |" for c, n, v in verdicts]
+    verdicts = claims(paper, missing)
+    tabs = tables(paper)
+    jobs = df["job"].nunique()
+    m = md_escape
+    md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
+    if verdicts:
+        md += ["| paper | ours | verdict |", "|---|---|---|"]
+        md += [f"| {m(c)} | {m(n)} | {m(v)} |" for c, n, v in verdicts]
+    else:
+        md += ["No claim of the paper has its data in these logs (see Missing)."]
     for name, (title, _fig) in figures.items():
         if name in images:
             md += ["", f"## {title}", "", f"![{title}]({name}.png)"]
     for title, t in tabs:
-        md += [
-            "",
-            f"## {title}",
-            "",
-            t.to_markdown(index=False),
-        ]
+        md += ["", f"## {title}", "", _md_table(t)]
     if missing:
-        md += ["", "## Missing", ""] + [f"- {m}: no data for this configuration" for m in missing]
-    md += ["", "## Problems", ""] + ([f"- {p}" for p in problems] or ["none"])
+        md += ["", "## Missing", ""] + [f"- {m(x)}" for x in missing]
+    md += ["", "## Problems", ""] + ([f"- {m(p)}" for p in problems] or ["none"])
     write_atomic(out / "report.md", "\n".join(md).encode())
     e = html.escape
     h = [
@@ -393,14 +460,18 @@ def build_report(dirs: list[Path], out: Path) -> int:
         "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}"
         "td,th{border:1px solid #ccc;padding:3px 6px}.differs{color:#b00}.agrees{color:#070}.inconclusive{color:#a60}</style></head><body>",
         "<h1>museum report</h1>",
-        f"<p>{len(df)} episodes from {df['job'].nunique()} jobs.</p>",
+        f"<p>{len(df)} episodes from {jobs} jobs.</p>",
         "<h2>Claims</h2>",
-        "<table><tr><th>paper</th><th>ours</th><th>verdict</th></tr>",
     ]
-    h += [
-        f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(_css(v))}'>{e(v)}</td></tr>" for c, n, v in verdicts
-    ]
-    h.append("</table>")
+    if verdicts:
+        h.append("<table><tr><th>paper</th><th>ours</th><th>verdict</th></tr>")
+        h += [
+            f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(_css(v))}'>{e(v)}</td></tr>"
+            for c, n, v in verdicts
+        ]
+        h.append("</table>")
+    else:
+        h.append("<p>No claim of the paper has its data in these logs (see Missing).</p>")
     for name, (title, _fig) in figures.items():
         if name in images:
             data = base64.b64encode(images[name]).decode()
@@ -408,7 +479,7 @@ def build_report(dirs: list[Path], out: Path) -> int:
     for title, t in tabs:
         h.append(f"<h2>{e(title)}</h2>" + t.to_html(index=False, escape=True))
     if missing:
-        h.append("<h2>Missing</h2><ul>" + "".join(f"<li>{e(m)}</li>" for m in missing) + "</ul>")
+        h.append("<h2>Missing</h2><ul>" + "".join(f"<li>{e(x)}</li>" for x in missing) + "</ul>")
     h.append(
         "<h2>Problems</h2><ul>" + ("".join(f"<li>{e(p)}</li>" for p in problems) or "<li>none</li>") + "</ul>"
     )
@@ -429,7 +500,19 @@ def main(argv: list[str] | None = None) -> int:
                 file=sys.stderr,
             )
             return 2
-    n = build_report(args.dirs, args.out)
+    if args.out.exists() and not args.out.is_dir():
+        print(
+            f"analysis.report: --out {args.out} exists and is not a directory; give a folder.",
+            file=sys.stderr,
+        )
+        return 2
+    try:
+        n = build_report(args.dirs, args.out)
+    except OSError as err:
+        from museum.atomic import os_error_text
+
+        print(f"analysis.report: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
+        return 1
     if n == 0:
         print(
             f"analysis.report: no readable episode log under {', '.join(map(str, args.dirs))}; "

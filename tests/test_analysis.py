@@ -174,9 +174,12 @@ def test_first_freeze_table_counts_by_hand():
         (50, 19, True, "inconclusive"),
         (47, 19, False, "agrees"),
         (90, 10, False, "differs"),
+        (50, float("nan"), True, "inconclusive: too few"),
+        (50, float("nan"), False, "inconclusive: too few"),
     ],  # fmt: skip
 )
 def test_tracker_verdicts(share, half, faster, verdict):
     from analysis.report import tracker_verdict
 
-    assert tracker_verdict(share, half, 60.0 if faster else 46.7, faster).startswith(verdict)
+    got = tracker_verdict(share, share - half, share + half, 60.0 if faster else 46.7, faster)
+    assert got.startswith(verdict)

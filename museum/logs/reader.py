@@ -62,7 +62,10 @@ def _frame(blocks: list[dict]) -> pd.DataFrame:
 def _open(path: Path):
     from mcap.reader import make_reader
 
-    stream = open(path, "rb")
+    try:
+        stream = open(path, "rb")
+    except OSError as err:
+        raise LogError(f"{path}: cannot be opened ({err.strerror or err})") from err
     try:
         return stream, make_reader(stream, validate_crcs=True)
     except Exception as err:
