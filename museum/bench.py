@@ -7,11 +7,12 @@ a researcher gets. Usage: ``python -m museum.bench [--episodes N] [--steps S] [-
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from museum.config import AdjustMode, ApfMode, Config, LearnMode, RecordConfig, ScenarioConfig
+from museum.config import AdjustMode, ApfMode, Config, ConfigError, LearnMode, RecordConfig, ScenarioConfig
 from museum.job import run_job, shutdown_pool
 
 SIZES = {
@@ -40,6 +41,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--workers", type=int, default=0, help="0 = one per core")
     ap.add_argument("--no-logging", action="store_true", help="skip the logging-overhead measurement")
     args = ap.parse_args(argv)
+    try:
+        Config(mode=LearnMode(), episodes=args.episodes, steps=args.steps, workers=args.workers)
+    except ConfigError as err:
+        print(f"museum.bench: {err}", file=sys.stderr)
+        sys.exit(2)
     base = dict(episodes=args.episodes, steps=args.steps, workers=args.workers, progress=False, resume=False)
     # compile (or load the cache) and start the pool outside the timings
     run_job(Config(mode=LearnMode(), record=RecordConfig(format="none"), **{**base, "episodes": 2}), None)

@@ -51,11 +51,14 @@ def worker_count(cfg: Config) -> int:
 # --- worker processes -------------------------------------------------------------------------------
 
 _IN_EPISODE = False
+_STOPPING = False
 
 
 def _stop_episode(signum, frame) -> None:
-    """SIGTERM in a worker: abandon the episode at the next chunk boundary (its temp file is removed);
-    an idle worker ignores it and exits when the pool shuts down."""
+    """SIGTERM in a worker: abandon the episode at the next chunk boundary (its temp file is removed) and
+    refuse the episodes already queued to this worker; an idle worker exits when the pool shuts down."""
+    global _STOPPING
+    _STOPPING = True
     if _IN_EPISODE:
         raise KeyboardInterrupt(f"signal {signum}")
 
@@ -135,6 +138,8 @@ def episode_path(job_dir: Path, k: int) -> Path:
 def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | None) -> dict:
     """Worker body: simulate episode k and write its log (when recording); returns its row."""
     global _IN_EPISODE
+    if _STOPPING:
+        raise KeyboardInterrupt("the job is stopping")
     _IN_EPISODE = True
     try:
         recording = job_dir is not None and cfg.record.format != "none"
@@ -304,9 +309,11 @@ def _raise_interrupt(signum, frame) -> None:
 
 
 def stop_on_sigterm() -> None:
-    """Make SIGTERM stop a job the way Ctrl-C does: finished episodes kept, the rest cancelled."""
+    """Make SIGTERM stop a job the way Ctrl-C does: finished episodes kept, the rest cancelled. SIGINT is
+    set too: a process started in the background of a shell inherits it ignored, and Ctrl-C must work."""
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _raise_interrupt)
+        signal.signal(signal.SIGINT, _raise_interrupt)
 
 
 # --- the job ----------------------------------------------------------------------------------------

@@ -47,7 +47,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"museum.replay: {err}", file=sys.stderr)
         return 2
     if args.save:
-        print(save_rrd(log, args.save))
+        if args.save.exists() and args.save.is_dir():
+            print(
+                f"museum.replay: --save {args.save} is a directory; give a .rrd file path.", file=sys.stderr
+            )
+            return 2
+        try:
+            print(save_rrd(log, args.save))
+        except OSError as err:
+            from museum.atomic import os_error_text
+
+            print(f"museum.replay: {os_error_text(err)}; give a writable --save path.", file=sys.stderr)
+            return 1
         return 0
     rec = recording_for(log)
     rec.spawn()

@@ -98,14 +98,37 @@ def _stop_with_parent() -> None:
 
 
 def cli() -> None:
-    """Entry point: Hydra's main, with Ctrl-C and SIGTERM ending in one line instead of a traceback."""
+    """Entry point: Hydra's main, with Ctrl-C, SIGTERM, a bad override and an environment fault (a full,
+    read-only or missing disk, met by Hydra itself while it makes the run dir) each ending in one line."""
+    import os
+
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from museum.atomic import os_error_text
     from museum.job import stop_on_sigterm
 
     register_configs()
-    stop_on_sigterm()
-    _stop_with_parent()
+    user_wants_traces = "HYDRA_FULL_ERROR" in os.environ
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises instead of printing a trace; we print one line
     try:
+        stop_on_sigterm()
+        _stop_with_parent()
         main()
+    except (HydraException, OmegaConfBaseException) as err:  # before OSError: a missing config is both
+        if user_wants_traces:
+            raise
+        cause = (
+            f"\n{err.__cause__}" if err.__cause__ is not None and str(err.__cause__) not in str(err) else ""
+        )
+        print(f"museum.run: {err}{cause}", file=sys.stderr)
+        sys.exit(2)
+    except OSError as err:
+        if user_wants_traces:
+            raise
+        print(f"museum.run: {os_error_text(err)}; give a writable run or sweep dir (hydra.run.dir=..., "
+              "hydra.sweep.dir=...).", file=sys.stderr)  # fmt: skip
+        sys.exit(1)
     except KeyboardInterrupt:
         print(
             "museum.run: stopped; every finished episode log is kept (job.json counts them), "
