@@ -195,6 +195,18 @@ def _read_identity(path: Path) -> tuple[dict | None, dict | None]:
     return summary, ident if isinstance(ident, dict) else {}
 
 
+def _check_ours(path: Path) -> None:
+    """An unreadable ``ep_<k>.mcap`` may be rewritten only if museum wrote it (its MCAP header says so):
+    museum's writes are atomic, so anything else is someone else's file."""
+    from museum.logs.reader import log_profile
+
+    if log_profile(path) != "museum":
+        raise JobError(
+            f"{path} is not a museum episode log (not an MCAP file of profile 'museum'); museum deletes "
+            "nothing it did not write: move it out of the job dir and rerun."
+        )
+
+
 def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
     """Rows of the complete logs of this configuration for episodes 0..episodes-1.
 
@@ -208,7 +220,8 @@ def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
     for k, path in _episode_logs(job_dir).items():
         summary, ident = _read_identity(path)
         if summary is None:
-            continue  # incomplete or foreign: rewritten if it is one of ours to run, else left alone
+            _check_ours(path)
+            continue  # a damaged museum log: rewritten if it is one of this run's episodes
         same = ident and identity_hash(ident) == want_hash and summary.get("episode") == k
         if not cfg.resume:
             if k >= cfg.episodes:

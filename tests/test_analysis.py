@@ -183,3 +183,28 @@ def test_tracker_verdicts(share, half, faster, verdict):
 
     got = tracker_verdict(share, share - half, share + half, 60.0 if faster else 46.7, faster)
     assert got.startswith(verdict)
+
+
+def test_markdown_escapes_markup_from_logs():
+    from analysis.report import md_escape
+
+    assert md_escape("<script>x</script>|[a](b)") == "&lt;script&gt;x&lt;/script&gt;\\|\\[a\\](b)"
+
+
+def test_an_arm_of_two_configurations_is_not_pooled():
+    import json
+
+    import pandas as pd
+
+    from analysis.report import CELL_KEYS, split_mixed
+
+    def rows(arm, config_id, alpha, n):
+        ident = json.dumps({"learn.alpha": alpha})
+        return [dict(scenario="simplest", team="homogeneous", n_robots=2, n_targets=1, arm=arm, tag="",
+                     config_id=config_id, identity=ident)] * n  # fmt: skip
+
+    frame = pd.DataFrame(rows("learn", "a", 0.3, 3) + rows("learn", "b", 0.9, 2) + rows("apf", "c", 0.3, 4))
+    kept, problems = split_mixed(frame, CELL_KEYS)
+    assert list(kept["arm"]) == ["apf"] * 4
+    assert len(problems) == 1 and "5 episodes of 2 configurations" in problems[0]
+    assert "learn.alpha 0.3 -> 0.9" in problems[0]

@@ -86,8 +86,20 @@ def test_resume_redoes_only_missing_episodes(tmp_path, small_cfg):
     run_job(cfg, tmp_path)
     kept = episode_path(tmp_path, 0).stat().st_mtime_ns
     episode_path(tmp_path, 1).unlink()
-    episode_path(tmp_path, 2).write_bytes(b"half a file")
+    log2 = episode_path(tmp_path, 2)
+    log2.write_bytes(log2.read_bytes()[: log2.stat().st_size // 2])  # a damaged museum log: redone
     run_job(cfg, tmp_path)
     assert episode_path(tmp_path, 0).stat().st_mtime_ns == kept
     assert read_summary(episode_path(tmp_path, 1))["episode"] == 1
     assert read_summary(episode_path(tmp_path, 2))["episode"] == 2
+
+
+def test_resume_never_overwrites_a_file_museum_did_not_write(tmp_path, small_cfg):
+    from museum.job import JobError, episode_path, run_job
+
+    cfg = small_cfg("apf", steps=300)
+    run_job(cfg, tmp_path)
+    episode_path(tmp_path, 1).write_bytes(b"someone else's notes")
+    with pytest.raises(JobError, match="not a museum episode log"):
+        run_job(cfg, tmp_path)
+    assert episode_path(tmp_path, 1).read_bytes() == b"someone else's notes"

@@ -101,3 +101,47 @@ def test_chunked_episode_equals_one_call(small_cfg, monkeypatch, mode):
         np.testing.assert_array_equal(getattr(whole.trace, name), getattr(chunked.trace, name))
     np.testing.assert_array_equal(whole.q, chunked.q)
     assert whole.metrics == chunked.metrics
+
+
+def test_grid_placement_draws_exactly_what_the_all_pairs_scan_drew():
+    from museum.episode import PlacementGrid, place_bodies
+
+    def all_pairs(rng, n, arena, diameter, placed):
+        out = np.empty((n, 2))
+        for i in range(n):
+            while True:
+                xy = rng.uniform(diameter / 2, arena - diameter / 2, size=2)
+                if all(np.hypot(*(xy - other)) >= diameter for other in placed):
+                    break
+            placed.append(xy)
+            out[i] = xy
+        return out
+
+    for seed in range(3):
+        want = all_pairs(np.random.default_rng(seed), 300, 2.5, 0.1, [])
+        got = place_bodies(np.random.default_rng(seed), 300, 2.5, 0.1, PlacementGrid(0.1))
+        np.testing.assert_array_equal(got, want)
+
+
+def test_a_crowded_arena_fails_placement_with_a_message():
+    from museum.config import ConfigError
+    from museum.episode import PlacementGrid, place_bodies
+
+    with pytest.raises(ConfigError, match="too crowded"):
+        place_bodies(np.random.default_rng(0), 200, 1.0, 0.1, PlacementGrid(0.1))
+
+
+def test_memory_estimate_by_hand(small_cfg):
+    from museum.episode import memory_estimate
+    from museum.kernel import N_DECISION_FIELDS
+
+    cfg = small_cfg("learn", steps=1000)
+    n_s = 16
+    kernel = 8 * (4 + 2) + 200 * 2
+    tables = 2 * n_s * (17 + 16 * 3)
+    assert memory_estimate(cfg, record=False) == kernel + tables
+    per_step = 2 * 17 + 8
+    assert (
+        memory_estimate(cfg, record=True)
+        == kernel + tables + 2 * 1000 * per_step + 1000 * 2 * (N_DECISION_FIELDS + 3) * 8
+    )

@@ -77,6 +77,23 @@ def _fail(path: Path, err: Exception) -> LogError:
     return LogError(f"{path}: truncated or corrupt episode log ({type(err).__name__}: {err})")
 
 
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def log_profile(path: str | Path) -> str | None:
+    """The profile in an MCAP file's header ('museum' for ours), read from its first bytes -- so it works
+    on a truncated file too; None when the file is not MCAP at all."""
+    try:
+        with open(path, "rb") as stream:
+            head = stream.read(8 + 1 + 8 + 4 + 256)
+    except OSError:
+        return None
+    if not head.startswith(MCAP_MAGIC) or len(head) < 21 or head[8] != 0x01:  # 0x01: the Header record
+        return None
+    size = int.from_bytes(head[17:21], "little")
+    return head[21 : 21 + size].decode("utf-8", "replace")
+
+
 def read_summary(path: str | Path) -> dict:
     """The /episode/summary message of a log (reads only that channel through the index)."""
     path = Path(path)
