@@ -1,4 +1,4 @@
-"""The compiled episode loop: the whole model of SPEC.md in one numba function.
+"""The compiled episode loop: the whole model of docs/spec.md in one numba function.
 
 Its readable twin is ``museum.reference``; ``tests/test_kernel.py`` holds the two equal on the same seed.
 The loop dispatches on the mode to small compiled functions, one per behaviour term or controller,

@@ -1,4 +1,4 @@
-"""Per-episode metrics (SPEC "Metrics"), computed from what each robot observed at each step.
+"""Per-episode metrics (docs/spec.md "Metrics"), computed from what each robot observed at each step.
 
 The same functions serve the simulator's summary and the analysis stage, which recomputes them from the
 ``/world/state`` observation masks stored in the logs.

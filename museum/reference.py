@@ -1,4 +1,4 @@
-"""The readable reference of one step of the model, in plain Python: SPEC.md as it reads.
+"""The readable reference of one step of the model, in plain Python: docs/spec.md as it reads.
 
 ``museum.kernel.run_kernel`` is the fast twin; ``tests/test_kernel.py`` runs both from the same scene and
 random streams and holds them equal. Keep the order of floating-point operations the same in both.

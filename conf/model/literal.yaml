@@ -1,5 +1,5 @@
 # @package _global_
-# SPEC.md read literally (the prototype's model): one sensing radius, velocity clamp v_max * F / max(|F|, 1), weights 0.2/1/3.
+# The base model of docs/spec.md ("SPEC"): one sensing radius, velocity clamp v_max * F / max(|F|, 1), weights 0.2/1/3.
 behaviour:
   full_speed_force: 1.0
 scenario:
