@@ -11,6 +11,7 @@ defaults:
   - experiment: null
   - _self_
   - override hydra/job_logging: stdout
+  - override hydra/help: museum
 
 hydra:
   callbacks:

@@ -17,8 +17,9 @@ from typing import Any
 from omegaconf import MISSING
 
 MODES = ("apf", "all", "selective", "learn")
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
-"""the YAML config tree that ``python -m museum.run`` composes (an editable install keeps it beside the package)"""
+CONF_DIR = Path(__file__).parent / "conf"
+"""the YAML config tree that ``python -m museum.run`` composes: in a checkout ``museum/conf`` links to the
+top-level ``conf/`` (the one source of configs); a wheel carries the files there as package data"""
 
 BIG = 1e9
 """the largest magnitude any model quantity may take: larger values are typos, and would overflow

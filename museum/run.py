@@ -14,7 +14,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from museum.config import ConfigError, from_dict, register_configs
+from museum.config import CONF_DIR, ConfigError, from_dict, register_configs
 
 log = logging.getLogger("museum")
 
@@ -73,7 +73,8 @@ def _record_failure(job_dir: Path, error: str) -> None:
         log.error("could not record the failure in %s: %s", path, err.strerror)
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="config")
+# an absolute path: the same from a checkout (museum/conf links to conf/), a wheel and a console script
+@hydra.main(version_base=None, config_path=str(CONF_DIR.resolve()), config_name="config")
 def main(cfg: DictConfig) -> None:
     run_from_hydra(cfg)
 

@@ -50,7 +50,7 @@ def case(item: int, expected: str):
 # --- helpers ----------------------------------------------------------------------------------------
 
 
-def cli(module: str, *args: str, cwd: Path, timeout: float = 180, env: dict | None = None):
+def run_module(module: str, *args: str, cwd: Path, timeout: float = 180, env: dict | None = None):
     """Run ``python -m module args`` to completion."""
     return subprocess.run(
         [sys.executable, "-m", module, *args],
@@ -167,14 +167,14 @@ def read_only(folder: Path):
 def job(tmp: Path, name: str, *overrides: str) -> Path:
     """A small complete job dir made through the command line."""
     d = tmp / name
-    proc = cli(RUN, *run_cmd(str(d), "episodes=3", "steps=500", *overrides), cwd=tmp)
+    proc = run_module(RUN, *run_cmd(str(d), "episodes=3", "steps=500", *overrides), cwd=tmp)
     if proc.returncode != 0:
         raise RuntimeError(f"could not make job {name}: {summary_of(proc)}")
     return d
 
 
 def report(tmp: Path, *dirs: Path, out: str = "report"):
-    return cli("analysis.report", *map(str, dirs), "--out", str(tmp / out), cwd=tmp)
+    return run_module("analysis.report", *map(str, dirs), "--out", str(tmp / out), cwd=tmp)
 
 
 # --- 1. --fresh deletes only what museum wrote ---------------------------------------------------------
@@ -184,7 +184,7 @@ def report(tmp: Path, *dirs: Path, out: str = "report"):
 def fresh_with_bad_override_keeps_files(tmp: Path):
     (tmp / "D" / "notes").mkdir(parents=True)
     (tmp / "D" / "notes" / "a.txt").write_text("x")
-    proc = cli("pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
+    proc = run_module("pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
     kept = (tmp / "D" / "notes" / "a.txt").is_file()
     return proc.returncode == 2 and kept and clean(
         proc
@@ -194,7 +194,7 @@ def fresh_with_bad_override_keeps_files(tmp: Path):
 @case(1, "paper --fresh on a folder museum did not make: refused, nothing deleted")
 def fresh_refuses_a_foreign_folder(tmp: Path):
     (tmp / "notes.txt").write_text("mine")
-    proc = cli("pipelines.paper", "--out", ".", "--fresh", *TINY, cwd=tmp)
+    proc = run_module("pipelines.paper", "--out", ".", "--fresh", *TINY, cwd=tmp)
     kept = (tmp / "notes.txt").is_file()
     return proc.returncode == 2 and kept and clean(
         proc
@@ -207,18 +207,18 @@ def fresh_refuses_a_foreign_folder(tmp: Path):
 )
 def fresh_deletes_only_museum_files(tmp: Path):
     out = tmp / "pa,per's"
-    first = cli("pipelines.paper", "--out", str(out), *TINY, cwd=tmp)
+    first = run_module("pipelines.paper", "--out", str(out), *TINY, cwd=tmp)
     if first.returncode != 0 or not (out / "report" / "report.html").is_file():
         return False, f"first run: {summary_of(first)}"
     mine = next(out.glob("simplest/*/episodes")) / "my_notes.txt"
     mine.write_text("mine")
     before = snapshot(out)
-    refused = cli("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
+    refused = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
     untouched = snapshot(out) == before
     mine.unlink()
     stale = next(out.glob("simplest/*/episodes")) / "ep_007.mcap"
     stale.write_bytes(b"museum-named")  # a name museum writes: --fresh may delete it
-    fresh = cli("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
+    fresh = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
     held = (
         refused.returncode == 2 and "my_notes.txt" in refused.stderr and untouched
         and fresh.returncode == 0 and not stale.exists() and (out / "report" / "report.html").is_file()
@@ -235,7 +235,7 @@ def fresh_deletes_only_museum_files(tmp: Path):
 def _resume_refused(tmp: Path, *overrides: str, needles: tuple[str, ...]):
     d = job(tmp, "D")
     before = snapshot(d)
-    proc = cli(RUN, *run_cmd(str(d), "episodes=3", "steps=500", *overrides), cwd=tmp)
+    proc = run_module(RUN, *run_cmd(str(d), "episodes=3", "steps=500", *overrides), cwd=tmp)
     same = snapshot(d) == before
     named = all(n in proc.stderr for n in needles)
     return proc.returncode == 1 and clean(
@@ -258,7 +258,7 @@ def resume_refuses_other_mode_and_team(tmp: Path):
 def resume_refuses_other_steps(tmp: Path):
     d = job(tmp, "D")
     before = snapshot(d)
-    proc = cli(RUN, *run_cmd(str(d), "episodes=3", "steps=700"), cwd=tmp)
+    proc = run_module(RUN, *run_cmd(str(d), "episodes=3", "steps=700"), cwd=tmp)
     return proc.returncode == 1 and "steps 500 -> 700" in proc.stderr and snapshot(d) == before, summary_of(
         proc
     )
@@ -267,7 +267,7 @@ def resume_refuses_other_steps(tmp: Path):
 @case(2, "fewer episodes on resume: summary and job.json count only those")
 def resume_with_fewer_episodes_counts_those(tmp: Path):
     d = job(tmp, "D")
-    proc = cli(RUN, *run_cmd(str(d), "episodes=2", "steps=500"), cwd=tmp)
+    proc = run_module(RUN, *run_cmd(str(d), "episodes=2", "steps=500"), cwd=tmp)
     rows = (d / "summary.csv").read_text().strip().count("\n")
     info = json.loads((d / "job.json").read_text())
     held = proc.returncode == 0 and rows == 2 and info["episodes"] == 2 and info["simulated"] == 0
@@ -282,7 +282,9 @@ def resume_false_redoes_with_the_new_config(tmp: Path):
     from museum.logs.reader import read_summary
 
     d = job(tmp, "D")
-    proc = cli(RUN, *run_cmd(str(d), "episodes=2", "steps=500", "learn.alpha=0.9", "resume=false"), cwd=tmp)
+    proc = run_module(
+        RUN, *run_cmd(str(d), "episodes=2", "steps=500", "learn.alpha=0.9", "resume=false"), cwd=tmp
+    )
     logs = sorted((d / "episodes").glob("ep_*.mcap"))
     alphas = {read_summary(p)["identity"]["learn.alpha"] for p in logs}
     return proc.returncode == 0 and len(logs) == 2 and alphas == {
@@ -381,7 +383,7 @@ def stale_temp_files_are_removed(tmp: Path):
     live = d / "episodes" / f".ep_001.mcap.tmp{os.getpid()}"
     for p in (*stale, live):
         p.write_bytes(b"half")
-    proc = cli(RUN, *run_cmd(str(d), "episodes=2", "steps=200"), cwd=tmp)
+    proc = run_module(RUN, *run_cmd(str(d), "episodes=2", "steps=200"), cwd=tmp)
     held = proc.returncode == 0 and not any(p.exists() for p in stale) and live.exists()
     return (
         held,
@@ -570,7 +572,7 @@ def huge_seed_fits_every_output(tmp: Path):
 def resume_over_a_directory_named_like_a_log(tmp: Path):
     d = tmp / "D"
     (d / "episodes" / "ep_000.mcap").mkdir(parents=True)
-    proc = cli(RUN, *run_cmd(str(d), "episodes=2", "steps=200"), cwd=tmp)
+    proc = run_module(RUN, *run_cmd(str(d), "episodes=2", "steps=200"), cwd=tmp)
     held = (
         proc.returncode == 1
         and clean(proc)
@@ -586,7 +588,7 @@ def replay_of_odd_paths(tmp: Path):
     (tmp / "link.mcap").symlink_to(tmp / "nowhere.mcap")
     _foreign_mcap(tmp / "other.mcap")
     results = [
-        cli("museum.replay", name, "--save", "out.rrd", cwd=tmp)
+        run_module("museum.replay", name, "--save", "out.rrd", cwd=tmp)
         for name in ("x.mcap", "link.mcap", "other.mcap")
     ]
     held = all(p.returncode == 2 and clean(p) and p.stderr.count("\n") == 1 for p in results)
@@ -599,7 +601,7 @@ def replay_of_odd_paths(tmp: Path):
 @case(8, "report of 2 episodes: no interval drawn ('too few'), nothing outside 0-100 %")
 def small_samples_draw_no_impossible_interval(tmp: Path):
     d = tmp / "D"
-    cli(RUN, *run_cmd(str(d), "episodes=2", "steps=500", "mode=apf"), cwd=tmp)
+    run_module(RUN, *run_cmd(str(d), "episodes=2", "steps=500", "mode=apf"), cwd=tmp)
     proc = report(tmp, d)
     md = (tmp / "report" / "report.md").read_text() if (tmp / "report" / "report.md").exists() else ""
     held = proc.returncode == 0 and "too few for an interval" in md and "±" not in md
@@ -609,7 +611,7 @@ def small_samples_draw_no_impossible_interval(tmp: Path):
 @case(9, "names from logs with <script> and | are escaped in report.md and report.html")
 def report_escapes_text_from_logs(tmp: Path):
     d = job(tmp, "D", "tag='<script>alert(1)</script>|x'", "team.name='<b>bold</b>'")
-    cli(RUN, *run_cmd(str(tmp / "E"), "episodes=3", "steps=500", "team.name='<b>bold</b>'"), cwd=tmp)
+    run_module(RUN, *run_cmd(str(tmp / "E"), "episodes=3", "steps=500", "team.name='<b>bold</b>'"), cwd=tmp)
     proc = report(tmp, d, tmp / "E")
     md = (tmp / "report" / "report.md").read_text() if proc.returncode == 0 else ""
     page = (tmp / "report" / "report.html").read_text() if proc.returncode == 0 else ""
@@ -700,7 +702,7 @@ CLI_BAD = ("scenario.robot_speed=nan", "team.lead_speed_factor=nan", "team.speed
 def command_line_refuses_bad_numbers(tmp: Path):
     bad = []
     for override in CLI_BAD:
-        proc = cli(RUN, *run_cmd(str(tmp / "D"), "episodes=1", "steps=10", override), cwd=tmp)
+        proc = run_module(RUN, *run_cmd(str(tmp / "D"), "episodes=1", "steps=10", override), cwd=tmp)
         field = override.split("=")[0]
         if (
             proc.returncode != 2
@@ -734,7 +736,7 @@ def python_configs_are_checked(tmp: Path):
 
 @case(10, "the bench with a bad argument: exit 2, one line")
 def bench_refuses_bad_arguments(tmp: Path):
-    proc = cli("museum.bench", "--steps", "0", "--no-logging", cwd=tmp)
+    proc = run_module("museum.bench", "--steps", "0", "--no-logging", cwd=tmp)
     return proc.returncode == 2 and clean(proc) and "steps" in proc.stderr, summary_of(proc)
 
 
@@ -746,7 +748,7 @@ def work_that_cannot_fit_is_refused(tmp: Path):
         ("scenario.n_robots=100000", "scenario.arena=10000", "steps=1"),
     ):
         t0 = time.monotonic()
-        proc = cli(RUN, *run_cmd(str(tmp / "D"), "episodes=1", *overrides), cwd=tmp, timeout=60)
+        proc = run_module(RUN, *run_cmd(str(tmp / "D"), "episodes=1", *overrides), cwd=tmp, timeout=60)
         took = time.monotonic() - t0
         out.append(
             (
@@ -759,7 +761,9 @@ def work_that_cannot_fit_is_refused(tmp: Path):
 
 @case(11, "(max_targets_state+1)*(max_robots_state+1) > 256 states: refused (states are one byte in the log)")
 def state_index_wider_than_a_byte_is_refused(tmp: Path):
-    proc = cli(RUN, *run_cmd(str(tmp / "D"), "episodes=1", "steps=10", "learn.max_robots_state=100"), cwd=tmp)
+    proc = run_module(
+        RUN, *run_cmd(str(tmp / "D"), "episodes=1", "steps=10", "learn.max_robots_state=100"), cwd=tmp
+    )
     return proc.returncode == 2 and "256" in proc.stderr and clean(proc), summary_of(proc)
 
 
@@ -773,7 +777,7 @@ def disk_full_is_one_line(tmp: Path):
         if not ok:
             return None, "skipped: cannot mount a tmpfs here (needs root)"
         (disk / "keep.txt").write_text("mine")
-        proc = cli(RUN, *run_cmd(str(disk / "run"), "episodes=4", "steps=20000", "workers=2"), cwd=tmp)
+        proc = run_module(RUN, *run_cmd(str(disk / "run"), "episodes=4", "steps=20000", "workers=2"), cwd=tmp)
         kept = (disk / "keep.txt").read_text() == "mine"
         temps = list(disk.rglob(".*tmp*"))
         held = proc.returncode == 1 and clean(proc) and "No space left" in proc.stderr and kept and not temps
@@ -789,10 +793,10 @@ def read_only_folders_are_one_line(tmp: Path):
         if not ok:
             return None, "skipped: cannot bind-mount read-only here (needs root)"
         runs = [
-            cli(RUN, *run_cmd(str(d), "episodes=5", "steps=500"), cwd=tmp),
-            cli(RUN, *run_cmd(str(tmp / "ro" / "new"), "episodes=1", "steps=50"), cwd=tmp),
-            cli("analysis.report", str(d), "--out", str(tmp / "ro" / "report"), cwd=tmp),
-            cli("museum.replay", str(log), "--save", str(tmp / "ro" / "ep.rrd"), cwd=tmp),
+            run_module(RUN, *run_cmd(str(d), "episodes=5", "steps=500"), cwd=tmp),
+            run_module(RUN, *run_cmd(str(tmp / "ro" / "new"), "episodes=1", "steps=50"), cwd=tmp),
+            run_module("analysis.report", str(d), "--out", str(tmp / "ro" / "report"), cwd=tmp),
+            run_module("museum.replay", str(log), "--save", str(tmp / "ro" / "ep.rrd"), cwd=tmp),
         ]
     same = snapshot(tmp / "ro") == before
     held = all(p.returncode == 1 and clean(p) and "Read-only" in p.stderr for p in runs) and same
@@ -807,10 +811,12 @@ def a_file_where_a_folder_belongs(tmp: Path):
     f.write_text("mine")
     d = job(tmp, "D")
     runs = [
-        cli(RUN, *run_cmd(str(f), "episodes=1", "steps=50"), cwd=tmp),
-        cli("analysis.report", str(d), "--out", str(f), cwd=tmp),
-        cli("pipelines.paper", "--out", str(f), *TINY, cwd=tmp),
-        cli("museum.replay", str(d / "episodes" / "ep_000.mcap"), "--save", str(f / "ep.rrd"), cwd=tmp),
+        run_module(RUN, *run_cmd(str(f), "episodes=1", "steps=50"), cwd=tmp),
+        run_module("analysis.report", str(d), "--out", str(f), cwd=tmp),
+        run_module("pipelines.paper", "--out", str(f), *TINY, cwd=tmp),
+        run_module(
+            "museum.replay", str(d / "episodes" / "ep_000.mcap"), "--save", str(f / "ep.rrd"), cwd=tmp
+        ),
     ]
     held = (
         all(p.returncode in (1, 2) and clean(p) and p.stderr.strip() for p in runs)
@@ -824,7 +830,7 @@ def paper_refuses_bad_overrides_first(tmp: Path):
     out = []
     for override in ("mode=bogus", "episodes=abc", "scenario.dt=nan"):
         t0 = time.monotonic()
-        proc = cli("pipelines.paper", "--out", "P", override, cwd=tmp)
+        proc = run_module("pipelines.paper", "--out", "P", override, cwd=tmp)
         ran = (tmp / "P" / "simplest").exists()
         out.append((proc.returncode == 2 and clean(proc) and override.split("=")[0] in proc.stderr and not ran,
                     f"{override}: {summary_of(proc)} in {time.monotonic() - t0:.1f} s"))  # fmt: skip
@@ -833,7 +839,7 @@ def paper_refuses_bad_overrides_first(tmp: Path):
 
 @case(12, "a sweep with scenario.dt=nan: that job fails naming scenario.dt, the other completes")
 def sweep_error_names_the_field(tmp: Path):
-    proc = cli(
+    proc = run_module(
         RUN,
         "-m",
         "scenario.dt=nan,0.1",
@@ -886,5 +892,10 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if failed else 0
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """Console-script entry point."""
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    run_module()

@@ -52,24 +52,26 @@ def _zstd_level(level: int):
 
 @cache
 def _provenance() -> dict:
-    from importlib.metadata import PackageNotFoundError, version
+    """What made a log: the package version always; the git commit (and whether the tree had uncommitted
+    changes) only when museum runs from its own checkout -- not from a wheel, and never the commit of
+    some other repository that happens to contain the installed package."""
+    import museum
 
+    out = {"version": museum.__version__, "git_commit": "", "git_dirty": ""}
+    root = Path(museum.__file__).resolve().parent.parent
+    if not (root / ".git").exists() or not (root / "museum" / "kernel.py").is_file():
+        return out
     try:
-        pkg = version("museum")
-    except PackageNotFoundError:
-        pkg = "unknown"
-    commit = ""
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
-            capture_output=True,
-            text=True,
-            timeout=5,
+        run = lambda *cmd: subprocess.run(  # noqa: E731
+            ["git", "-C", str(root), *cmd], capture_output=True, text=True, timeout=5
         ).stdout.strip()
+        if Path(run("rev-parse", "--show-toplevel") or "/nonexistent").resolve() != root:
+            return out
+        out["git_commit"] = run("rev-parse", "HEAD")
+        out["git_dirty"] = "true" if run("status", "--porcelain", "--untracked-files=no") else "false"
     except (OSError, subprocess.SubprocessError):
         pass
-    return {"version": pkg, "git_commit": commit}
+    return out
 
 
 class _Channels:

@@ -1,0 +1,127 @@
+"""museum as a package: a wheel that runs from anywhere, its console scripts, help and completion.
+
+The wheel test builds the wheel, installs it (no dependencies) into a fresh venv whose dependencies come
+from this test environment through a ``.pth`` line -- so nothing is downloaded, and the editable install
+of the checkout is not visible there -- and runs every entry point from a folder outside the checkout.
+"""
+
+import json
+import os
+import re
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+from museum.config import CONF_DIR
+
+ROOT = Path(__file__).resolve().parent.parent
+USER_GROUPS = ("mode", "team", "scenario", "targets", "record", "model", "launcher", "experiment")
+
+
+@pytest.fixture(scope="module")
+def wheel_venv(tmp_path_factory):
+    import shutil
+
+    tmp = tmp_path_factory.mktemp("wheel")
+    src = tmp / "src"  # a clean copy: pip builds in-tree, and a stale build/ would hide a missing file
+    junk = shutil.ignore_patterns(
+        ".venv", ".git", "build", "dist", "outputs", "*.egg-info", "__pycache__", ".*cache"
+    )
+    shutil.copytree(ROOT, src, symlinks=True, ignore=junk)
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q", "-w", str(tmp / "dist")],
+                   check=True, capture_output=True, cwd=tmp)  # fmt: skip
+    wheel = next((tmp / "dist").glob("museum-*.whl"))
+    venv = tmp / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    site = Path(
+        subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                       check=True, capture_output=True, text=True).stdout.strip()
+    )  # fmt: skip
+    (site / "museum_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(venv / "bin" / "python"), "install", "--no-deps",
+                    "-q", str(wheel)], check=True, capture_output=True)  # fmt: skip
+    work = tmp / "elsewhere"
+    work.mkdir()
+    return venv, work
+
+
+def run(venv: Path, work: Path, script: str, *args: str) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    return subprocess.run([str(venv / "bin" / script), *args], cwd=work, capture_output=True, text=True,
+                          timeout=300, env=env)  # fmt: skip
+
+
+def test_the_wheel_runs_every_entry_point_from_anywhere(wheel_venv):
+    venv, work = wheel_venv
+    where = run(
+        venv, work, "python", "-c", "import museum, museum.config as c; print(museum.__file__, c.CONF_DIR)"
+    )
+    assert str(venv) in where.stdout and str(ROOT) not in where.stdout, where.stdout + where.stderr
+    proc = run(venv, work, "museum-run", "episodes=1", "steps=200", "hydra.run.dir=run", "progress=false")
+    assert proc.returncode == 0, proc.stderr
+    paper = run(venv, work, "museum-paper", "--out", "paper", "episodes=1", "steps=50")
+    assert paper.returncode == 0, paper.stderr[-2000:]
+    assert (work / "paper" / "report" / "report.html").is_file()
+    report = run(venv, work, "museum-report", "run", "--out", "report")
+    assert report.returncode == 0 and (work / "report" / "report.md").is_file(), report.stderr
+    replay = run(venv, work, "museum-replay", "run/episodes/ep_000.mcap", "--save", "ep.rrd")
+    assert replay.returncode == 0 and (work / "ep.rrd").stat().st_size > 0, replay.stderr
+    from museum.logs.reader import read_episode
+
+    meta = read_episode(work / "run" / "episodes" / "ep_000.mcap").episode_meta
+    assert meta["version"] == "0.1.0" and meta["git_commit"] == ""  # a wheel has no commit of its own
+
+
+def test_a_checkout_records_its_commit_and_whether_it_was_dirty(tmp_path, small_cfg):
+    from museum.job import episode_path, run_job
+    from museum.logs.reader import read_episode
+
+    cfg = small_cfg("apf", steps=100)
+    cfg.episodes = 1
+    run_job(cfg, tmp_path)
+    meta = read_episode(episode_path(tmp_path, 0)).episode_meta
+    head = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    assert meta["git_commit"] == head and meta["git_dirty"] in ("true", "false")
+
+
+def help_text() -> str:
+    return subprocess.run([sys.executable, "-m", "museum.run", "--help"], capture_output=True, text=True,
+                          check=True).stdout  # fmt: skip
+
+
+def test_help_lists_every_user_group_and_option_and_no_schema():
+    text = help_text()
+    assert "schema" not in text and "Traceback" not in text
+    for group in USER_GROUPS:
+        line = re.search(rf"^  {group} .*$", text, re.M)
+        assert line, group
+        block = (
+            text[line.start() :].split("\n  ", 1)[0]
+            if group != "mode"
+            else text[line.start() : text.index("  team")]
+        )
+        for option in sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml")):
+            assert re.search(rf"\b{re.escape(option)}\b", block), f"{group}={option} missing from --help"
+
+
+def test_shell_completion_offers_the_options_of_a_group():
+    env = {**os.environ, "COMP_LINE": "museum-run mode=", "COMP_POINT": "16"}
+    out = subprocess.run([sys.executable, "-m", "museum.run", "-sc", "query=bash"], capture_output=True, text=True,
+                         env=env).stdout.split()  # fmt: skip
+    assert {f"mode={p.stem}" for p in (CONF_DIR / "mode").glob("*.yaml")} <= set(out)
+
+
+def test_console_scripts_are_declared():
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert {"museum-run", "museum-replay", "museum-report", "museum-paper"} <= set(scripts)
+    assert json.dumps(scripts)  # each names a module:function that exists
+    for target in scripts.values():
+        module, func = target.split(":")
+        assert callable(getattr(__import__(module, fromlist=[func]), func))
