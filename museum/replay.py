@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save", type=Path, help="write a .rrd file instead of spawning the viewer")
     args = ap.parse_args(argv)
     from museum.logs.reader import LogError, read_episode
-    from museum.logs.rerun_view import build_recording, recording_for, save_rrd
+    from museum.logs.rerun_view import blueprint, build_recording, recording_for, save_rrd
 
     try:
         log = read_episode(resolve(args.path, args.episode))
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         return 0
     rec = recording_for(log)
-    rec.spawn()
+    rec.spawn(default_blueprint=blueprint(log))
     build_recording(log, rec)
     rec.flush()
     return 0

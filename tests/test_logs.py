@@ -138,3 +138,53 @@ def test_poses_at_every_step(tmp_path, small_cfg):
     path = tmp_path / "ep.mcap"
     write_episode(path, cfg, run_episode(cfg, 0, record=True))
     assert read_episode(path).pose_messages == 2 * 300
+
+
+@pytest.mark.parametrize("mode, pose_every", [("apf", 200), ("learn", 1), ("selective", 37)])
+def test_logs_pass_mcap_doctor_with_no_error_or_warning(tmp_path, small_cfg, mode, pose_every):
+    """pymcap-cli's doctor checks the container against the MCAP specification, log-time order included."""
+    import json
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from museum.config import RecordConfig
+    from museum.job import episode_path, run_job
+
+    doctor = shutil.which("pymcap-cli") or str(Path(sys.executable).parent / "pymcap-cli")
+    cfg = small_cfg(mode, steps=3000, record=RecordConfig(pose_every=pose_every, block_steps=700))
+    cfg.episodes = 1
+    run_job(cfg, tmp_path)
+    out = subprocess.run([doctor, "doctor", "--strict-message-order", "--format", "jsonl",
+                          str(episode_path(tmp_path, 0))], capture_output=True, text=True)  # fmt: skip
+    lines = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
+    findings = [f for f in lines if f["type"] == "finding" and f["severity"] in ("error", "warning")]
+    summary = [f for f in lines if f["type"] == "summary"]
+    assert out.returncode == 0 and summary and summary[0]["complete"], out.stdout + out.stderr
+    assert not findings, findings
+
+
+def test_readme_topic_table_matches_a_fresh_log(tmp_path, small_cfg):
+    import re
+    from pathlib import Path
+
+    from museum.job import episode_path, run_job
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    table = dict(re.findall(r"^\| `(/[\w/]+)` \| `([\w.]+)` \((?:protobuf|JSON)\) \|", readme, re.M))
+    cfg = small_cfg("learn", steps=500)
+    cfg.episodes = 1
+    run_job(cfg, tmp_path)
+    log = read_episode(episode_path(tmp_path, 0))
+    assert table == log.topics == TOPICS
+    encodings = {}
+    with open(episode_path(tmp_path, 0), "rb") as f:
+        for schema, channel, _ in make_reader(f).iter_messages():
+            encodings[channel.topic] = channel.message_encoding
+    for topic, enc in encodings.items():
+        assert re.search(
+            rf"^\| `{re.escape(topic)}` \| `[\w.]+` \({'JSON' if enc == 'json' else 'protobuf'}\)",
+            readme,
+            re.M,
+        )

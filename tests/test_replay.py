@@ -69,3 +69,29 @@ def test_replay_names_a_missing_episode(learn_job):
     )
     assert proc.returncode == 2 and "ep_007.mcap" in proc.stderr and "ep_000.mcap" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_saved_recording_holds_the_blueprint(tmp_path, small_cfg):
+    """The .rrd carries museum's layout: arena, weights, per-robot rewards and Q, decisions, cursor on step."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from museum.job import episode_path, run_job
+    from museum.logs.reader import read_episode
+    from museum.logs.rerun_view import save_rrd
+
+    cfg = small_cfg("learn", steps=800)
+    cfg.episodes = 1
+    run_job(cfg, tmp_path)
+    out = save_rrd(read_episode(episode_path(tmp_path, 0)), tmp_path / "ep.rrd")
+    rerun = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+    dump = subprocess.run([rerun, "rrd", "print", "-vvv", str(out)], capture_output=True, text=True,
+                          env={**os.environ, "COLUMNS": "400"}).stdout  # fmt: skip
+    assert "Blueprint" in dump and "ViewportBlueprint" in dump
+    for name in ("arena", "attraction weights", "r0 reward", "r1 reward", "r0 Q(state, action)", "decisions"):
+        assert name in dump, name
+    timeline = dump[dump.index("TimePanelBlueprint:timeline") :]
+    assert "[step]" in timeline[:4000]

@@ -181,6 +181,41 @@ def _send_learning(rec, log: EpisodeLog, colors: np.ndarray, width: int) -> None
     )
 
 
+def blueprint(log: EpisodeLog):
+    """The viewer's layout: the arena large on the left; on the right every robot's weight in one plot,
+    each robot's rewards and Q values grouped in a tab, and the decision log; the time cursor on ``step``."""
+    import rerun.blueprint as rrb
+
+    scene = _scene(log)
+    n_r = log.weight.shape[1]
+    L = scene["arena"]
+    per_robot = [
+        rrb.Vertical(
+            rrb.TimeSeriesView(name=f"r{i} reward", origin=f"robots/r{i}/reward"),
+            rrb.TimeSeriesView(name=f"r{i} Q(state, action)", origin=f"robots/r{i}/q"),
+            name=f"r{i}",
+        )
+        for i in range(n_r)
+    ]
+    right = [rrb.TimeSeriesView(name="attraction weights", origin="robots", contents="robots/*/weight")]
+    if not log.decisions.empty:
+        right += [
+            rrb.Tabs(*per_robot, name="learning"),
+            rrb.TextLogView(name="decisions", origin="robots/decisions"),
+        ]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial2DView(
+                name="arena", origin="world", visual_bounds=rrb.VisualBounds2D(x_range=[0, L], y_range=[0, L])
+            ),
+            rrb.Vertical(*right, row_shares=[1, 2, 1][: len(right)]),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline="step"),
+        collapse_panels=False,
+    )
+
+
 def save_rrd(log: EpisodeLog, out: str | Path) -> Path:
     """Write the recording of ``log`` to ``out`` (.rrd), atomically."""
 
@@ -189,6 +224,7 @@ def save_rrd(log: EpisodeLog, out: str | Path) -> Path:
     out = Path(out)
     rec = recording_for(log)
     memory = rec.memory_recording()
+    rec.send_blueprint(blueprint(log))
     build_recording(log, rec)
     rec.flush()
     with atomic_open(out) as stream:

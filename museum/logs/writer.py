@@ -15,7 +15,7 @@ import mcap.writer as mcap_writer_module
 import numpy as np
 import zstandard
 from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType, IndexType, Writer
 from mcap_protobuf.schema import register_schema
 
 from museum.atomic import atomic_open
@@ -96,6 +96,22 @@ class _Channels:
         return self.ids[topic]
 
 
+class _InLogTimeOrder:
+    """Collects messages (the ``add_message`` of an MCAP writer) and writes them sorted by log time, ties
+    in the order they came: each topic is built on its own, but a chunk should hold its messages in time
+    order (``pymcap-cli doctor``: NON_MONOTONIC_LOG_TIME). Costs one sort of a few hundred tuples."""
+
+    def __init__(self):
+        self.messages: list[tuple[int, int, int, bytes, int]] = []
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0):
+        self.messages.append((log_time, len(self.messages), channel_id, data, sequence))
+
+    def write_to(self, writer: Writer) -> None:
+        for log_time, _, channel_id, data, sequence in sorted(self.messages, key=lambda m: (m[0], m[1])):
+            writer.add_message(channel_id, log_time, data, log_time, sequence=sequence)
+
+
 def _dumps(obj: dict) -> bytes:
     return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
 
@@ -110,7 +126,10 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
     dt_ns = int(round(cfg.scenario.dt * 1e9))
     steps = trace.weight.shape[0]
     with atomic_open(path) as stream, _zstd_level(ZSTD_LEVEL):
-        writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True)
+        # no attachment index: museum writes no attachments, and the upstream writer would point a summary
+        # offset at the empty group (pymcap-cli doctor: SUMMARY_OFFSET_WITHOUT_GROUP)
+        indexes = IndexType.ALL & ~IndexType.ATTACHMENT
+        writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True, index_types=indexes)
         writer.start(profile=PROFILE, library="museum")
         ch = _Channels(writer)
         writer.add_metadata("config", {"yaml": config_yaml or ""})
@@ -123,22 +142,24 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
                 **_provenance(),
             },
         )
-        _write_world(writer, ch, cfg, trace, dt_ns)
-        _write_poses(writer, ch, cfg, trace, dt_ns)
-        _write_weights(writer, ch, cfg, trace, dt_ns)
+        queue = _InLogTimeOrder()
+        _write_world(queue, ch, cfg, trace, dt_ns)
+        _write_poses(queue, ch, cfg, trace, dt_ns)
+        _write_weights(queue, ch, cfg, trace, dt_ns)
         if trace.decisions.shape[0] or cfg.mode.name == "learn":
-            _write_decisions(writer, ch, cfg, trace.decisions, dt_ns)
+            _write_decisions(queue, ch, cfg, trace.decisions, dt_ns)
         # the job's own row, so the analysis sees what the job printed (minus wall time: not reproducible)
         row = {k: v for k, v in episode_row(cfg, result).items() if k != "seconds"}
         ident = identity(cfg)
         summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row,
                    "config_hash": identity_hash(ident), "identity": ident}  # fmt: skip
         t_end = (steps - 1) * dt_ns
-        writer.add_message(ch.json("/episode/summary", SUMMARY_SCHEMA), t_end, _dumps(summary), t_end)
+        queue.add_message(ch.json("/episode/summary", SUMMARY_SCHEMA), t_end, _dumps(summary), t_end)
+        queue.write_to(writer)
         writer.finish()
 
 
-def _write_world(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
+def _write_world(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
     block_class = world_state_class()
     channel = ch.protobuf("/world/state", block_class)
     steps, n_r = trace.weight.shape
@@ -161,7 +182,7 @@ def _write_world(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) 
         writer.add_message(channel, first * dt_ns, msg.SerializeToString(), first * dt_ns, sequence=first)
 
 
-def _write_poses(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
+def _write_poses(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
     from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 
     channels = (ch.protobuf("/robots/pose", PosesInFrame), ch.protobuf("/targets/pose", PosesInFrame))
@@ -192,7 +213,7 @@ def _event_blocks(event_steps: np.ndarray, steps: int, block: int):
 
 
 def _write_columns(
-    writer: Writer, channel: int, message, first: int, last: int, dt_ns: int, **columns
+    writer: _InLogTimeOrder, channel: int, message, first: int, last: int, dt_ns: int, **columns
 ) -> None:
     """One event block: scalars set, repeated columns extended from numpy arrays."""
     msg = message(first_step=first, n_steps=last - first)
@@ -204,7 +225,7 @@ def _write_columns(
     writer.add_message(channel, first * dt_ns, msg.SerializeToString(), first * dt_ns, sequence=first)
 
 
-def _write_weights(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
+def _write_weights(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
     message = message_class(TOPICS["/robots/weight"])
     channel = ch.protobuf("/robots/weight", message)
     w = trace.weight
@@ -226,7 +247,9 @@ def _write_weights(writer: Writer, ch: _Channels, cfg: Config, trace, dt_ns: int
         )
 
 
-def _write_decisions(writer: Writer, ch: _Channels, cfg: Config, decisions: np.ndarray, dt_ns: int) -> None:
+def _write_decisions(
+    writer: _InLogTimeOrder, ch: _Channels, cfg: Config, decisions: np.ndarray, dt_ns: int
+) -> None:
     dec_message, rew_message = (
         message_class(TOPICS["/robots/decision"]),
         message_class(TOPICS["/robots/reward"]),
