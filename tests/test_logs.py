@@ -180,7 +180,7 @@ def test_readme_topic_table_matches_a_fresh_log(tmp_path, small_cfg):
     assert table == log.topics == TOPICS
     encodings = {}
     with open(episode_path(tmp_path, 0), "rb") as f:
-        for schema, channel, _ in make_reader(f).iter_messages():
+        for _schema, channel, _ in make_reader(f).iter_messages():
             encodings[channel.topic] = channel.message_encoding
     for topic, enc in encodings.items():
         assert re.search(
