@@ -80,8 +80,9 @@ _TEMP = r"\..+\.tmp\d+"
 _OWNED = {
     "out": {"dirs": {"simplest": "sweep", "extended": "sweep", "report": "report"}, "files": [re.escape(MARKER)]},
     "sweep": {"dirs": {}, "files": [r"multirun\.yaml", r"sweep\.json", _TEMP], "job_dirs": True,
-              "extra_dirs": {".museum_failures": "failures"}},
+              "extra_dirs": {".museum_failures": "failures", ".submitit": "anything"}},
     "failures": {"dirs": {}, "files": [r".+\.json", _TEMP]},
+    "anything": {"dirs": {}, "files": [r".*"], "any_dirs": True},  # a launcher's own folder (submitit)
     "job": {"dirs": {".hydra": "hydra", "episodes": "episodes"},
             "files": [r"summary\.csv", r"job\.json", r".+\.log", _TEMP]},
     "hydra": {"dirs": {}, "files": [r"(config|hydra|overrides)\.yaml"]},
@@ -102,6 +103,8 @@ def foreign_entries(folder: Path, kind: str = "out") -> list[Path]:
             sub = rules["dirs"].get(name) or rules.get("extra_dirs", {}).get(name)
             if sub is None and rules.get("job_dirs") and (entry / ".hydra").is_dir():
                 sub = "job"
+            if sub is None and rules.get("any_dirs"):
+                sub = kind
             if sub is None:
                 out.append(entry)
             else:

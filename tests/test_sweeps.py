@@ -86,16 +86,40 @@ def test_joblib_launcher(tmp_path):
     )
 
 
+def _summary_is_last(proc) -> bool:
+    """The sweep's summary line comes after every job's output (Ray forwards worker output late)."""
+    lines = (proc.stdout + proc.stderr).strip().splitlines()
+    at = max(i for i, line in enumerate(lines) if "jobs complete" in line)
+    return not any("_run_job" in line or "episodes)" in line for line in lines[at + 1 :])
+
+
 @pytest.mark.skipif(
-    importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None,
-    reason='the Ray launcher is an extra: pip install -e ".[ray]"',
+    importlib.util.find_spec("hydra_plugins.hydra_submitit_launcher") is None,
+    reason='the submitit launcher is an extra: pip install -e ".[slurm]"',
 )
+def test_submitit_local_launcher(tmp_path):
+    """submitit's local executor: the code path of launcher=slurm, on this machine."""
+    proc = multirun(tmp_path, "launcher=submitit_local", "mode=apf,selective", "episodes=2", "steps=200")
+    assert proc.returncode == 0, proc.stderr
+    status = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    assert [s["status"] for s in status.values()] == ["complete", "complete"]
+    assert (
+        read_summary(tmp_path / "sweep" / "1_mode=selective" / "episodes" / "ep_001.mcap")["row"]["mode"]
+        == "selective"
+    )
+
+
+RAY = importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None
+
+
+@pytest.mark.skipif(RAY, reason='the Ray launcher is an extra: pip install -e ".[ray]"')
 def test_ray_launcher_on_a_local_ray(tmp_path):
     proc = multirun(
         tmp_path,
         "launcher=ray",
         "+hydra.launcher.ray.init.num_cpus=2",
         "+hydra.launcher.ray.init.include_dashboard=false",
+        "hydra.launcher.ray.init.object_store_memory=100000000",
         "mode=apf,learn",
         "episodes=1",
         "steps=200",
@@ -103,6 +127,37 @@ def test_ray_launcher_on_a_local_ray(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert len(list((tmp_path / "sweep").glob("*/episodes/ep_000.mcap"))) == 2
+    assert _summary_is_last(proc)
+
+
+@pytest.mark.skipif(RAY, reason='the Ray launcher is an extra: pip install -e ".[ray]"')
+def test_ray_launcher_on_an_existing_cluster(tmp_path):
+    """`ray start --head`, then RAY_ADDRESS: the preset must not pass resource settings to ray.init."""
+    import os
+    import socket
+    import sys
+    from pathlib import Path
+
+    ray = str(Path(sys.executable).parent / "ray")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {**os.environ, "RAY_ADDRESS": f"127.0.0.1:{port}"}
+    start = subprocess.run([ray, "start", "--head", f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
+                            "--disable-usage-stats"], capture_output=True, text=True, timeout=180)  # fmt: skip
+    try:
+        assert start.returncode == 0, start.stderr
+        proc = subprocess.run([sys.executable, "-m", "museum.run", "-m", "launcher=ray", "mode=apf,learn", "episodes=2",
+                               "steps=2000", f"hydra.sweep.dir={tmp_path}/sweep", "progress=false"],
+                              capture_output=True, text=True, cwd=tmp_path, timeout=600, env=env)  # fmt: skip
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        assert (
+            "existing" in proc.stdout + proc.stderr or "Connected to Ray cluster" in proc.stdout + proc.stderr
+        )
+        assert len(list((tmp_path / "sweep").glob("*/episodes/ep_001.mcap"))) == 2
+        assert _summary_is_last(proc)
+    finally:
+        subprocess.run([ray, "stop", "--force"], capture_output=True, timeout=120)
 
 
 def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):

@@ -1,5 +1,6 @@
 # @package _global_
-# Every job a Ray task (pip install -e ".[ray]"); connects to RAY_ADDRESS or starts a local Ray.
+# Every job a Ray task (pip install -e ".[ray]"). Connects to the cluster at RAY_ADDRESS (e.g. `auto`
+# after `ray start --head`), or starts a local Ray when it is unset.
 defaults:
   - override /hydra/launcher: ray
 workers: 1
@@ -8,5 +9,12 @@ hydra:
     ray:
       init:
         address: null
+        # null: the plugin otherwise injects its CI default (75 MB), and Ray refuses any resource setting
+        # when connecting to an existing cluster ("object_store_memory must not be provided"); set a
+        # value here only for a local Ray
+        object_store_memory: null
+        # worker output would reach the driver after the sweep's summary, interleaved; each job's table
+        # is in its job dir (summary.csv) and errors in sweep.json (true shows it anyway)
+        log_to_driver: false
       remote:
         num_cpus: 1
