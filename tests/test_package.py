@@ -98,13 +98,9 @@ def test_help_lists_every_user_group_and_option_and_no_schema():
     text = help_text()
     assert "schema" not in text and "Traceback" not in text
     for group in USER_GROUPS:
-        line = re.search(rf"^  {group} .*$", text, re.M)
-        assert line, group
-        block = (
-            text[line.start() :].split("\n  ", 1)[0]
-            if group != "mode"
-            else text[line.start() : text.index("  team")]
-        )
+        block = re.search(rf"^  {group} .*(?:\n {{4,}}\S.*)*", text, re.M)  # its line and continuations
+        assert block, group
+        block = block.group(0)
         for option in sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml")):
             assert re.search(rf"\b{re.escape(option)}\b", block), f"{group}={option} missing from --help"
 

@@ -29,7 +29,8 @@ template: |
     targets     random_walk (default)
     record      mcap (default), mcap_rerun (also a native .rrd), none (no logs)
     model       calibrated (default), literal (the base model of docs/spec.md)
-    launcher    local (default), joblib (parallel processes), slurm (submitit), ray
+    launcher    local (default), joblib (parallel processes), submitit_local (SLURM's code path here),
+                slurm (submitit), ray (RAY_ADDRESS or a local Ray)
     experiment  paper_simplest, paper_extended (the paper's sweeps), sensitivity (one parameter at a time)
 
   Most useful fields (every number of the model is one; ranges in museum/config.py):
