@@ -75,8 +75,13 @@ def _row_from_log(path: Path) -> dict:
     row["steps"] = int(log.summary["steps"])
     row["job"] = str(path.parent.parent)
     row["path"] = str(path)
+    full = log.summary.get("identity")
     try:
-        fields = _config_fields(log.config_yaml)
+        if isinstance(full, dict):
+            _check_yaml(log.config_yaml)
+            fields = _identity_fields(full)
+        else:  # a log without an identity record: the grouping fields from its config
+            fields = _config_fields(log.config_yaml)
     except Exception as err:
         raise LogError(f"{path}: its config metadata is not valid YAML ({type(err).__name__})") from err
     row.update(fields)
@@ -114,6 +119,26 @@ def learning_curves(log, max_robots_state: int, q_init: float) -> dict:
         )
         out[f"curve_q11_r{i}"] = [q_rows[k].tolist() if k >= 0 else [q_init] * n_a for k in at]
     return out
+
+
+# report column -> identity key (museum.config.identity) of the config fields the report groups by
+GROUP_FIELDS = {"sense_radius": "scenario.sense_radius", "robot_sense_radius": "scenario.robot_sense_radius",
+                "robot_speed": "scenario.robot_speed", "full_speed_force": "behaviour.full_speed_force",
+                "alpha": "learn.alpha", "gamma": "learn.gamma", "reselect_steps": "learn.reselect_steps",
+                "freeze_margin": "learn.freeze_margin", "q_init": "learn.q_init",
+                "max_robots_state": "learn.max_robots_state", "target_speed": "targets.speed"}  # fmt: skip
+
+
+def _check_yaml(text: str) -> None:
+    """Raise if the config metadata is not YAML (libyaml's C parser when present: 10x OmegaConf's)."""
+    import yaml
+
+    yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
+def _identity_fields(ident: dict) -> dict:
+    """The config fields the report groups by, from the identity stored in the log's summary."""
+    return {column: ident.get(key) for column, key in GROUP_FIELDS.items()}
 
 
 def _config_fields(config_yaml: str) -> dict:

@@ -898,4 +898,4 @@ def cli() -> None:
 
 
 if __name__ == "__main__":
-    run_module()
+    cli()

@@ -14,3 +14,12 @@ def test_fault_case(case):
     if held is None:
         pytest.skip(observed)
     assert held, f"expected: {case.expected}\nobserved: {observed}"
+
+
+def test_the_faults_command_lists_every_case():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "pipelines.faults", "--list"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert [line.split()[1].rstrip(":") for line in out.stdout.splitlines()] == [c.name for c in CASES]
