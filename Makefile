@@ -2,16 +2,17 @@
 # both teams, 3-12 robots -- and its report from the logs) and `make test` (set up, then the test suite).
 # Both work on a machine with only Python 3.11+, git and make.
 PYTHON ?= python3
-VENV := .venv
+VENV ?= .venv
+EXTRAS ?= test,slurm,ray
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup paper sweep test faults lint bench clean
+.PHONY: setup paper sweep test test-fast faults lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test,slurm,ray]"  # the launcher extras too: their tests run in CI
+	$(BIN)/pip install --quiet -e ".[$(EXTRAS)]"  # the launcher extras too: their tests run in CI
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -27,6 +28,11 @@ sweep: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The suite without the slow tests (fault cases, wheel build, Ray), for the other interpreters in CI:
+# make test-fast PYTHON=python3.13 VENV=.venv-3.13 EXTRAS=test
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow"
 
 # The fault-injection cases of docs/reliability.md, one line each (also part of `make test`).
 faults: $(STAMP)

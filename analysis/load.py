@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -213,7 +212,9 @@ def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[st
     n = workers or len(os.sched_getaffinity(0))
     if todo:
         if n > 1 and len(todo) > 8:
-            with ProcessPoolExecutor(n) as pool:
+            from museum.pools import process_pool
+
+            with process_pool(n, preload=("analysis.load",)) as pool:
                 results = list(pool.map(_safe_row, todo, chunksize=8))
         else:
             results = [_safe_row(p) for p in todo]

@@ -12,7 +12,6 @@ from __future__ import annotations
 import ctypes
 import json
 import logging
-import multiprocessing
 import os
 import re
 import signal
@@ -20,7 +19,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
@@ -63,29 +62,53 @@ def _stop_episode(signum, frame) -> None:
         raise KeyboardInterrupt(f"signal {signum}")
 
 
-def _die_with_parent(parent: int) -> None:
-    """A worker must not outlive its job process (killed by -9 or the OOM killer): the kernel sends it
-    SIGKILL when the parent dies (Linux), and a watchdog thread checks the parent elsewhere."""
+def _proc_stat(pid: int) -> tuple[str, str] | None:
+    """(state, start time) of a process from /proc, None when it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return fields[0], fields[19]
+
+
+def _job_alive(pid: int, started: str | None) -> bool:
+    """The job process still runs: not gone, not a zombie (killed, not yet reaped), not a reused pid."""
+    if started is None:  # no /proc: all we can ask is whether the pid exists
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+    stat = _proc_stat(pid)
+    return stat is not None and stat[0] != "Z" and stat[1] == started
+
+
+def _die_with_job(job: int) -> None:
+    """A worker must not outlive its job process (killed by -9 or the OOM killer). Its parent is the
+    forkserver, which lives as long as any worker does, so the worker watches the job process itself;
+    the kernel's parent-death signal (Linux) covers the forkserver dying too."""
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
-    if os.getppid() != parent:
+    stat = _proc_stat(job)
+    started = stat[1] if stat else None
+    if not _job_alive(job, started):
         os._exit(1)
 
     def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
+        while _job_alive(job, started):
+            time.sleep(0.25)
         os._exit(1)
 
-    threading.Thread(target=watch, daemon=True, name="museum-parent-watch").start()
+    threading.Thread(target=watch, daemon=True, name="museum-job-watch").start()
 
 
-def _worker_init(parent: int) -> None:
+def _worker_init(job: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the process group; the job decides
     signal.signal(signal.SIGTERM, _stop_episode)
-    _die_with_parent(parent)
+    _die_with_job(job)
 
 
 def _pool(n: int) -> Executor:
@@ -94,15 +117,13 @@ def _pool(n: int) -> Executor:
     if _POOL is None or _POOL[0] != n:
         if _POOL is not None:
             _POOL[1].shutdown(cancel_futures=True)
-        # fork: the workers inherit the compiled kernel instead of importing and loading it again
-        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        pool = ProcessPoolExecutor(
+        from museum.pools import process_pool
+
+        # workers start from a forkserver that holds the compiled kernel already (museum.pools)
+        _POOL = (
             n,
-            mp_context=multiprocessing.get_context(method),
-            initializer=_worker_init,
-            initargs=(os.getpid(),),
+            process_pool(n, preload=("museum.warm",), initializer=_worker_init, initargs=(os.getpid(),)),
         )
-        _POOL = (n, pool)
     return _POOL[1]
 
 

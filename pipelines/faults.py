@@ -108,6 +108,23 @@ def children(pid: int) -> list[int]:
     return out
 
 
+def cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def pool_workers(pid: int) -> list[int]:
+    """The episode workers of job process ``pid``: the children of its forkserver (museum.pools), or its
+    own children other than multiprocessing's helpers when the workers were forked directly."""
+    kids = children(pid)
+    servers = [c for c in kids if "forkserver" in cmdline(c)]
+    if servers:
+        return [w for server in servers for w in children(server)]
+    return [c for c in kids if "resource_tracker" not in cmdline(c)]
+
+
 def descendants(pid: int) -> list[int]:
     out, todo = [], [pid]
     while todo:
@@ -316,10 +333,12 @@ def dead_worker_is_replaced(tmp: Path):
     sweep = tmp / "sweep"
     proc = start(RUN, "-m", "mode=apf,all,selective,learn", "episodes=8", "steps=150000", "workers=2",
                  f"hydra.sweep.dir={sweep}", "progress=false", cwd=tmp)  # fmt: skip
-    if not wait_for(lambda: len(children(proc.pid)) >= 2 and any(sweep.glob("0_*/episodes/ep_*.mcap")), 90):
+    if not wait_for(
+        lambda: len(pool_workers(proc.pid)) >= 2 and any(sweep.glob("0_*/episodes/ep_*.mcap")), 90
+    ):
         proc.kill()
         return False, "the sweep's workers never started"
-    victim = children(proc.pid)[0]
+    victim = pool_workers(proc.pid)[0]
     os.kill(victim, signal.SIGKILL)
     out, err = proc.communicate(timeout=240)
     status = json.loads((sweep / "sweep.json").read_text()) if (sweep / "sweep.json").exists() else {}
@@ -337,22 +356,22 @@ def dead_worker_is_replaced(tmp: Path):
 # --- 4. orphans and stale temp files -------------------------------------------------------------------
 
 
-@case(4, "kill -9 of museum.run: its workers exit within 2 s and its stdout closes")
+@case(4, "kill -9 of museum.run: its workers, forkserver and helpers exit within 2 s; its stdout closes")
 def workers_exit_with_their_parent(tmp: Path):
     proc = start(
         RUN, *run_cmd(str(tmp / "D"), "workers=2", "episodes=20", "steps=50000000", "record=none"), cwd=tmp
     )
-    if not wait_for(lambda: len(children(proc.pid)) >= 2, 60):
+    if not wait_for(lambda: len(pool_workers(proc.pid)) >= 2, 60):
         proc.kill()
         return False, "workers never started"
-    workers = children(proc.pid)
+    workers = descendants(proc.pid)
     os.kill(proc.pid, signal.SIGKILL)
     gone = wait_for(lambda: not any(alive(w) for w in workers), 2.0)
     start_read = time.monotonic()
     proc.communicate(timeout=10)  # EOF only once no worker holds the pipe (what made `| tee` hang)
     return (
         gone,
-        f"{len(workers)} workers gone: {gone}; stdout closed after {time.monotonic() - start_read:.1f} s",
+        f"{len(workers)} worker processes gone: {gone}; stdout closed after {time.monotonic() - start_read:.1f} s",
     )
 
 
@@ -361,7 +380,7 @@ def pipeline_child_exits_with_the_pipeline(tmp: Path):
     proc = start("pipelines.paper", "--out", "P", "episodes=4", "steps=50000000", "record=none", cwd=tmp)
 
     def run_started() -> bool:
-        return any(len(children(c)) >= 1 for c in children(proc.pid))
+        return any(len(pool_workers(c)) >= 1 for c in children(proc.pid))
 
     if not wait_for(run_started, 90):
         proc.kill()

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import sys
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -85,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
                 "pipelines.payoff: needs the simplest scenario (2 robots) and three weights", file=sys.stderr
             )
             return 2
-        with ProcessPoolExecutor(2) as pool:
+        from museum.pools import process_pool
+
+        with process_pool(2, preload=("museum.warm",)) as pool:
             cells = list(
                 pool.map(
                     _cell, [(cfg, pair, args.episodes) for pair in itertools.product(range(3), repeat=2)]

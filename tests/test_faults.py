@@ -8,6 +8,7 @@ from pipelines.faults import CASES, run_case
 
 
 @pytest.mark.faults
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c.item}-{c.name}")
 def test_fault_case(case):
     held, observed = run_case(case)

@@ -54,6 +54,7 @@ def run(venv: Path, work: Path, script: str, *args: str) -> subprocess.Completed
                           timeout=300, env=env)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_the_wheel_runs_every_entry_point_from_anywhere(wheel_venv):
     venv, work = wheel_venv
     where = run(

@@ -112,6 +112,7 @@ def test_submitit_local_launcher(tmp_path):
 RAY = importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(RAY, reason='the Ray launcher is an extra: pip install -e ".[ray]"')
 def test_ray_launcher_on_a_local_ray(tmp_path):
     proc = multirun(
@@ -130,6 +131,7 @@ def test_ray_launcher_on_a_local_ray(tmp_path):
     assert _summary_is_last(proc)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(RAY, reason='the Ray launcher is an extra: pip install -e ".[ray]"')
 def test_ray_launcher_on_an_existing_cluster(tmp_path):
     """`ray start --head`, then RAY_ADDRESS: the preset must not pass resource settings to ray.init."""
@@ -178,7 +180,7 @@ def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):
     while time.time() < deadline and len(list(episodes.glob("ep_*.mcap"))) < 3:
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
-    proc.wait(timeout=60)
+    proc.communicate(timeout=60)  # reads and closes the stderr pipe
     assert proc.returncode != 0
     done = sorted(episodes.glob("ep_*.mcap"))
     assert 3 <= len(done) < 400

@@ -1,0 +1,38 @@
+"""The one place that decides how museum starts worker processes.
+
+``fork`` copies a process that may already run threads (numba, pyarrow, zstd, tqdm start them), and a
+child can then hang for ever on a lock some thread held (Python 3.12 warns; 3.14 changes the default on
+Linux). Every pool museum makes therefore uses ``forkserver``: a clean single-threaded server process,
+started once, forks the workers. It preloads the modules a pool's workers need -- for the episode pool
+the compiled kernel itself (``museum.warm``) -- so a worker starts with them in memory, as a forked
+one did. ``spawn`` where there is no forkserver.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+
+START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+
+
+def context(preload: Sequence[str] = ()) -> multiprocessing.context.BaseContext:
+    """The multiprocessing context of every museum pool; ``preload``: modules the server imports once
+    (only the first pool of a process starts the server, so its preload is the one that counts)."""
+    ctx = multiprocessing.get_context(START_METHOD)
+    if START_METHOD == "forkserver":
+        ctx.set_forkserver_preload(list(preload))
+    return ctx
+
+
+def process_pool(
+    workers: int,
+    preload: Sequence[str] = (),
+    initializer: Callable[..., None] | None = None,
+    initargs: tuple = (),
+) -> ProcessPoolExecutor:
+    """A ProcessPoolExecutor whose workers are started safely (see the module doc)."""
+    return ProcessPoolExecutor(
+        workers, mp_context=context(preload), initializer=initializer, initargs=initargs
+    )

@@ -1,0 +1,40 @@
+"""Every process pool museum makes is started safely from a process that runs threads (museum.pools)."""
+
+import re
+import threading
+from pathlib import Path
+
+from museum.pools import process_pool
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_a_pool_starts_cleanly_from_a_process_that_runs_threads():
+    """With fork, Python 3.12+ warns that the child may deadlock; forkserver forks only in its own clean
+    process. The warning is recorded, not raised: raised inside os.fork it is swallowed, so
+    ``filterwarnings = error`` alone would not catch it."""
+    import warnings
+
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            with process_pool(2) as pool:
+                assert list(pool.map(abs, [-1, -2, -3])) == [1, 2, 3]
+    finally:
+        stop.set()
+        thread.join()
+    assert not [w for w in caught if "multi-threaded" in str(w.message)]
+
+
+def test_every_pool_goes_through_museum_pools():
+    offenders = []
+    for path in [*ROOT.glob("museum/**/*.py"), *ROOT.glob("analysis/*.py"), *ROOT.glob("pipelines/*.py")]:
+        if path.name == "pools.py":
+            continue
+        text = path.read_text()
+        if re.search(r"ProcessPoolExecutor\(|multiprocessing\.(Pool|Process|get_context)\(", text):
+            offenders.append(str(path.relative_to(ROOT)))
+    assert not offenders, f"pools made outside museum.pools: {offenders}"
