@@ -21,6 +21,10 @@ def atomic_open(path: str | Path) -> Iterator[BinaryIO]:
         with open(tmp, "wb") as stream:
             yield stream
         os.replace(tmp, path)
+    except OSError as err:
+        if err.filename is None:  # a failed write() names no file: say which one (disk full, ...)
+            raise OSError(err.errno, err.strerror, str(path)) from err
+        raise
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -789,7 +789,7 @@ def state_index_wider_than_a_byte_is_refused(tmp: Path):
 # --- 12. environment errors ----------------------------------------------------------------------------
 
 
-@case(12, "disk full (a 300 KiB tmpfs): exit 1, one line 'No space left', files already there intact")
+@case(12, "disk full (a 300 KiB tmpfs): exit 1, one line naming the file and 'No space left', files intact")
 def disk_full_is_one_line(tmp: Path):
     disk = tmp / "disk"
     with mounted(disk, "-t", "tmpfs", "-o", "size=300k", "tmpfs") as ok:
@@ -799,7 +799,8 @@ def disk_full_is_one_line(tmp: Path):
         proc = run_module(RUN, *run_cmd(str(disk / "run"), "episodes=4", "steps=20000", "workers=2"), cwd=tmp)
         kept = (disk / "keep.txt").read_text() == "mine"
         temps = list(disk.rglob(".*tmp*"))
-        held = proc.returncode == 1 and clean(proc) and "No space left" in proc.stderr and kept and not temps
+        named = "No space left" in proc.stderr and str(disk / "run") in proc.stderr  # the reason and the file
+        held = proc.returncode == 1 and clean(proc) and named and kept and not temps
         return held, f"{summary_of(proc)}; keep.txt intact: {kept}; temp files: {len(temps)}"
 
 
