@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.stats import error_bars, mean_interval
+from museum.config import MODES, action_name
 
 TEAMS = ("homogeneous", "heterogeneous")
 
@@ -33,7 +34,7 @@ def arm(row) -> str:
 
 
 def arm_order(labels) -> list[str]:
-    key = {"apf": 0, "all": 1, "selective": 2, "learn": 3}
+    key = {mode: k for k, mode in enumerate(MODES)}
     return sorted(set(labels), key=lambda s: (key.get(s.split()[0], 9), s))
 
 
@@ -147,7 +148,8 @@ def fig_learning_curves(simplest: pd.DataFrame):
         ax.plot(x, other.mean(axis=0), label="the other robot")
         ax.set_title(f"{team[:3]}, {'coord' if coord else 'no coord'} (n={len(part)})", fontsize=9)
         q = np.concatenate([_curve(part, lambda r, i=i: f"curve_q11_r{i}") for i in (0, 1)])
-        for a, name in enumerate(("small", "mid", "large")[: q.shape[2]]):
+        for a in range(q.shape[2]):
+            name = action_name(a)
             axes[1, k].plot(x, q[:, :, a].mean(axis=0), label=name)
         axes[1, k].set_xlabel("% of episode")
     axes[0, 0].set_ylabel("mean attraction weight")

@@ -102,7 +102,9 @@ def learning_curves(log, max_robots_state: int, q_init: float) -> dict:
     out: dict = {}
     steps, n_r = log.weight.shape
     edges = np.linspace(0, steps, CURVE_BINS + 1).astype(int)
-    s11 = 1 * (max_robots_state + 1) + 1
+    from museum.states import state_index
+
+    s11 = state_index(1, 1, 1, max_robots_state)  # every cap is >= 1, so the target cap does not matter
     dec = log.decisions
     for i in range(n_r):
         out[f"curve_weight_r{i}"] = [

@@ -31,7 +31,7 @@ from analysis.figures import (
 from analysis.load import load_rows
 from analysis.stats import difference_interval, fmt_interval, has_interval, mean_interval, share_interval
 from museum.atomic import write_atomic
-from museum.config import identity_diff
+from museum.config import ACTION_NAMES, identity_diff
 
 
 def tracker_verdict(share: float, low: float, high: float, paper: float, faster_claim: bool) -> str:
@@ -226,7 +226,7 @@ PAIR_KEYS = ("scenario", "team", "n_robots", "n_targets", "seed", "steps", "epis
 def first_freeze_table(learn: pd.DataFrame) -> pd.DataFrame:
     """Per team: how often the first robot to freeze (1,1) froze each action, what the other ended with,
     and how often robot 0 froze first (two-robot learning runs with coordination)."""
-    names = {0: "small", 1: "mid", 2: "large"}
+    names = dict(enumerate(ACTION_NAMES))
     cols = {"freeze11_r0", "freeze11_r1", "action11_r0", "action11_r1"}
     coord = (
         learn[learn["coordination"].astype(bool) & (learn["n_robots"] == 2)]

@@ -17,6 +17,16 @@ from typing import Any
 from omegaconf import MISSING
 
 MODES = ("apf", "all", "selective", "learn")
+"""the control modes, in the order of their kernel codes (museum.kernel.MODE_CODES)"""
+ACTION_NAMES = ("small", "mid", "large")
+"""names of the learning actions, by index into learn.weights (more weights: a3, a4, ...)"""
+
+
+def action_name(action: int) -> str:
+    """'small', 'mid', 'large', then 'a3', 'a4', ... for more weights."""
+    return ACTION_NAMES[action] if action < len(ACTION_NAMES) else f"a{action}"
+
+
 CONF_DIR = Path(__file__).parent / "conf"
 """the YAML config tree that ``python -m museum.run`` composes: in a checkout ``museum/conf`` links to the
 top-level ``conf/`` (the one source of configs); a wheel carries the files there as package data"""
@@ -406,7 +416,9 @@ def validate(cfg: Config) -> None:
     lc = cfg.learn
     if not 1 <= len(lc.weights) <= 255:
         raise ConfigError(f"learn.weights has {len(lc.weights)} entries; give 1 to 255 attraction weights.")
-    n_states = (lc.max_targets_state + 1) * (lc.max_robots_state + 1)
+    from museum.states import n_states as count_states
+
+    n_states = count_states(lc.max_targets_state, lc.max_robots_state)
     if n_states > MAX_STATES:
         raise ConfigError(
             f"learn.max_targets_state={lc.max_targets_state} and learn.max_robots_state={lc.max_robots_state} "

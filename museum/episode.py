@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from museum import states
 from museum.config import AdjustMode, Config, ConfigError, LearnMode, speed_factors
 from museum.kernel import (
     FREEZE_MEAN,
@@ -24,7 +25,7 @@ from museum.kernel import (
     new_carry,
     run_kernel,
 )
-from museum.metrics import METRIC_NAMES, learned_weight_summary, metrics_from_sums
+from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, metrics_from_sums
 
 
 @dataclass
@@ -169,11 +170,8 @@ def action_weights(cfg: Config) -> np.ndarray:
 
 
 def state_index(cfg: Config, targets: int, robots: int) -> int:
-    """Index of the learning state (targets, robots) after capping."""
-    learn = cfg.learn
-    return min(targets, learn.max_targets_state) * (learn.max_robots_state + 1) + min(
-        robots, learn.max_robots_state
-    )
+    """Index of the learning state (targets, robots) after capping (museum.states)."""
+    return states.state_index(targets, robots, cfg.learn.max_targets_state, cfg.learn.max_robots_state)
 
 
 @dataclass
@@ -253,7 +251,7 @@ def memory_estimate(cfg: Config, record: bool) -> int:
     s = cfg.scenario
     n_r, n_t, steps = s.n_robots, s.n_targets, cfg.steps
     n_a = len(cfg.learn.weights) if isinstance(cfg.mode, LearnMode) else 1
-    n_s = (cfg.learn.max_targets_state + 1) * (cfg.learn.max_robots_state + 1)
+    n_s = states.n_states(cfg.learn.max_targets_state, cfg.learn.max_robots_state)
     kernel = 8 * (n_r * n_r + n_r * n_t) + 200 * n_r
     tables = n_r * n_s * (17 + 16 * n_a)  # q and updates per action; frozen, freeze_step, visits per state
     if not record:
@@ -273,14 +271,14 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     weights_of_action = action_weights(cfg)
     n_a = weights_of_action.shape[0]
     p = kernel_params(cfg)
-    n_s = (p.cap_t + 1) * (p.cap_r + 1)
+    n_s = states.n_states(p.cap_t, p.cap_r)
     q_init = cfg.learn.q_init if isinstance(cfg.mode, LearnMode) else 0.0
     q = np.full((n_r, n_s, n_a), float(q_init))
     frozen = np.zeros((n_r, n_s), dtype=np.bool_)
     freeze_step = np.full((n_r, n_s), -1, dtype=np.int64)
     visits = np.zeros((n_r, n_s), dtype=np.int64)
     updates = np.zeros((n_r, n_s, n_a), dtype=np.int64)
-    sums = np.zeros(4)
+    sums = np.zeros(N_SUMS)
     weights = np.ones(n_r)
     rec_steps = steps if record else 0
     learning = isinstance(cfg.mode, LearnMode)

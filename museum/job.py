@@ -13,7 +13,6 @@ import ctypes
 import json
 import logging
 import os
-import re
 import signal
 import sys
 import threading
@@ -27,6 +26,7 @@ from pathlib import Path
 from museum.atomic import os_error_text, remove_stale_temp_files, write_atomic
 from museum.config import Config, ConfigError, LearnMode, identity, identity_diff, identity_hash, validate
 from museum.episode import episode_row, memory_estimate, run_episode
+from museum.layout import EPISODE_FILE, episode_path
 from museum.metrics import METRIC_NAMES
 
 log = logging.getLogger("museum")
@@ -34,7 +34,6 @@ log = logging.getLogger("museum")
 _POOL: tuple[int, Executor] | None = None
 POOL_RESTARTS = 2
 """times a job replaces a pool whose worker died (killed by the OS) before it gives up"""
-EPISODE_FILE = re.compile(r"^ep_(\d+)\.mcap$")
 
 
 class JobError(Exception):
@@ -149,11 +148,6 @@ def stop_pool() -> None:
         except (OSError, AttributeError):
             pass
     pool.shutdown(wait=True, cancel_futures=True)
-
-
-def episode_path(job_dir: Path, k: int) -> Path:
-    """Where episode k's log lives."""
-    return Path(job_dir) / "episodes" / f"ep_{k:03d}.mcap"
 
 
 def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | None) -> dict:

@@ -17,8 +17,15 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-APF, ALL, SELECTIVE, LEARN = 0, 1, 2, 3
-MODE_CODES = {"apf": APF, "all": ALL, "selective": SELECTIVE, "learn": LEARN}
+from museum import states
+from museum.config import MODES
+from museum.metrics import SUM_BUSY, SUM_TRACK_FRACTION, SUM_TRACKED, SUM_WASTE_STEPS
+
+MODE_CODES = {name: code for code, name in enumerate(MODES)}
+APF, ALL, SELECTIVE, LEARN = (MODE_CODES[m] for m in ("apf", "all", "selective", "learn"))
+# the state formula's one home is museum.states; the loop compiles those very functions
+state_index = njit(cache=True, inline="always")(states.state_index)
+state_counts = njit(cache=True, inline="always")(states.state_counts)
 FREEZE_MEAN, FREEZE_UPDATED, FREEZE_SECOND = 0, 1, 2
 
 # Columns of the decision record (one row per learning decision); the Q row of the new state follows.
@@ -40,6 +47,11 @@ DECISION_FIELDS = (
     "reward",
 )
 N_DECISION_FIELDS = len(DECISION_FIELDS)
+DECISION_COLUMN = {name: k for k, name in enumerate(DECISION_FIELDS)}
+"""column of each decision field (``decisions[:, DECISION_COLUMN["reward"]]``)"""
+# the same columns as constants the compiled loop can use (tests/test_kernel.py holds them to the names)
+(D_STEP, D_ROBOT, D_PREV_STATE, D_STATE, D_ACTION, D_WEIGHT, D_EXPLORED, D_FROZEN, D_FROZE_PREV, D_UPDATED_Q,
+ D_REWARD_TT, D_REWARD_NR, D_REWARD_SC, D_REWARD_WT, D_REWARD) = range(N_DECISION_FIELDS)  # fmt: skip
 
 
 class KernelParams(NamedTuple):
@@ -308,14 +320,14 @@ def run_kernel(
                 seen += 1
             if observers[j] > 1:
                 waste = True
-        sums[0] += seen / n_t
-        sums[1] += 1.0 if waste else 0.0
-        sums[2] += seen
-        sums[3] += busy
+        sums[SUM_TRACK_FRACTION] += seen / n_t
+        sums[SUM_WASTE_STEPS] += 1.0 if waste else 0.0
+        sums[SUM_TRACKED] += seen
+        sums[SUM_BUSY] += busy
 
         # --- controllers: each robot's attraction weight for this step
         for i in range(n_r):
-            state = min(n_seen_t[i], p.cap_t) * (p.cap_r + 1) + min(n_seen_r[i], p.cap_r)
+            state = state_index(n_seen_t[i], n_seen_r[i], p.cap_t, p.cap_r)
             if p.mode == ALL:
                 weights[i] = adjust_weight(weights[i], conflict[i], was_conflict[i], p)
                 was_conflict[i] = conflict[i]
@@ -340,10 +352,8 @@ def run_kernel(
                     updated_q = np.nan
                     froze_prev = False
                     if t > 0:
-                        a_prev = s0 // (p.cap_r + 1)
-                        b_prev = s0 % (p.cap_r + 1)
-                        m_now = state // (p.cap_r + 1)
-                        n_now = state % (p.cap_r + 1)
+                        a_prev, b_prev = state_counts(s0, p.cap_r)
+                        m_now, n_now = state_counts(state, p.cap_r)
                         sc = (m_now - a_prev) * p.r_sc_t - (n_now - b_prev) * p.r_sc_r
                         reward = acc_tt[i] + acc_nr[i] + acc_wt[i] + sc
                         if not frozen[i, s0]:
@@ -365,21 +375,21 @@ def run_kernel(
                     visits[i, state] += 1
                     if record_decisions and n_dec < rec_decisions.shape[0]:
                         row = rec_decisions[n_dec]
-                        row[0] = t
-                        row[1] = i
-                        row[2] = s0 if t > 0 else -1
-                        row[3] = state
-                        row[4] = action
-                        row[5] = action_weights[action]
-                        row[6] = 1.0 if explored else 0.0
-                        row[7] = 1.0 if frozen[i, state] else 0.0
-                        row[8] = 1.0 if froze_prev else 0.0
-                        row[9] = updated_q
-                        row[10] = acc_tt[i]
-                        row[11] = acc_nr[i]
-                        row[12] = sc
-                        row[13] = acc_wt[i]
-                        row[14] = reward
+                        row[D_STEP] = t
+                        row[D_ROBOT] = i
+                        row[D_PREV_STATE] = s0 if t > 0 else -1
+                        row[D_STATE] = state
+                        row[D_ACTION] = action
+                        row[D_WEIGHT] = action_weights[action]
+                        row[D_EXPLORED] = 1.0 if explored else 0.0
+                        row[D_FROZEN] = 1.0 if frozen[i, state] else 0.0
+                        row[D_FROZE_PREV] = 1.0 if froze_prev else 0.0
+                        row[D_UPDATED_Q] = updated_q
+                        row[D_REWARD_TT] = acc_tt[i]
+                        row[D_REWARD_NR] = acc_nr[i]
+                        row[D_REWARD_SC] = sc
+                        row[D_REWARD_WT] = acc_wt[i]
+                        row[D_REWARD] = reward
                         for a in range(n_a):
                             row[N_DECISION_FIELDS + a] = q[i, state, a]
                         n_dec += 1

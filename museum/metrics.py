@@ -9,6 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 METRIC_NAMES = ("track_pct", "waste_pct", "tracked_targets", "busy_robots")
+# slots of the kernel's running sums (museum.kernel adds to them each step; metrics_from_sums reads them)
+SUM_TRACK_FRACTION, SUM_WASTE_STEPS, SUM_TRACKED, SUM_BUSY = range(4)
+N_SUMS = 4
 
 
 def observers_per_target(observed: np.ndarray, n_targets: int) -> np.ndarray:
@@ -37,10 +40,10 @@ def episode_metrics(observed: np.ndarray, n_targets: int) -> dict[str, float]:
 def metrics_from_sums(sums: np.ndarray, steps: int) -> dict[str, float]:
     """The four metrics from the kernel's running sums (track fraction, waste steps, tracked, busy)."""
     return {
-        "track_pct": 100.0 * float(sums[0]) / steps,
-        "waste_pct": 100.0 * float(sums[1]) / steps,
-        "tracked_targets": float(sums[2]) / steps,
-        "busy_robots": float(sums[3]) / steps,
+        "track_pct": 100.0 * float(sums[SUM_TRACK_FRACTION]) / steps,
+        "waste_pct": 100.0 * float(sums[SUM_WASTE_STEPS]) / steps,
+        "tracked_targets": float(sums[SUM_TRACKED]) / steps,
+        "busy_robots": float(sums[SUM_BUSY]) / steps,
     }
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from museum.kernel import N_DECISION_FIELDS, KernelParams
+from museum.states import state_counts, state_index
 
 
 @dataclass
@@ -99,8 +100,8 @@ class Learner(Controller):
         updated_q = math.nan
         froze = False
         if step > 0:
-            width = p.cap_r + 1
-            sc = (state // width - s0 // width) * p.r_sc_t - (state % width - s0 % width) * p.r_sc_r
+            (m, n), (a, b) = state_counts(state, p.cap_r), state_counts(s0, p.cap_r)
+            sc = (m - a) * p.r_sc_t - (n - b) * p.r_sc_r
             reward = acc[0] + acc[1] + acc[2] + sc
             if not self.frozen[robot, s0]:
                 discount = p.gamma
@@ -257,7 +258,7 @@ class World:
 
 def state_of(sensed: Sensed, p: KernelParams) -> int:
     """Learning state index of (min(targets, cap_t), min(robots, cap_r))."""
-    return min(len(sensed.targets), p.cap_t) * (p.cap_r + 1) + min(len(sensed.robots), p.cap_r)
+    return state_index(len(sensed.targets), len(sensed.robots), p.cap_t, p.cap_r)
 
 
 def run_reference(p: KernelParams, steps: int, world: World, controller: Controller, rng_wander, rng_targets):

@@ -16,7 +16,9 @@ def resolve(path: Path, episode: int | None) -> Path:
     if path.is_dir():
         if episode is None:
             raise ValueError(f"{path} is a job dir; name the episode with --episode K")
-        candidate = path / "episodes" / f"ep_{episode:03d}.mcap"
+        from museum.layout import episode_path
+
+        candidate = episode_path(path, episode)
         if not candidate.exists():
             found = (
                 sorted(p.name for p in (path / "episodes").glob("ep_*.mcap"))

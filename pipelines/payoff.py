@@ -18,8 +18,9 @@ import sys
 import numpy as np
 
 from museum.config import Config, LearnMode
+from museum.metrics import N_SUMS, SUM_WASTE_STEPS
 
-NAMES = "SML"
+NAMES = "SML"  # one letter each of museum.config.ACTION_NAMES
 
 
 def fixed_policy_episode(
@@ -27,13 +28,14 @@ def fixed_policy_episode(
 ) -> tuple[float, list[float], list[float]]:
     """Waste %, reward per 100 steps of each robot, % of steps in (1,1), for one episode of fixed play."""
     from museum import episode as ep
-    from museum.kernel import N_DECISION_FIELDS
+    from museum import states
+    from museum.kernel import DECISION_COLUMN, N_DECISION_FIELDS
 
     streams = ep.episode_streams(cfg.seed, k)
     scene = ep.initial_scene(cfg, streams)
     p = ep.kernel_params(cfg)._replace(alpha=0.0, explore=0.0, coordination=False)
     n_r, steps = cfg.scenario.n_robots, cfg.steps
-    n_s = (p.cap_t + 1) * (p.cap_r + 1)
+    n_s = states.n_states(p.cap_t, p.cap_r)
     s11 = ep.state_index(cfg, 1, 1)
     q = np.zeros((n_r, n_s, 3))
     q[:, :, 2] = 1.0  # large everywhere: the greedy action, and alpha 0 keeps it so
@@ -48,15 +50,16 @@ def fixed_policy_episode(
         state=np.empty((steps, n_r), np.uint8),
         decisions=np.empty((steps * n_r, N_DECISION_FIELDS + 3)),
     )
-    sums = np.zeros(4)
+    sums = np.zeros(N_SUMS)
     speed = np.asarray(ep.speed_factors(cfg)) * cfg.scenario.robot_speed
     n = ep.simulate(
         p, steps, speed, ep.action_weights(cfg), scene, streams, np.ones(n_r), q, np.zeros((n_r, n_s), bool),
         np.full((n_r, n_s), -1), np.zeros((n_r, n_s), np.int64), np.zeros((n_r, n_s, 3), np.int64), sums, trace,
     )  # fmt: skip
     d = trace.decisions[:n]
-    pay = [100 * d[d[:, 1] == i, 14].sum() / steps for i in range(n_r)]
-    return 100 * sums[1] / steps, pay, (100 * (trace.state == s11).mean(axis=0)).tolist()
+    robot, reward = DECISION_COLUMN["robot"], DECISION_COLUMN["reward"]
+    pay = [100 * d[d[:, robot] == i, reward].sum() / steps for i in range(n_r)]
+    return 100 * sums[SUM_WASTE_STEPS] / steps, pay, (100 * (trace.state == s11).mean(axis=0)).tolist()
 
 
 def _cell(args):

@@ -59,7 +59,9 @@ def test_learning_history_from_the_log(tmp_path, small_cfg):
     from analysis.load import CURVE_BINS, row_from_log
 
     row = row_from_log(path)
-    s11 = 5
+    from museum.states import state_index
+
+    s11 = state_index(1, 1, cfg.learn.max_targets_state, cfg.learn.max_robots_state)
     for i in (0, 1):
         assert row[f"freeze11_r{i}"] == result.freeze_step[i, s11]
         weights = result.trace.weight[:, i].reshape(CURVE_BINS, -1).mean(axis=1)

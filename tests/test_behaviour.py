@@ -7,8 +7,9 @@ import pytest
 
 from museum.config import AdjustMode, Config, LearnConfig, LearnMode
 from museum.episode import kernel_params
-from museum.kernel import adjust_weight, attraction_profile, repulsion_profile, should_freeze
+from museum.kernel import DECISION_COLUMN, adjust_weight, attraction_profile, repulsion_profile, should_freeze
 from museum.reference import Learner, Sensed, World
+from museum.states import state_index
 
 LITERAL_LEARNING = LearnConfig(
     time_unit=1.0, freeze_min_updates=0, alpha=0.1
@@ -129,7 +130,7 @@ def test_q_update_on_timeout_by_hand():
     frozen = np.zeros((1, 16), bool)
     learner = Learner(p, [0.1, 1.0, 3.0], q, frozen, np.full((1, 16), -1), np.random.default_rng(0))
     shared = Sensed(targets=[0], robots=[1], conflict=True, conflict_far=False)
-    s11 = 1 * 4 + 1
+    s11 = state_index(1, 1, 3, 3)
     for t in range(101):
         learner.weight(0, shared, s11, t)
     a = learner.decisions[0][4]
@@ -152,7 +153,9 @@ def test_state_change_reward_by_hand():
         learner.weight(0, shared, 5, t)
     learner.weight(0, alone, 4, 5)
     row = learner.decisions[-1]
-    tt, nr, sc, wt, total = row[10:15]
+    tt, nr, sc, wt, total = (
+        row[DECISION_COLUMN[f]] for f in ("reward_tt", "reward_nr", "reward_sc", "reward_wt", "reward")
+    )
     assert (tt, nr, sc, wt) == pytest.approx((5 * 0.005, 4 * -0.01, 2.0, 4 * -0.1))
     assert total == pytest.approx(tt + nr + sc + wt)
 

@@ -145,3 +145,23 @@ def test_memory_estimate_by_hand(small_cfg):
         memory_estimate(cfg, record=True)
         == kernel + tables + 2 * 1000 * per_step + 1000 * 2 * (N_DECISION_FIELDS + 3) * 8
     )
+
+
+def test_the_state_formula_by_hand_and_compiled():
+    from museum import kernel, states
+
+    assert states.state_index(1, 1, 3, 3) == 5 and states.state_index(7, 9, 3, 3) == 15
+    assert states.state_counts(14, 3) == (3, 2) and states.n_states(3, 3) == 16
+    for t in range(6):
+        for r in range(6):
+            assert kernel.state_index(t, r, 3, 4) == states.state_index(t, r, 3, 4)
+            assert kernel.state_counts(states.state_index(t, r, 3, 4), 4) == states.state_counts(
+                states.state_index(t, r, 3, 4), 4
+            )
+
+
+def test_decision_column_constants_name_their_fields():
+    from museum import kernel
+
+    for name, column in kernel.DECISION_COLUMN.items():
+        assert getattr(kernel, f"D_{name.upper()}") == column, name

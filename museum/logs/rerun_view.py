@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from museum.config import action_name
 from museum.logs.reader import EpisodeLog
 
 PALETTE = np.array(
@@ -24,7 +25,6 @@ PALETTE = np.array(
     dtype=np.uint8,
 )  # fmt: skip
 TARGET_COLOR = np.array([230, 30, 30], dtype=np.uint8)
-ACTION_NAMES = ("small", "mid", "large", "a3", "a4", "a5")
 
 
 def _scene(log: EpisodeLog) -> dict:
@@ -140,7 +140,7 @@ def _send_learning(rec, log: EpisodeLog, colors: np.ndarray, width: int) -> None
             name = f"t{state // width}r{state % width}"  # state (targets, robots)
             for a in range(q.shape[1]):
                 rec.send_columns(
-                    f"robots/r{i}/q/{name}/{ACTION_NAMES[a]}",
+                    f"robots/r{i}/q/{name}/{action_name(a)}",
                     _times(group["step"].to_numpy(), log.dt),
                     rr.Scalars.columns(scalars=q[:, a]),
                 )
@@ -152,7 +152,7 @@ def _send_learning(rec, log: EpisodeLog, colors: np.ndarray, width: int) -> None
                     _times(group["step"].to_numpy(), log.dt),
                     rr.Scalars.columns(scalars=group[term].to_numpy(np.float64)),
                 )
-    names = np.array(ACTION_NAMES)
+    names = np.array([action_name(a) for a in range(int(dec["action"].max()) + 1)])
     text = [
         f"r{r} step {s}: state ({s_t},{s_r}) -> {names[a]} weight {w:g}"
         + (" (explored)" if e else "")

@@ -23,6 +23,7 @@ from museum.config import Config, identity, identity_hash
 from museum.episode import EpisodeResult, episode_row
 from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
 from museum.logs.schemas import SUMMARY_SCHEMA, TOPICS, message_class, world_state_class
+from museum.states import state_counts
 
 PROFILE = "museum"
 ZSTD_LEVEL = 1
@@ -257,7 +258,7 @@ def _write_decisions(
     dec_channel = ch.protobuf("/robots/decision", dec_message)
     rew_channel = ch.protobuf("/robots/reward", rew_message)
     col = {name: k for k, name in enumerate(DECISION_FIELDS)}
-    width = cfg.learn.max_robots_state + 1
+    cap_r = cfg.learn.max_robots_state
     steps = decisions[:, col["step"]].astype(np.int64)
     n_actions = decisions.shape[1] - N_DECISION_FIELDS
     for first, last, lo, hi in _event_blocks(steps, cfg.steps, cfg.record.block_steps):
@@ -269,7 +270,8 @@ def _write_decisions(
         flags = {name: rows[:, col[name]] != 0 for name in ("explored", "frozen", "froze_prev")}
         _write_columns(
             writer, dec_channel, dec_message, first, last, dt_ns,
-            n_actions=n_actions, **ints, state_targets=ints["state"] // width, state_robots=ints["state"] % width,
+            n_actions=n_actions, **ints, state_targets=state_counts(ints["state"], cap_r)[0],
+            state_robots=state_counts(ints["state"], cap_r)[1],
             weight=rows[:, col["weight"]], q=rows[:, N_DECISION_FIELDS:].ravel(), **flags,
         )  # fmt: skip
         upd = rows[rows[:, col["prev_state"]] >= 0]
