@@ -1,6 +1,8 @@
 """Every file of the real conf/ composes with Hydra's compose API into a valid Config (as
 lightning-hydra-template tests its configs): each option of each group, and each experiment preset."""
 
+import importlib.util
+
 import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
@@ -23,6 +25,14 @@ def task(cfg) -> dict:
     return OmegaConf.to_container(OmegaConf.create(tree), resolve=True)
 
 
+# launcher presets whose Hydra plugin is an extra (pyproject: slurm, ray)
+PLUGINS = {
+    "ray": "hydra_ray_launcher",
+    "slurm": "hydra_submitit_launcher",
+    "submitit_local": "hydra_submitit_launcher",
+}
+
+
 @pytest.fixture(scope="module")
 def hydra_conf():
     register_configs()
@@ -37,6 +47,9 @@ def test_the_group_list_is_the_conf_tree():
 
 @pytest.mark.parametrize("group, option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
 def test_every_option_composes_into_a_valid_config(hydra_conf, group, option):
+    plugin = PLUGINS.get(option) if group == "launcher" else None
+    if plugin and importlib.util.find_spec(f"hydra_plugins.{plugin}") is None:
+        pytest.skip(f"launcher={option} needs its extra (hydra_plugins.{plugin}); make installs it")
     cfg = compose(
         "config", overrides=[f"{group}={option}"], return_hydra_config=group in ("launcher", "experiment")
     )
