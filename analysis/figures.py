@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from analysis.load import GROUP_FIELDS
 from analysis.stats import error_bars, mean_interval
 from museum.config import MODES, action_name
 
@@ -184,8 +185,8 @@ def fig_freeze_timing(simplest: pd.DataFrame):
     return fig
 
 
-SENSITIVITY = ("sense_radius", "robot_sense_radius", "robot_speed", "target_speed", "full_speed_force", "alpha",
-               "gamma", "reselect_steps", "freeze_margin", "q_init")  # fmt: skip
+SENSITIVITY = tuple(column for column in GROUP_FIELDS if column != "max_robots_state")
+"""the parameters the paper left open, as the report's columns (analysis.load.GROUP_FIELDS)"""
 
 
 def varying_parameters(frame: pd.DataFrame) -> list[str]:

@@ -57,14 +57,18 @@ def row_from_log(path: Path) -> dict:
 
 
 def _row_from_log(path: Path) -> dict:
-    from museum.config import identity_hash
+    from museum.config import flatten, identity_hash
     from museum.logs.reader import LogError, read_episode
 
     log = read_episode(path)
     row = dict(log.summary["row"])
-    ident = log.summary.get("identity")
-    if isinstance(ident, dict):
-        ident = {k: v for k, v in ident.items() if k != "seed"}  # an arm pools seeds, nothing else
+    full = log.summary.get("identity")
+    try:
+        tree = _parse_yaml(log.config_yaml)  # the config metadata must be YAML even when unused
+    except Exception as err:
+        raise LogError(f"{path}: its config metadata is not valid YAML ({type(err).__name__})") from err
+    if isinstance(full, dict):
+        ident = {k: v for k, v in full.items() if k != "seed"}  # an arm pools seeds, nothing else
         row["config_id"] = identity_hash(ident)
         row["identity"] = json.dumps(ident, sort_keys=True)
     row["seed"] = str(row["seed"])  # seeds go up to 2**128: text fits every output (CSV, parquet, JSON)
@@ -74,15 +78,9 @@ def _row_from_log(path: Path) -> dict:
     row["steps"] = int(log.summary["steps"])
     row["job"] = str(path.parent.parent)
     row["path"] = str(path)
-    full = log.summary.get("identity")
-    try:
-        if isinstance(full, dict):
-            _check_yaml(log.config_yaml)
-            fields = _identity_fields(full)
-        else:  # a log without an identity record: the grouping fields from its config
-            fields = _config_fields(log.config_yaml)
-    except Exception as err:
-        raise LogError(f"{path}: its config metadata is not valid YAML ({type(err).__name__})") from err
+    # the grouping fields from the log's identity; a log without one: from its config
+    source = full if isinstance(full, dict) else flatten(tree if isinstance(tree, dict) else {})
+    fields = {column: source.get(key) for column, key in GROUP_FIELDS.items()}
     row.update(fields)
     if row.get("mode") == "learn":
         row.update(learning_curves(log, fields.get("max_robots_state") or 3, fields.get("q_init", 10.0)))
@@ -122,45 +120,20 @@ def learning_curves(log, max_robots_state: int, q_init: float) -> dict:
     return out
 
 
-# report column -> identity key (museum.config.identity) of the config fields the report groups by
+# report column -> identity key (museum.config.identity) of the config fields the report groups by; all but
+# the last are the parameters the paper left open, in the order Fig. 8 draws them (figures.SENSITIVITY)
 GROUP_FIELDS = {"sense_radius": "scenario.sense_radius", "robot_sense_radius": "scenario.robot_sense_radius",
-                "robot_speed": "scenario.robot_speed", "full_speed_force": "behaviour.full_speed_force",
-                "alpha": "learn.alpha", "gamma": "learn.gamma", "reselect_steps": "learn.reselect_steps",
-                "freeze_margin": "learn.freeze_margin", "q_init": "learn.q_init",
-                "max_robots_state": "learn.max_robots_state", "target_speed": "targets.speed"}  # fmt: skip
+                "robot_speed": "scenario.robot_speed", "target_speed": "targets.speed",
+                "full_speed_force": "behaviour.full_speed_force", "alpha": "learn.alpha", "gamma": "learn.gamma",
+                "reselect_steps": "learn.reselect_steps", "freeze_margin": "learn.freeze_margin",
+                "q_init": "learn.q_init", "max_robots_state": "learn.max_robots_state"}  # fmt: skip
 
 
-def _check_yaml(text: str) -> None:
-    """Raise if the config metadata is not YAML (libyaml's C parser when present: 10x OmegaConf's)."""
+def _parse_yaml(text: str):
+    """The config metadata as plain data (libyaml's C parser when present: 10x OmegaConf's)."""
     import yaml
 
-    yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-
-
-def _identity_fields(ident: dict) -> dict:
-    """The config fields the report groups by, from the identity stored in the log's summary."""
-    return {column: ident.get(key) for column, key in GROUP_FIELDS.items()}
-
-
-def _config_fields(config_yaml: str) -> dict:
-    """The config fields the report groups by, from the config saved in the log."""
-    from omegaconf import OmegaConf
-
-    if not config_yaml:
-        return {}
-    cfg = OmegaConf.to_container(OmegaConf.create(config_yaml))
-    sc = cfg.get("scenario", {})
-    out = {
-        "sense_radius": sc.get("sense_radius"),
-        "robot_sense_radius": sc.get("robot_sense_radius"),
-        "robot_speed": sc.get("robot_speed"),
-        "full_speed_force": cfg.get("behaviour", {}).get("full_speed_force"),
-    }
-    learn = cfg.get("learn", {})
-    for key in ("alpha", "gamma", "reselect_steps", "freeze_margin", "q_init", "max_robots_state"):
-        out[key] = learn.get(key)
-    out["target_speed"] = cfg.get("targets", {}).get("speed")
-    return out
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
 def _read_cache(path: Path) -> dict:

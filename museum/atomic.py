@@ -8,6 +8,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import BinaryIO
 
+from museum.procs import pid_exists
+
 
 @contextmanager
 def atomic_open(path: str | Path) -> Iterator[BinaryIO]:
@@ -57,17 +59,7 @@ def remove_stale_temp_files(folder: Path) -> list[Path]:
         if not name.startswith(".") or ".tmp" not in name:
             continue
         pid = name.rsplit(".tmp", 1)[1]
-        if pid.isdigit() and not _alive(int(pid)) and path.is_file():
+        if pid.isdigit() and not pid_exists(int(pid)) and path.is_file():
             path.unlink(missing_ok=True)
             removed.append(path)
     return removed
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True

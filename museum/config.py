@@ -16,6 +16,8 @@ from typing import Any
 
 from omegaconf import MISSING
 
+from museum.states import n_states as count_states
+
 MODES = ("apf", "all", "selective", "learn")
 """the control modes, in the order of their kernel codes (museum.kernel.MODE_CODES)"""
 ACTION_NAMES = ("small", "mid", "large")
@@ -360,6 +362,11 @@ def from_dict(raw: dict) -> Config:
     return Config(**sub, **top)  # Config.__post_init__ validates
 
 
+def _sections(cfg: Config) -> list[tuple[str, Any]]:
+    """(dotted prefix, dataclass) of the top level and of every section: what validate and identity walk."""
+    return [("", cfg), *((name, getattr(cfg, name)) for name in (*SECTIONS, "mode"))]
+
+
 def _check_fields(where: str, section: Any) -> None:
     """Every declared range and choice of one dataclass instance."""
     for f in dataclasses.fields(section):
@@ -386,11 +393,9 @@ def validate(cfg: Config) -> None:
     m = cfg.mode
     if not isinstance(m, ApfMode | AdjustMode | LearnMode):
         raise ConfigError(f"mode={m!r} is not allowed; choose one of: {', '.join(MODES)}.")
-    _choice(
-        "mode", m.name, {ApfMode: ("apf",), AdjustMode: ("all", "selective"), LearnMode: ("learn",)}[type(m)]
-    )
-    for where in ("", *SECTIONS, "mode"):
-        _check_fields(where, getattr(cfg, where) if where else cfg)
+    _choice("mode", m.name, tuple(name for name, schema in MODE_SCHEMAS.items() if schema is type(m)))
+    for where, section in _sections(cfg):
+        _check_fields(where, section)
     for flag in ("progress", "resume"):
         if not isinstance(getattr(cfg, flag), bool):
             raise ConfigError(f"{flag}={getattr(cfg, flag)!r} is not allowed; {flag} must be true or false.")
@@ -416,8 +421,6 @@ def validate(cfg: Config) -> None:
     lc = cfg.learn
     if not 1 <= len(lc.weights) <= 255:
         raise ConfigError(f"learn.weights has {len(lc.weights)} entries; give 1 to 255 attraction weights.")
-    from museum.states import n_states as count_states
-
     n_states = count_states(lc.max_targets_state, lc.max_robots_state)
     if n_states > MAX_STATES:
         raise ConfigError(
@@ -460,7 +463,7 @@ def identity(cfg: Config) -> dict[str, Any]:
     """Every field that fixes what episode k's log holds (the model, seed, steps, tag, log layout),
     flat and JSON-ready. Two configs give the same episode k exactly when their identities are equal."""
     flat = flatten(dataclasses.asdict(cfg))
-    for where, section in (("", cfg), *((name, getattr(cfg, name)) for name in (*SECTIONS, "mode"))):
+    for where, section in _sections(cfg):
         for f in dataclasses.fields(section):
             rng = f.metadata.get("range")
             key = f"{where}.{f.name}" if where else f.name

@@ -186,6 +186,30 @@ class Trace:
     decisions: np.ndarray  # (n_decisions, N_DECISION_FIELDS + n_a) float64, see kernel.DECISION_FIELDS
 
 
+def trace_layout(steps: int, n_r: int, n_t: int, n_a: int, learning: bool) -> dict[str, tuple[tuple, type]]:
+    """Shape and dtype of each Trace array for ``steps`` recorded steps (the decision record at its
+    worst-case capacity: one decision per robot per step)."""
+    return {
+        "robot_xy": ((steps, n_r, 2), np.float32),
+        "target_xy": ((steps, n_t, 2), np.float32),
+        "observed": ((steps, n_r), np.uint32),
+        "weight": ((steps, n_r), np.float32),
+        "state": ((steps, n_r), np.uint8),
+        "decisions": ((steps * n_r if learning else 0, N_DECISION_FIELDS + n_a), np.float64),
+    }
+
+
+def new_trace(steps: int, n_r: int, n_t: int, n_a: int, learning: bool) -> Trace:
+    """Empty Trace arrays to record ``steps`` steps (np.empty does not touch its pages, so the worst-case
+    decision capacity costs nothing until used)."""
+    return Trace(
+        **{
+            name: np.empty(shape, dtype)
+            for name, (shape, dtype) in trace_layout(steps, n_r, n_t, n_a, learning).items()
+        }
+    )
+
+
 CHUNK_PAIR_STEPS = 2_000_000
 """work per kernel call, in (robot, body) pairs x steps: about 10 ms, so that Ctrl-C and SIGTERM, which
 Python handles only between calls into compiled code, stop an episode within a fraction of a second"""
@@ -256,9 +280,14 @@ def memory_estimate(cfg: Config, record: bool) -> int:
     tables = n_r * n_s * (17 + 16 * n_a)  # q and updates per action; frozen, freeze_step, visits per state
     if not record:
         return kernel + tables
-    per_step = n_r * (2 * 4 + 4 + 4 + 1) + n_t * 2 * 4
-    decisions = steps * n_r * (N_DECISION_FIELDS + n_a) * 8 if isinstance(cfg.mode, LearnMode) else 0
-    return kernel + tables + 2 * steps * per_step + decisions
+    nbytes = {
+        name: int(np.prod(shape)) * np.dtype(dtype).itemsize
+        for name, (shape, dtype) in trace_layout(
+            steps, n_r, n_t, n_a, isinstance(cfg.mode, LearnMode)
+        ).items()
+    }
+    decisions = nbytes.pop("decisions")
+    return kernel + tables + 2 * sum(nbytes.values()) + decisions  # the writer holds a copy of the trace
 
 
 def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResult:
@@ -282,15 +311,7 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     weights = np.ones(n_r)
     rec_steps = steps if record else 0
     learning = isinstance(cfg.mode, LearnMode)
-    rec = Trace(
-        robot_xy=np.empty((rec_steps, n_r, 2), dtype=np.float32),
-        target_xy=np.empty((rec_steps, n_t, 2), dtype=np.float32),
-        observed=np.empty((rec_steps, n_r), dtype=np.uint32),
-        weight=np.empty((rec_steps, n_r), dtype=np.float32),
-        state=np.empty((rec_steps, n_r), dtype=np.uint8),
-        # np.empty does not touch its pages, so the worst-case capacity costs nothing until used
-        decisions=np.empty((rec_steps * n_r if learning else 0, N_DECISION_FIELDS + n_a)),
-    )
+    rec = new_trace(rec_steps, n_r, n_t, n_a, learning)
     speed = np.asarray(speed_factors(cfg)) * s.robot_speed
     n_dec = simulate(
         p, steps, speed, weights_of_action, scene, streams, weights, q, frozen, freeze_step, visits, updates,

@@ -26,8 +26,9 @@ from pathlib import Path
 from museum.atomic import os_error_text, remove_stale_temp_files, write_atomic
 from museum.config import Config, ConfigError, LearnMode, identity, identity_diff, identity_hash, validate
 from museum.episode import episode_row, memory_estimate, run_episode
-from museum.layout import EPISODE_FILE, episode_path
+from museum.layout import EPISODE_FILE, EPISODES, episode_path
 from museum.metrics import METRIC_NAMES
+from museum.procs import on_death
 
 log = logging.getLogger("museum")
 
@@ -61,27 +62,6 @@ def _stop_episode(signum, frame) -> None:
         raise KeyboardInterrupt(f"signal {signum}")
 
 
-def _proc_stat(pid: int) -> tuple[str, str] | None:
-    """(state, start time) of a process from /proc, None when it is gone."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except (OSError, IndexError):
-        return None
-    return fields[0], fields[19]
-
-
-def _job_alive(pid: int, started: str | None) -> bool:
-    """The job process still runs: not gone, not a zombie (killed, not yet reaped), not a reused pid."""
-    if started is None:  # no /proc: all we can ask is whether the pid exists
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        return True
-    stat = _proc_stat(pid)
-    return stat is not None and stat[0] != "Z" and stat[1] == started
-
-
 def _die_with_job(job: int) -> None:
     """A worker must not outlive its job process (killed by -9 or the OOM killer). Its parent is the
     forkserver, which lives as long as any worker does, so the worker watches the job process itself;
@@ -91,17 +71,7 @@ def _die_with_job(job: int) -> None:
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
-    stat = _proc_stat(job)
-    started = stat[1] if stat else None
-    if not _job_alive(job, started):
-        os._exit(1)
-
-    def watch() -> None:
-        while _job_alive(job, started):
-            time.sleep(0.25)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True, name="museum-job-watch").start()
+    on_death(job, lambda: os._exit(1))
 
 
 def _worker_init(job: int) -> None:
@@ -180,7 +150,7 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
 
 def _episode_logs(job_dir: Path) -> dict[int, Path]:
     """Every ``episodes/ep_<k>.mcap`` entry by k; an entry that is not a file stops the job."""
-    folder = job_dir / "episodes"
+    folder = job_dir / EPISODES
     if not folder.is_dir():
         return {}
     found = {}
@@ -210,6 +180,11 @@ def _read_identity(path: Path) -> tuple[dict | None, dict | None]:
     return summary, ident if isinstance(ident, dict) else {}
 
 
+def _same_config(summary: dict, ident: dict, k: int, want_hash: str) -> bool:
+    """A complete log is episode k of the configuration whose identity hash is ``want_hash``."""
+    return bool(ident) and identity_hash(ident) == want_hash and summary.get("episode") == k
+
+
 def _check_ours(path: Path) -> None:
     """An unreadable ``ep_<k>.mcap`` may be rewritten only if museum wrote it (its MCAP header says so):
     museum's writes are atomic, so anything else is someone else's file."""
@@ -237,7 +212,6 @@ def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
         if summary is None:
             _check_ours(path)
             continue  # a damaged museum log: rewritten if it is one of this run's episodes
-        same = ident and identity_hash(ident) == want_hash and summary.get("episode") == k
         if not cfg.resume:
             if k >= cfg.episodes:
                 path.unlink()
@@ -245,7 +219,7 @@ def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
             continue
         if k >= cfg.episodes:
             continue  # not counted; kept
-        if not same:
+        if not _same_config(summary, ident, k, want_hash):
             why = identity_diff(ident, want) if ident else "the log has no configuration record"
             mismatched.append((k, why))
         elif cfg.record.format != "mcap_rerun" or path.with_suffix(".rrd").is_file():
@@ -267,7 +241,7 @@ def complete_on_disk(cfg: Config, job_dir: Path) -> int:
     n = 0
     for k, path in _episode_logs(job_dir).items():
         summary, ident = _read_identity(path)
-        if k < cfg.episodes and summary is not None and ident and identity_hash(ident) == want:
+        if k < cfg.episodes and summary is not None and _same_config(summary, ident, k, want):
             n += 1
     return n
 
@@ -352,8 +326,8 @@ def _prepare(cfg: Config, job_dir: Path) -> dict[int, dict]:
     if job_dir.exists() and not job_dir.is_dir():
         raise JobError(f"{job_dir} exists and is not a directory; give a run or sweep dir that is one.")
     rows = existing_rows(cfg, job_dir)
-    (job_dir / "episodes").mkdir(parents=True, exist_ok=True)
-    remove_stale_temp_files(job_dir / "episodes")
+    (job_dir / EPISODES).mkdir(parents=True, exist_ok=True)
+    remove_stale_temp_files(job_dir / EPISODES)
     remove_stale_temp_files(job_dir)
     return rows
 

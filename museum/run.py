@@ -79,23 +79,22 @@ def main(cfg: DictConfig) -> None:
     run_from_hydra(cfg)
 
 
+def hydra_error_text(err: Exception, sep: str = "\n") -> str:
+    """Hydra's or OmegaConf's message for a bad override, with its cause, as Hydra itself prints it."""
+    cause = err.__cause__
+    return f"{err}{sep}{cause}" if cause is not None and str(cause) not in str(err) else str(err)
+
+
 def _stop_with_parent() -> None:
     """When started by a pipeline (PARENT_ENV), SIGTERM ourselves once it dies, even by kill -9."""
     import os
     import signal
-    import threading
-    import time
+
+    from museum.procs import on_death
 
     parent = os.environ.get(PARENT_ENV, "")
-    if not parent.isdigit():
-        return
-
-    def watch() -> None:
-        while os.getppid() == int(parent):
-            time.sleep(0.5)
-        os.kill(os.getpid(), signal.SIGTERM)
-
-    threading.Thread(target=watch, daemon=True, name="museum-parent-watch").start()
+    if parent.isdigit():
+        on_death(int(parent), lambda: os.kill(os.getpid(), signal.SIGTERM), every=0.5)
 
 
 def cli() -> None:
@@ -119,10 +118,7 @@ def cli() -> None:
     except (HydraException, OmegaConfBaseException) as err:  # before OSError: a missing config is both
         if user_wants_traces:
             raise
-        cause = (
-            f"\n{err.__cause__}" if err.__cause__ is not None and str(err.__cause__) not in str(err) else ""
-        )
-        print(f"museum.run: {err}{cause}", file=sys.stderr)
+        print(f"museum.run: {hydra_error_text(err)}", file=sys.stderr)
         sys.exit(2)
     except OSError as err:
         if user_wants_traces:

@@ -32,20 +32,20 @@ class PipelineError(Exception):
     """The pipeline cannot start; the message names the value and what to do."""
 
 
-def preset_jobs(preset: str, overrides: list[str]) -> tuple[list[list[str]], object]:
-    """The override list of every job of the preset's sweep, and the composed preset config."""
+def preset_jobs(
+    experiment: str, overrides: list[str] | tuple[str, ...] = ()
+) -> tuple[list[tuple[str, ...]], object]:
+    """The overrides of every job of an experiment preset's sweep, and the composed preset config."""
     from hydra import compose, initialize_config_dir
 
     from museum.config import CONF_DIR, register_configs
 
     register_configs()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        cfg = compose(
-            "config", overrides=[f"experiment=paper_{preset}", *overrides], return_hydra_config=True
-        )
+        cfg = compose("config", overrides=[f"experiment={experiment}", *overrides], return_hydra_config=True)
     params = cfg.hydra.sweeper.params or {}
     axes = [[f"{k}={v}" for v in str(vals).split(",")] for k, vals in params.items()]
-    return [list(job) for job in itertools.product(*axes)], cfg
+    return list(itertools.product(*axes)), cfg
 
 
 def check_overrides(overrides: list[str]) -> int:
@@ -58,7 +58,7 @@ def check_overrides(overrides: list[str]) -> int:
     total = 0
     for preset in PRESETS:
         try:
-            jobs, cfg = preset_jobs(preset, overrides)
+            jobs, cfg = preset_jobs(f"paper_{preset}", overrides)
             with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
                 for job in jobs:
                     composed = compose("config", overrides=[f"experiment=paper_{preset}", *overrides, *job])
@@ -66,9 +66,9 @@ def check_overrides(overrides: list[str]) -> int:
         except ConfigError as err:
             raise PipelineError(f"{err} (paper_{preset}, job {' '.join(job)})") from err
         except Exception as err:  # Hydra's and OmegaConf's own errors name the override
-            cause = f": {err.__cause__}" if err.__cause__ and str(err.__cause__) not in str(err) else ""
-            text = " ".join(f"{err}{cause}".split()).split(" Config search path")[0]
-            text = text.split("    full_key:")[0]
+            from museum.run import hydra_error_text
+
+            text = " ".join(hydra_error_text(err, sep=": ").split()).split(" Config search path")[0]
             raise PipelineError(f"invalid override in {' '.join(overrides) or '(none)'}: {text}") from err
         total += len(jobs) * int(cfg.episodes)
     return total

@@ -29,7 +29,7 @@ def fixed_policy_episode(
     """Waste %, reward per 100 steps of each robot, % of steps in (1,1), for one episode of fixed play."""
     from museum import episode as ep
     from museum import states
-    from museum.kernel import DECISION_COLUMN, N_DECISION_FIELDS
+    from museum.kernel import DECISION_COLUMN
 
     streams = ep.episode_streams(cfg.seed, k)
     scene = ep.initial_scene(cfg, streams)
@@ -42,14 +42,7 @@ def fixed_policy_episode(
     for i, a in enumerate(pair):
         q[i, s11] = 0.0
         q[i, s11, a] = 1.0
-    trace = ep.Trace(
-        robot_xy=np.empty((steps, n_r, 2), np.float32),
-        target_xy=np.empty((steps, cfg.scenario.n_targets, 2), np.float32),
-        observed=np.empty((steps, n_r), np.uint32),
-        weight=np.empty((steps, n_r), np.float32),
-        state=np.empty((steps, n_r), np.uint8),
-        decisions=np.empty((steps * n_r, N_DECISION_FIELDS + 3)),
-    )
+    trace = ep.new_trace(steps, n_r, cfg.scenario.n_targets, 3, learning=True)
     sums = np.zeros(N_SUMS)
     speed = np.asarray(ep.speed_factors(cfg)) * cfg.scenario.robot_speed
     n = ep.simulate(

@@ -1,7 +1,6 @@
 """Sweeps: presets compose to the paper's jobs, launchers run them, failures and kills are handled."""
 
 import importlib.util
-import itertools
 import json
 import signal
 import subprocess
@@ -13,15 +12,7 @@ from hydra import compose, initialize_config_dir
 
 from museum.config import CONF_DIR, from_dict, register_configs
 from museum.logs.reader import read_summary
-
-
-def preset_jobs(name: str) -> list[tuple[str, ...]]:
-    register_configs()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        cfg = compose("config", overrides=[f"experiment={name}"], return_hydra_config=True)
-    params = cfg.hydra.sweeper.params
-    axes = [[f"{k}={v}" for v in str(vals).split(",")] for k, vals in params.items()]
-    return list(itertools.product(*axes)), cfg
+from pipelines.paper import preset_jobs
 
 
 def test_paper_presets_list_the_papers_jobs():
