@@ -19,6 +19,8 @@ from omegaconf import MISSING
 from museum.states import n_states as count_states
 
 MODES = ("apf", "all", "selective", "learn")
+TARGET_MOTIONS = ("random_walk", "evasive", "waypoints", "straight")
+"""target motion models (docs/spec.md "Targets"); the config group ``targets`` has one file each"""
 """the control modes, in the order of their kernel codes (museum.kernel.MODE_CODES)"""
 ACTION_NAMES = ("small", "mid", "large")
 """names of the learning actions, by index into learn.weights (more weights: a3, a4, ...)"""
@@ -136,12 +138,22 @@ class ScenarioConfig:
 
 @dataclass
 class TargetsConfig:
-    motion: str = choice("random_walk", ("random_walk",))
-    """target motion model: random_walk (constant speed, Gaussian heading noise, reflect off walls)"""
+    motion: str = choice("random_walk", TARGET_MOTIONS)
+    """target motion model: random_walk (constant speed, Gaussian heading noise, reflect off walls),
+    evasive (away from robots within evade_radius, else random walk), waypoints (walk between exhibits,
+    dwell at each), straight (constant velocity, reflect off walls)"""
     speed: float = num(0.1, ge=0, le=1e3)
     """target speed, m/s; in [0, 1000]"""
     heading_noise: float = num(0.1, ge=0, le=100)
-    """standard deviation of the heading change per step, rad; in [0, 100]"""
+    """standard deviation of the heading change per step, rad (random_walk, evasive); in [0, 100]"""
+    evade_radius: float = num(1.0, gt=0, le=1e5)
+    """evasive: a target senses robots closer than this, m; in (0, 1e5]"""
+    evade_speed: float = num(0.15, ge=0, le=1e3)
+    """evasive: top speed while fleeing, m/s, reached when the summed repulsion is >= 1; in [0, 1000]"""
+    exhibits: int = num(6, ge=2, le=10**4, integer=True)
+    """waypoints: number of exhibits, fixed points drawn at the start of each episode; an integer in [2, 10000]"""
+    dwell: float = num(20.0, ge=0, le=1e6)
+    """waypoints: mean dwell at an exhibit, s (uniform in [0, 2 dwell]); in [0, 1e6]"""
 
 
 @dataclass

@@ -20,9 +20,13 @@ from museum.kernel import (
     FREEZE_SECOND,
     FREEZE_UPDATED,
     MODE_CODES,
+    MOTION_CODES,
     N_DECISION_FIELDS,
     KernelParams,
-    new_carry,
+    Memory,
+    Record,
+    World,
+    new_sensing,
     run_kernel,
 )
 from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, metrics_from_sums
@@ -52,6 +56,8 @@ class Scene:
     target_xy: np.ndarray
     target_heading: np.ndarray
     wander_heading: np.ndarray
+    exhibits: np.ndarray  # (n_e, 2) the waypoint model's fixed points; (0, 2) for the other models
+    target_goal: np.ndarray  # (n_t,) int64 first exhibit of each waypoint target
 
 
 PLACEMENT_TRIES = 1000
@@ -111,7 +117,13 @@ def initial_scene(cfg: Config, streams: Streams) -> Scene:
     robot_xy = place_bodies(streams.init, s.n_robots, s.arena, s.body_diameter, placed)
     target_heading = streams.targets.uniform(-np.pi, np.pi, size=s.n_targets)
     wander_heading = streams.wander.uniform(-np.pi, np.pi, size=s.n_robots)
-    return Scene(robot_xy, target_xy, target_heading, wander_heading)
+    exhibits = np.empty((0, 2))
+    target_goal = np.zeros(s.n_targets, dtype=np.int64)
+    if cfg.targets.motion == "waypoints":  # drawn after the headings: the other models' streams are unchanged
+        r = s.body_diameter / 2
+        exhibits = streams.targets.uniform(r, s.arena - r, size=(cfg.targets.exhibits, 2))
+        target_goal = streams.targets.integers(0, cfg.targets.exhibits, size=s.n_targets).astype(np.int64)
+    return Scene(robot_xy, target_xy, target_heading, wander_heading, exhibits, target_goal)
 
 
 def kernel_params(cfg: Config) -> KernelParams:
@@ -125,8 +137,12 @@ def kernel_params(cfg: Config) -> KernelParams:
         sense_r=float(s.sense_radius),
         robot_r=float(s.robot_sense_radius if s.robot_sense_radius is not None else s.sense_radius),
         dt=float(s.dt),
+        target_motion=MOTION_CODES[cfg.targets.motion],
         target_speed=float(cfg.targets.speed),
         target_noise=float(cfg.targets.heading_noise),
+        evade_radius=float(cfg.targets.evade_radius),
+        evade_speed=float(cfg.targets.evade_speed),
+        dwell_mean=float(cfg.targets.dwell),
         wander_noise=float(b.wander_turn_noise),
         wander_gain=float(b.wander_gain),
         full_speed_force=float(b.full_speed_force),
@@ -135,6 +151,7 @@ def kernel_params(cfg: Config) -> KernelParams:
         robot_gain=float(b.robot_repulsion_gain),
         wall_range=float(b.wall_range),
         wall_gain=float(b.wall_gain),
+        external_velocity=False,
         mode=MODE_CODES[m.name],
         ratio=float(adjust.ratio),
         decay_event=adjust.decay == "event",
@@ -220,36 +237,63 @@ def chunk_steps(n_robots: int, n_targets: int) -> int:
     return max(1, CHUNK_PAIR_STEPS // (n_robots * (n_robots + n_targets)))
 
 
+def new_world(scene: Scene, streams: Streams, speed: np.ndarray) -> World:
+    """The kernel's bodies from an initial scene (the scene's arrays are moved in, not copied)."""
+    return World(
+        speed=np.asarray(speed, dtype=np.float64),
+        robot_xy=scene.robot_xy,
+        wander_heading=scene.wander_heading,
+        velocity=np.zeros_like(scene.robot_xy),
+        target_xy=scene.target_xy,
+        target_heading=scene.target_heading,
+        target_goal=scene.target_goal,
+        target_dwell=np.zeros(scene.target_xy.shape[0], dtype=np.int64),
+        exhibits=scene.exhibits,
+        rng_targets=streams.targets,
+        rng_wander=streams.wander,
+    )
+
+
+def new_memory(
+    n_r: int, n_s: int, weights_of_action: np.ndarray, q_init: float, decisions: np.ndarray, rng_explore
+) -> Memory:
+    """Every controller's memory before step 0 (weights 1, Q tables at q_init, nothing frozen)."""
+    n_a = weights_of_action.shape[0]
+    return Memory(
+        weight=np.ones(n_r),
+        was_conflict=np.zeros(n_r, dtype=np.bool_),
+        action_weights=np.asarray(weights_of_action, dtype=np.float64),
+        q=np.full((n_r, n_s, n_a), float(q_init)),
+        frozen=np.zeros((n_r, n_s), dtype=np.bool_),
+        freeze_step=np.full((n_r, n_s), -1, dtype=np.int64),
+        visits=np.zeros((n_r, n_s), dtype=np.int64),
+        updates=np.zeros((n_r, n_s, n_a), dtype=np.int64),
+        cur_state=np.zeros(n_r, dtype=np.int64),
+        cur_action=np.zeros(n_r, dtype=np.int64),
+        last_decision=np.zeros(n_r, dtype=np.int64),
+        reward_acc=np.zeros((n_r, 3)),
+        decisions=decisions,
+        n_decisions=np.zeros(1, dtype=np.int64),
+        rng_explore=rng_explore,
+    )
+
+
+def record_of(trace: Trace) -> Record:
+    """The kernel's view of a trace's per-step arrays."""
+    return Record(trace.robot_xy, trace.target_xy, trace.observed, trace.weight, trace.state)
+
+
 def simulate(
-    p: KernelParams,
-    steps: int,
-    speed: np.ndarray,
-    weights_of_action: np.ndarray,
-    scene: Scene,
-    streams: Streams,
-    weights: np.ndarray,
-    q: np.ndarray,
-    frozen: np.ndarray,
-    freeze_step: np.ndarray,
-    visits: np.ndarray,
-    updates: np.ndarray,
-    sums: np.ndarray,
-    rec: Trace,
-) -> int:
-    """Run the compiled loop over ``steps`` steps in chunks (arrays updated in place); returns the number of
-    decision rows written into ``rec.decisions``."""
-    n_r, n_t = scene.robot_xy.shape[0], scene.target_xy.shape[0]
-    carry = new_carry(n_r)
+    p: KernelParams, steps: int, world: World, memory: Memory, sums: np.ndarray, trace: Trace
+) -> None:
+    """Run the compiled loop over ``steps`` steps in chunks (arrays updated in place)."""
+    n_r, n_t = world.robot_xy.shape[0], world.target_xy.shape[0]
+    sensing = new_sensing(n_r, n_t)
+    state = np.zeros(n_r, dtype=np.int64)
+    rec = record_of(trace)
     chunk = chunk_steps(n_r, n_t)
-    n_dec = 0
     for t_start in range(0, steps, chunk):
-        n_dec = run_kernel(
-            p, t_start, min(t_start + chunk, steps), carry, n_dec, speed, weights_of_action, scene.robot_xy,
-            scene.target_xy, scene.target_heading, scene.wander_heading, streams.targets, streams.wander,
-            streams.explore, weights, q, frozen, freeze_step, visits, updates, sums, rec.robot_xy,
-            rec.target_xy, rec.observed, rec.weight, rec.state, rec.decisions,
-        )  # fmt: skip
-    return n_dec
+        run_kernel(p, t_start, min(t_start + chunk, steps), world, sensing, memory, state, sums, rec)
 
 
 @dataclass
@@ -301,33 +345,26 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     n_a = weights_of_action.shape[0]
     p = kernel_params(cfg)
     n_s = states.n_states(p.cap_t, p.cap_r)
-    q_init = cfg.learn.q_init if isinstance(cfg.mode, LearnMode) else 0.0
-    q = np.full((n_r, n_s, n_a), float(q_init))
-    frozen = np.zeros((n_r, n_s), dtype=np.bool_)
-    freeze_step = np.full((n_r, n_s), -1, dtype=np.int64)
-    visits = np.zeros((n_r, n_s), dtype=np.int64)
-    updates = np.zeros((n_r, n_s, n_a), dtype=np.int64)
-    sums = np.zeros(N_SUMS)
-    weights = np.ones(n_r)
-    rec_steps = steps if record else 0
     learning = isinstance(cfg.mode, LearnMode)
-    rec = new_trace(rec_steps, n_r, n_t, n_a, learning)
+    trace = new_trace(steps if record else 0, n_r, n_t, n_a, learning)
     speed = np.asarray(speed_factors(cfg)) * s.robot_speed
-    n_dec = simulate(
-        p, steps, speed, weights_of_action, scene, streams, weights, q, frozen, freeze_step, visits, updates,
-        sums, rec,
-    )  # fmt: skip
-    rec.decisions = rec.decisions[:n_dec].copy()
+    world = new_world(scene, streams, speed)
+    q_init = cfg.learn.q_init if learning else 0.0
+    memory = new_memory(n_r, n_s, weights_of_action, q_init, trace.decisions, streams.explore)
+    sums = np.zeros(N_SUMS)
+    simulate(p, steps, world, memory, sums, trace)
+    trace.decisions = trace.decisions[: memory.n_decisions[0]].copy()
+    q, frozen, visits = memory.q, memory.frozen, memory.visits
     result = EpisodeResult(
         episode=episode,
         seed=cfg.seed,
         metrics=metrics_from_sums(sums, steps),
         q=q,
         frozen=frozen,
-        freeze_step=freeze_step,
+        freeze_step=memory.freeze_step,
         visits=visits,
-        updates=updates,
-        trace=rec if record else None,
+        updates=memory.updates,
+        trace=trace if record else None,
     )
     if learning and n_r >= 2:
         s11 = state_index(cfg, 1, 1)

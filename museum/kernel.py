@@ -1,12 +1,18 @@
-"""The compiled episode loop: the whole model of docs/spec.md in one numba function.
+"""The compiled model of docs/spec.md: small numba functions, one per behaviour term, and the loop that
+calls them.
 
-Its readable twin is ``museum.reference``; ``tests/test_kernel.py`` holds the two equal on the same seed.
-The loop dispatches on the mode to small compiled functions, one per behaviour term or controller,
-each reading like its counterpart in the reference. Nothing here allocates inside the step loop.
+Each function here has a counterpart of the same name in the readable twin ``museum.reference``;
+``tests/test_kernel.py`` holds each pair equal on random inputs, whole episodes exactly over a short
+horizon, and long episodes statistically. Nothing here allocates inside the step loop.
 
-Units: metres, seconds, radians. Shapes: ``n_r`` robots, ``n_t`` targets, ``n_a`` actions,
-``n_s = (cap_t + 1) * (cap_r + 1)`` learning states, state index ``min(targets, cap_t) * (cap_r + 1) +
-min(robots, cap_r)``.
+The controller contract (both twins): a controller is one function
+``weight(i, t, state, sensing, memory, p) -> float`` -- the attraction weight robot ``i`` moves with in
+step ``t``, from what it senses and its own memory. ``controller_weight`` calls the one of the mode
+(a dispatch on the mode code rather than a function argument: numba cannot cache a loop that takes a
+function as an argument, and would recompile it in every process).
+
+Units: metres, seconds, radians. Shapes: ``n_r`` robots, ``n_t`` targets, ``n_a`` actions, ``n_s``
+learning states (``museum.states``).
 """
 
 from __future__ import annotations
@@ -18,15 +24,28 @@ import numpy as np
 from numba import njit
 
 from museum import states
-from museum.config import MODES
+from museum.config import MODES, TARGET_MOTIONS
 from museum.metrics import SUM_BUSY, SUM_TRACK_FRACTION, SUM_TRACKED, SUM_WASTE_STEPS
 
 MODE_CODES = {name: code for code, name in enumerate(MODES)}
 APF, ALL, SELECTIVE, LEARN = (MODE_CODES[m] for m in ("apf", "all", "selective", "learn"))
-# the state formula's one home is museum.states; the loop compiles those very functions
-state_index = njit(cache=True, inline="always")(states.state_index)
-state_counts = njit(cache=True, inline="always")(states.state_counts)
+EXTERNAL = len(MODES)
+"""mode code of the weight set from outside the loop (museum.env), not a user mode"""
+MOTION_CODES = {name: code for code, name in enumerate(TARGET_MOTIONS)}
+RANDOM_WALK, EVASIVE, WAYPOINTS, STRAIGHT = (
+    MOTION_CODES[m] for m in ("random_walk", "evasive", "waypoints", "straight")
+)
+compiled = njit(cache=True, inline="always", _nrt=False)
+"""How every function here is compiled. Without reference counting (``_nrt=False``): the loop passes
+NamedTuples of arrays to small functions, and numba would otherwise increment and decrement every array of
+a tuple on every call, an atomic operation each -- 10x the cost of the model itself (measured:
+1782 vs 158 ns per step at 2 robots). Nothing here allocates, so nothing needs counting."""
+# the state formula's one home is museum.states; the kernel compiles those very functions
+state_index = compiled(states.state_index)
+state_counts = compiled(states.state_counts)
 FREEZE_MEAN, FREEZE_UPDATED, FREEZE_SECOND = 0, 1, 2
+# the time-based reward terms a robot accumulates between two decisions (Memory.reward_acc columns)
+R_TT, R_NR, R_WT = 0, 1, 2
 
 # Columns of the decision record (one row per learning decision); the Q row of the new state follows.
 DECISION_FIELDS = (
@@ -62,8 +81,12 @@ class KernelParams(NamedTuple):
     sense_r: float
     robot_r: float
     dt: float
+    target_motion: int
     target_speed: float
     target_noise: float
+    evade_radius: float
+    evade_speed: float
+    dwell_mean: float
     wander_noise: float
     wander_gain: float
     full_speed_force: float
@@ -72,6 +95,7 @@ class KernelParams(NamedTuple):
     robot_gain: float
     wall_range: float
     wall_gain: float
+    external_velocity: bool
     mode: int
     ratio: float
     decay_event: bool
@@ -96,52 +120,169 @@ class KernelParams(NamedTuple):
     cap_r: int
 
 
-class Carry(NamedTuple):
-    """The loop's per-robot memory from one step to the next, so an episode can run in chunks of steps
-    (``run_kernel(..., t_start, t_end, ...)``) and return to Python in between -- where signals are
-    handled -- with exactly the result of one call over every step."""
+class World(NamedTuple):
+    """The bodies, their motion memory and the two motion streams (arrays updated in place)."""
 
-    was_conflict: np.ndarray  # (n_r,) bool: in conflict in the previous step (event decay)
+    speed: np.ndarray  # (n_r,) m/s
+    robot_xy: np.ndarray  # (n_r, 2)
+    wander_heading: np.ndarray  # (n_r,)
+    velocity: np.ndarray  # (n_r, 2) each robot's velocity in the last step (input with external_velocity)
+    target_xy: np.ndarray  # (n_t, 2)
+    target_heading: np.ndarray  # (n_t,)
+    target_goal: np.ndarray  # (n_t,) int64 exhibit a waypoint target walks to
+    target_dwell: np.ndarray  # (n_t,) int64 steps a waypoint target still stays at its exhibit
+    exhibits: np.ndarray  # (n_e, 2) the waypoint model's fixed points (0 rows otherwise)
+    rng_targets: np.random.Generator
+    rng_wander: np.random.Generator
+
+
+class Sensing(NamedTuple):
+    """What every robot senses in one step, from the positions at its start (scratch, rewritten each step)."""
+
+    d_rt: np.ndarray  # (n_r, n_t) robot-target distances
+    d_rr: np.ndarray  # (n_r, n_r) robot-robot distances, inf on the diagonal
+    n_targets: np.ndarray  # (n_r,) int64 targets detected
+    n_robots: np.ndarray  # (n_r,) int64 robots detected
+    conflict: np.ndarray  # (n_r,) bool a detected robot observes a target this robot observes
+    conflict_far: np.ndarray  # (n_r,) bool ... and this robot is the farther of the two from it
+    observed: np.ndarray  # (n_r,) uint32 bit j = robot observes target j
+    observers: np.ndarray  # (n_t,) int64 robots observing each target
+
+
+class Memory(NamedTuple):
+    """Every controller's memory from one step to the next (so an episode can run in chunks and return to
+    Python in between, where signals are handled, with exactly the result of one call over every step)."""
+
+    weight: np.ndarray  # (n_r,) weight used in the last step (the adjust heuristics' w; the env's input)
+    was_conflict: np.ndarray  # (n_r,) bool in conflict in the previous step (event decay)
+    action_weights: np.ndarray  # (n_a,) attraction weight of each learning action
+    q: np.ndarray  # (n_r, n_s, n_a)
+    frozen: np.ndarray  # (n_r, n_s) bool
+    freeze_step: np.ndarray  # (n_r, n_s) int64, -1 = never
+    visits: np.ndarray  # (n_r, n_s) int64 decisions taken in each state
+    updates: np.ndarray  # (n_r, n_s, n_a) int64 Q updates of each state-action
     cur_state: np.ndarray  # (n_r,) int64 learning state of the current decision
     cur_action: np.ndarray  # (n_r,) int64 action of the current decision
     last_decision: np.ndarray  # (n_r,) int64 step of the current decision
-    acc_tt: np.ndarray  # (n_r,) reward terms accumulated since the current decision
-    acc_nr: np.ndarray
-    acc_wt: np.ndarray
+    reward_acc: np.ndarray  # (n_r, 3) reward terms TT, NR, WT accumulated since the current decision
+    decisions: np.ndarray  # (capacity or 0, N_DECISION_FIELDS + n_a) decision record
+    n_decisions: np.ndarray  # (1,) int64 rows of the decision record written
+    rng_explore: np.random.Generator
 
 
-def new_carry(n_robots: int) -> Carry:
-    """The loop's memory before step 0."""
-    return Carry(
-        was_conflict=np.zeros(n_robots, dtype=np.bool_),
-        cur_state=np.zeros(n_robots, dtype=np.int64),
-        cur_action=np.zeros(n_robots, dtype=np.int64),
-        last_decision=np.zeros(n_robots, dtype=np.int64),
-        acc_tt=np.zeros(n_robots),
-        acc_nr=np.zeros(n_robots),
-        acc_wt=np.zeros(n_robots),
+class Record(NamedTuple):
+    """Full-rate record of an episode, indexed by step (0 rows: not recording)."""
+
+    robot_xy: np.ndarray  # (steps, n_r, 2) float32
+    target_xy: np.ndarray  # (steps, n_t, 2) float32
+    observed: np.ndarray  # (steps, n_r) uint32
+    weight: np.ndarray  # (steps, n_r) float32
+    state: np.ndarray  # (steps, n_r) uint8
+
+
+def new_sensing(n_r: int, n_t: int) -> Sensing:
+    """Scratch arrays of the sensing step."""
+    return Sensing(
+        d_rt=np.empty((n_r, n_t)),
+        d_rr=np.empty((n_r, n_r)),
+        n_targets=np.zeros(n_r, dtype=np.int64),
+        n_robots=np.zeros(n_r, dtype=np.int64),
+        conflict=np.zeros(n_r, dtype=np.bool_),
+        conflict_far=np.zeros(n_r, dtype=np.bool_),
+        observed=np.zeros(n_r, dtype=np.uint32),
+        observers=np.zeros(n_t, dtype=np.int64),
     )
 
 
-@njit(cache=True, inline="always")
-def attraction_profile(d: float, contact: float, repel_below: float, full_at: float) -> float:
-    """Signed magnitude of a target's pull at distance d: -1..0 below repel_below, 0..1 up to full_at."""
-    if d < repel_below:
-        if repel_below <= contact:
-            return -1.0
-        return max(-1.0, (d - repel_below) / (repel_below - contact))
-    if d < full_at:
-        return (d - repel_below) / (full_at - repel_below)
-    return 1.0
+# --- sensing -------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, inline="always")
-def repulsion_profile(d: float, contact: float, sense_r: float, gain: float) -> float:
-    """Magnitude of a detected robot's push: gain at contact, falling linearly to 0 at sense_r."""
-    return gain * min(1.0, (sense_r - d) / (sense_r - contact))
+@compiled
+def measure_distances(world: World, sensing: Sensing) -> None:
+    """Every robot-target and robot-robot distance once, from the positions at the start of the step."""
+    robot_xy, target_xy, d_rt, d_rr = world.robot_xy, world.target_xy, sensing.d_rt, sensing.d_rr
+    n_r, n_t = robot_xy.shape[0], target_xy.shape[0]
+    for i in range(n_r):
+        for j in range(n_t):
+            dx = target_xy[j, 0] - robot_xy[i, 0]
+            dy = target_xy[j, 1] - robot_xy[i, 1]
+            d_rt[i, j] = math.sqrt(dx * dx + dy * dy)
+        d_rr[i, i] = np.inf
+        for m in range(i + 1, n_r):
+            dx = robot_xy[m, 0] - robot_xy[i, 0]
+            dy = robot_xy[m, 1] - robot_xy[i, 1]
+            d = math.sqrt(dx * dx + dy * dy)
+            d_rr[i, m] = d
+            d_rr[m, i] = d
 
 
-@njit(cache=True, inline="always")
+@compiled
+def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
+    """Robot i's detections and conflicts; adds it to the observer count of every target it observes."""
+    d_rt, d_rr = sensing.d_rt, sensing.d_rr
+    n_r, n_t = d_rr.shape[0], d_rt.shape[1]
+    nt = 0
+    mask = 0
+    for j in range(n_t):
+        if d_rt[i, j] < p.sense_r:
+            nt += 1
+            sensing.observers[j] += 1
+            mask |= 1 << j
+    nr = 0
+    for m in range(n_r):
+        if d_rr[i, m] < p.robot_r:
+            nr += 1
+    # conflict: a detected robot is within the sensing radius of a target this robot tracks
+    conflict = False
+    far = False
+    for j in range(n_t):
+        if d_rt[i, j] < p.sense_r:
+            for m in range(n_r):
+                if d_rr[i, m] < p.robot_r and d_rt[m, j] < p.sense_r:
+                    conflict = True
+                    if d_rt[i, j] > d_rt[m, j]:
+                        far = True
+    sensing.n_targets[i] = nt
+    sensing.n_robots[i] = nr
+    sensing.observed[i] = mask
+    sensing.conflict[i] = conflict
+    sensing.conflict_far[i] = far
+
+
+@compiled
+def sense(world: World, sensing: Sensing, p: KernelParams) -> None:
+    """What every robot senses in this step."""
+    measure_distances(world, sensing)
+    sensing.observers[:] = 0
+    for i in range(world.robot_xy.shape[0]):
+        sense_robot(i, sensing, p)
+
+
+@compiled
+def add_step_metrics(sensing: Sensing, sums: np.ndarray) -> None:
+    """Adds this step's tracked fraction, waste, tracked targets and busy robots to the running sums."""
+    n_t = sensing.observers.shape[0]
+    seen = 0
+    waste = False
+    for j in range(n_t):
+        if sensing.observers[j] > 0:
+            seen += 1
+        if sensing.observers[j] > 1:
+            waste = True
+    busy = 0
+    for i in range(sensing.n_targets.shape[0]):
+        if sensing.n_targets[i] > 0:
+            busy += 1
+    sums[SUM_TRACK_FRACTION] += seen / n_t
+    sums[SUM_WASTE_STEPS] += 1.0 if waste else 0.0
+    sums[SUM_TRACKED] += seen
+    sums[SUM_BUSY] += busy
+
+
+# --- controllers: weight(i, t, state, sensing, memory, p) -> float --------------------------------------
+
+
+@compiled
 def adjust_weight(w: float, conflict: bool, was_conflict: bool, p: KernelParams) -> float:
     """One step of the all-/selective-adjust heuristic for one robot."""
     if conflict:
@@ -153,7 +294,50 @@ def adjust_weight(w: float, conflict: bool, was_conflict: bool, p: KernelParams)
     return w
 
 
-@njit(cache=True, inline="always")
+@compiled
+def apf_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams) -> float:
+    """apf: weight 1 always."""
+    return 1.0
+
+
+@compiled
+def all_adjust_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams) -> float:
+    """all-adjust: every robot in conflict lowers its weight."""
+    w = adjust_weight(memory.weight[i], sensing.conflict[i], memory.was_conflict[i], p)
+    memory.was_conflict[i] = sensing.conflict[i]
+    return w
+
+
+@compiled
+def selective_adjust_weight(
+    i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams
+) -> float:
+    """selective-adjust: only the farther robot of a conflict lowers its weight."""
+    w = adjust_weight(memory.weight[i], sensing.conflict_far[i], memory.was_conflict[i], p)
+    memory.was_conflict[i] = sensing.conflict_far[i]
+    return w
+
+
+@compiled
+def accumulate_rewards(i: int, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
+    """The time-based reward terms of this step: TT tracking a target, NR near a robot, WT in conflict."""
+    if sensing.n_targets[i] > 0:
+        memory.reward_acc[i, R_TT] += p.r_tt
+    if sensing.n_robots[i] > 0:
+        memory.reward_acc[i, R_NR] += p.r_nr
+    if sensing.conflict[i]:
+        memory.reward_acc[i, R_WT] += p.r_wt
+
+
+@compiled
+def state_change_reward(prev_state: int, state: int, p: KernelParams) -> float:
+    """SC: gained targets earn r_sc_t each, gained robots cost r_sc_r each."""
+    a_prev, b_prev = state_counts(prev_state, p.cap_r)
+    m_now, n_now = state_counts(state, p.cap_r)
+    return (m_now - a_prev) * p.r_sc_t - (n_now - b_prev) * p.r_sc_r
+
+
+@compiled
 def should_freeze(q: np.ndarray, updates: np.ndarray, updated: int, change: float, p: KernelParams) -> bool:
     """The coordination rule: the best value exceeds the mean (or, rule 'second', the second best)
     by freeze_margin of its magnitude, once every action has been updated freeze_min_updates times and,
@@ -182,7 +366,33 @@ def should_freeze(q: np.ndarray, updates: np.ndarray, updated: int, change: floa
     return q[best] - mean > p.freeze_margin * abs(mean)
 
 
-@njit(cache=True, inline="always")
+@compiled
+def q_update(
+    i: int, t: int, state: int, reward: float, memory: Memory, p: KernelParams
+) -> tuple[float, bool]:
+    """Q-learning update of robot i's current decision (unless its state is frozen), then the coordination
+    rule. Returns (the updated value or NaN, whether the state froze)."""
+    s0, a0 = memory.cur_state[i], memory.cur_action[i]
+    q = memory.q[i]
+    if memory.frozen[i, s0]:
+        return np.nan, False
+    best_next = q[state, 0]
+    for a in range(1, q.shape[1]):
+        best_next = max(best_next, q[state, a])
+    discount = p.gamma
+    if p.gamma_steps > 0:  # semi-MDP: discount by the interval's length
+        discount = p.gamma ** ((t - memory.last_decision[i]) / p.gamma_steps)
+    change = p.alpha * (reward + discount * best_next - q[s0, a0])
+    q[s0, a0] += change
+    memory.updates[i, s0, a0] += 1
+    if p.coordination and should_freeze(q[s0], memory.updates[i, s0], a0, change, p):
+        memory.frozen[i, s0] = True
+        memory.freeze_step[i, s0] = t
+        return q[s0, a0], True
+    return q[s0, a0], False
+
+
+@compiled
 def select_action(q: np.ndarray, frozen: bool, explore: float, rng) -> tuple[int, bool]:
     """argmax of Q plus uniform noise (never stored); greedy in a frozen state. Returns (action, explored)."""
     greedy = 0
@@ -201,282 +411,351 @@ def select_action(q: np.ndarray, frozen: bool, explore: float, rng) -> tuple[int
     return chosen, chosen != greedy
 
 
-@njit(cache=True)
-def run_kernel(
-    p: KernelParams,
-    t_start: int,
-    t_end: int,
-    carry: Carry,
-    n_dec: int,
-    speed: np.ndarray,  # (n_r,) m/s
-    action_weights: np.ndarray,  # (n_a,)
-    robot_xy: np.ndarray,  # (n_r, 2) in/out
-    target_xy: np.ndarray,  # (n_t, 2) in/out
-    target_heading: np.ndarray,  # (n_t,) in/out
-    wander_heading: np.ndarray,  # (n_r,) in/out
-    rng_targets,
-    rng_wander,
-    rng_explore,
-    weights: np.ndarray,  # (n_r,) out: weight used in the last step
-    q: np.ndarray,  # (n_r, n_s, n_a) in/out
-    frozen: np.ndarray,  # (n_r, n_s) bool in/out
-    freeze_step: np.ndarray,  # (n_r, n_s) int64 out, -1 = never
-    visits: np.ndarray,  # (n_r, n_s) int64 out: decisions taken in each state
-    updates: np.ndarray,  # (n_r, n_s, n_a) int64 out: Q updates of each state-action
-    sums: np.ndarray,  # (4,) out: track fraction, waste steps, tracked targets, busy robots (summed)
-    rec_robot_xy: np.ndarray,  # (steps or 0, n_r, 2) float32
-    rec_target_xy: np.ndarray,  # (steps or 0, n_t, 2) float32
-    rec_observed: np.ndarray,  # (steps or 0, n_r) uint32 bit j = robot observes target j
-    rec_weight: np.ndarray,  # (steps or 0, n_r) float32
-    rec_state: np.ndarray,  # (steps or 0, n_r) uint8
-    rec_decisions: np.ndarray,  # (capacity or 0, N_DECISION_FIELDS + n_a) float64
-) -> int:
-    """Run steps ``t_start`` to ``t_end - 1`` (record arrays are indexed by step); ``n_dec`` decision rows
-    are already written. Returns the number of decision rows written so far (0 unless learning and
-    recording)."""
-    n_r = robot_xy.shape[0]
-    n_t = target_xy.shape[0]
-    n_a = action_weights.shape[0]
-    record = rec_robot_xy.shape[0] > 0
-    record_decisions = rec_decisions.shape[0] > 0
+@compiled
+def record_decision(
+    i: int, t: int, state: int, action: int, explored: bool, froze: bool, updated_q: float, sc: float,
+    reward: float, memory: Memory,
+) -> None:  # fmt: skip
+    """One row of the decision record (DECISION_FIELDS, then the Q row of the new state), if it has room."""
+    k = memory.n_decisions[0]
+    if k >= memory.decisions.shape[0]:
+        return
+    row = memory.decisions[k]
+    row[D_STEP] = t
+    row[D_ROBOT] = i
+    row[D_PREV_STATE] = memory.cur_state[i] if t > 0 else -1
+    row[D_STATE] = state
+    row[D_ACTION] = action
+    row[D_WEIGHT] = memory.action_weights[action]
+    row[D_EXPLORED] = 1.0 if explored else 0.0
+    row[D_FROZEN] = 1.0 if memory.frozen[i, state] else 0.0
+    row[D_FROZE_PREV] = 1.0 if froze else 0.0
+    row[D_UPDATED_Q] = updated_q
+    row[D_REWARD_TT] = memory.reward_acc[i, R_TT]
+    row[D_REWARD_NR] = memory.reward_acc[i, R_NR]
+    row[D_REWARD_SC] = sc
+    row[D_REWARD_WT] = memory.reward_acc[i, R_WT]
+    row[D_REWARD] = reward
+    n_a = memory.q.shape[2]
+    for a in range(n_a):
+        row[N_DECISION_FIELDS + a] = memory.q[i, state, a]
+    memory.n_decisions[0] = k + 1
+
+
+@compiled
+def decide(i: int, t: int, state: int, memory: Memory, p: KernelParams) -> None:
+    """End robot i's current decision (reward, Q update, freeze) and choose the action of the next."""
+    sc = 0.0
+    reward = 0.0
+    updated_q = np.nan
+    froze = False
+    if t > 0:
+        sc = state_change_reward(memory.cur_state[i], state, p)
+        acc = memory.reward_acc[i]
+        reward = acc[R_TT] + acc[R_NR] + acc[R_WT] + sc
+        updated_q, froze = q_update(i, t, state, reward, memory, p)
+    action, explored = select_action(
+        memory.q[i, state], memory.frozen[i, state], p.explore, memory.rng_explore
+    )
+    memory.visits[i, state] += 1
+    record_decision(i, t, state, action, explored, froze, updated_q, sc, reward, memory)
+    memory.cur_state[i] = state
+    memory.cur_action[i] = action
+    memory.last_decision[i] = t
+    memory.reward_acc[i, :] = 0.0
+
+
+@compiled
+def learn_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams) -> float:
+    """learn: the weight of the current decision; a new decision on a state change or every reselect steps."""
+    if t > 0:
+        accumulate_rewards(i, sensing, memory, p)
+    if t == 0 or state != memory.cur_state[i] or t - memory.last_decision[i] >= p.reselect:
+        decide(i, t, state, memory, p)
+    return memory.action_weights[memory.cur_action[i]]
+
+
+@compiled
+def external_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams) -> float:
+    """The weight set from outside (``museum.env``): ``memory.weight[i]``; accumulates the reward terms."""
+    accumulate_rewards(i, sensing, memory, p)
+    return memory.weight[i]
+
+
+@compiled
+def controller_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams) -> float:
+    """The weight of robot i from the controller of the mode (a new controller: one line here)."""
+    if p.mode == APF:
+        return apf_weight(i, t, state, sensing, memory, p)
+    if p.mode == ALL:
+        return all_adjust_weight(i, t, state, sensing, memory, p)
+    if p.mode == SELECTIVE:
+        return selective_adjust_weight(i, t, state, sensing, memory, p)
+    if p.mode == LEARN:
+        return learn_weight(i, t, state, sensing, memory, p)
+    return external_weight(i, t, state, sensing, memory, p)
+
+
+# --- the behaviour network: force terms, then velocity ---------------------------------------------------
+
+
+@compiled
+def attraction_profile(d: float, contact: float, repel_below: float, full_at: float) -> float:
+    """Signed magnitude of a target's pull at distance d: -1..0 below repel_below, 0..1 up to full_at."""
+    if d < repel_below:
+        if repel_below <= contact:
+            return -1.0
+        return max(-1.0, (d - repel_below) / (repel_below - contact))
+    if d < full_at:
+        return (d - repel_below) / (full_at - repel_below)
+    return 1.0
+
+
+@compiled
+def repulsion_profile(d: float, contact: float, sense_r: float, gain: float) -> float:
+    """Magnitude of a detected robot's push: gain at contact, falling linearly to 0 at sense_r."""
+    return gain * min(1.0, (sense_r - d) / (sense_r - contact))
+
+
+@compiled
+def add_attraction(
+    fx: float, fy: float, i: int, w: float, world: World, sensing: Sensing, p: KernelParams
+) -> tuple[float, float]:
+    """Adds the pull of every detected target, scaled by the weight w."""
     contact = 2.0 * p.radius
-    sense_r = p.sense_r
-    robot_r = p.robot_r
-    lo = p.radius
-    hi = p.arena - p.radius
+    for j in range(world.target_xy.shape[0]):
+        d = sensing.d_rt[i, j]
+        if d < p.sense_r and d > 0.0:
+            g = w * attraction_profile(d, contact, p.repel_below, p.full_at) / d
+            fx += g * (world.target_xy[j, 0] - world.robot_xy[i, 0])
+            fy += g * (world.target_xy[j, 1] - world.robot_xy[i, 1])
+    return fx, fy
 
-    d_rt = np.empty((n_r, n_t))
-    d_rr = np.empty((n_r, n_r))
-    n_seen_t = np.zeros(n_r, dtype=np.int64)
-    n_seen_r = np.zeros(n_r, dtype=np.int64)
-    conflict = np.zeros(n_r, dtype=np.bool_)
-    conflict_far = np.zeros(n_r, dtype=np.bool_)
-    was_conflict = carry.was_conflict
-    observers = np.zeros(n_t, dtype=np.int64)
-    vel = np.empty((n_r, 2))
-    # learning bookkeeping, one entry per robot
-    cur_state = carry.cur_state
-    cur_action = carry.cur_action
-    last_decision = carry.last_decision
-    acc_tt = carry.acc_tt
-    acc_nr = carry.acc_nr
-    acc_wt = carry.acc_wt
-    if p.mode != LEARN and t_start == 0:
-        for i in range(n_r):
-            weights[i] = 1.0
 
+@compiled
+def add_repulsion(
+    fx: float, fy: float, i: int, world: World, sensing: Sensing, p: KernelParams
+) -> tuple[float, float]:
+    """Adds the push of every detected robot."""
+    contact = 2.0 * p.radius
+    for m in range(world.robot_xy.shape[0]):
+        d = sensing.d_rr[i, m]
+        if d < p.robot_r and d > 0.0:
+            g = repulsion_profile(d, contact, p.robot_r, p.robot_gain) / d
+            fx += g * (world.robot_xy[i, 0] - world.robot_xy[m, 0])
+            fy += g * (world.robot_xy[i, 1] - world.robot_xy[m, 1])
+    return fx, fy
+
+
+@compiled
+def add_walls(fx: float, fy: float, x: float, y: float, p: KernelParams) -> tuple[float, float]:
+    """Adds each wall's push, rising linearly from 0 at wall_range to wall_gain at the wall."""
+    if x < p.wall_range:
+        fx += p.wall_gain * (p.wall_range - x) / p.wall_range
+    if p.arena - x < p.wall_range:
+        fx -= p.wall_gain * (p.wall_range - (p.arena - x)) / p.wall_range
+    if y < p.wall_range:
+        fy += p.wall_gain * (p.wall_range - y) / p.wall_range
+    if p.arena - y < p.wall_range:
+        fy -= p.wall_gain * (p.wall_range - (p.arena - y)) / p.wall_range
+    return fx, fy
+
+
+@compiled
+def add_wander(fx: float, fy: float, heading: float, p: KernelParams) -> tuple[float, float]:
+    """Adds the wander force along the robot's wander heading (used while no target is detected)."""
+    return fx + p.wander_gain * math.cos(heading), fy + p.wander_gain * math.sin(heading)
+
+
+@compiled
+def force(i: int, w: float, world: World, sensing: Sensing, p: KernelParams) -> tuple[float, float]:
+    """The behaviour network's force on robot i with attraction weight w (terms added in this order)."""
+    fx, fy = add_attraction(0.0, 0.0, i, w, world, sensing, p)
+    fx, fy = add_repulsion(fx, fy, i, world, sensing, p)
+    fx, fy = add_walls(fx, fy, world.robot_xy[i, 0], world.robot_xy[i, 1], p)
+    if sensing.n_targets[i] == 0:
+        fx, fy = add_wander(fx, fy, world.wander_heading[i], p)
+    return fx, fy
+
+
+@compiled
+def velocity(fx: float, fy: float, speed: float, p: KernelParams) -> tuple[float, float]:
+    """Full speed along F once |F| >= full_speed_force, proportionally slower below it."""
+    norm = math.sqrt(fx * fx + fy * fy)
+    scale = speed / max(norm, p.full_speed_force) if norm > 1e-12 else 0.0
+    return scale * fx, scale * fy
+
+
+# --- motion ----------------------------------------------------------------------------------------------
+
+
+@compiled
+def move_robot(i: int, vx: float, vy: float, world: World, p: KernelParams) -> None:
+    """Integrate robot i; a robot stopped by a wall turns its wander heading away from it."""
+    lo, hi = p.radius, p.arena - p.radius
+    x = world.robot_xy[i, 0] + vx * p.dt
+    y = world.robot_xy[i, 1] + vy * p.dt
+    h = world.wander_heading[i] + p.wander_noise * world.rng_wander.standard_normal()
+    if x < lo or x > hi:
+        x = min(max(x, lo), hi)
+        h = math.pi - h
+    if y < lo or y > hi:
+        y = min(max(y, lo), hi)
+        h = -h
+    world.robot_xy[i, 0] = x
+    world.robot_xy[i, 1] = y
+    world.wander_heading[i] = h
+
+
+@compiled
+def reflect(x: float, y: float, h: float, lo: float, hi: float) -> tuple[float, float, float]:
+    """Mirror a point that left [lo, hi]^2 back inside, and its heading with it."""
+    if x < lo:
+        x = 2.0 * lo - x
+        h = math.pi - h
+    elif x > hi:
+        x = 2.0 * hi - x
+        h = math.pi - h
+    if y < lo:
+        y = 2.0 * lo - y
+        h = -h
+    elif y > hi:
+        y = 2.0 * hi - y
+        h = -h
+    return x, y, h
+
+
+@compiled
+def advance_target(j: int, h: float, speed: float, world: World, p: KernelParams) -> None:
+    """Move target j a step along heading h at ``speed``, reflecting off the walls."""
+    x = world.target_xy[j, 0] + speed * p.dt * math.cos(h)
+    y = world.target_xy[j, 1] + speed * p.dt * math.sin(h)
+    x, y, h = reflect(x, y, h, p.radius, p.arena - p.radius)
+    world.target_xy[j, 0] = x
+    world.target_xy[j, 1] = y
+    world.target_heading[j] = h
+
+
+@compiled
+def random_walk_target(j: int, world: World, p: KernelParams) -> None:
+    """random_walk: Gaussian heading noise at constant speed."""
+    h = world.target_heading[j] + p.target_noise * world.rng_targets.standard_normal()
+    advance_target(j, h, p.target_speed, world, p)
+
+
+@compiled
+def straight_target(j: int, world: World, p: KernelParams) -> None:
+    """straight: constant velocity (no draws)."""
+    advance_target(j, world.target_heading[j], p.target_speed, world, p)
+
+
+@compiled
+def evasion(j: int, world: World, sensing: Sensing, p: KernelParams) -> tuple[float, float]:
+    """Sum of repulsions from the robots within evade_radius of target j: each along robot -> target,
+    falling linearly from 1 at contact to 0 at evade_radius."""
+    fx = 0.0
+    fy = 0.0
+    for i in range(world.robot_xy.shape[0]):
+        d = sensing.d_rt[i, j]
+        if d < p.evade_radius and d > 0.0:
+            g = (p.evade_radius - d) / p.evade_radius / d
+            fx += g * (world.target_xy[j, 0] - world.robot_xy[i, 0])
+            fy += g * (world.target_xy[j, 1] - world.robot_xy[i, 1])
+    return fx, fy
+
+
+@compiled
+def evasive_target(j: int, world: World, sensing: Sensing, p: KernelParams) -> None:
+    """evasive: away from the sensed robots at up to evade_speed (|F| >= 1: full); otherwise random walk.
+    The heading noise is drawn every step, so the target stream stays aligned across modes."""
+    noise = p.target_noise * world.rng_targets.standard_normal()
+    fx, fy = evasion(j, world, sensing, p)
+    norm = math.sqrt(fx * fx + fy * fy)
+    if norm > 1e-12:
+        advance_target(j, math.atan2(fy, fx), p.evade_speed * min(1.0, norm), world, p)
+    else:
+        advance_target(j, world.target_heading[j] + noise, p.target_speed, world, p)
+
+
+@compiled
+def waypoint_target(j: int, world: World, p: KernelParams) -> None:
+    """waypoints: walk to the goal exhibit; on arrival dwell uniform(0, 2 dwell_mean) s, then walk to
+    another exhibit chosen uniformly."""
+    if world.target_dwell[j] > 0:
+        world.target_dwell[j] -= 1
+        return
+    g = world.target_goal[j]
+    dx = world.exhibits[g, 0] - world.target_xy[j, 0]
+    dy = world.exhibits[g, 1] - world.target_xy[j, 1]
+    d = math.sqrt(dx * dx + dy * dy)
+    reach = p.target_speed * p.dt
+    if d > reach:
+        world.target_xy[j, 0] += reach * dx / d
+        world.target_xy[j, 1] += reach * dy / d
+        world.target_heading[j] = math.atan2(dy, dx)
+        return
+    world.target_xy[j, 0] = world.exhibits[g, 0]
+    world.target_xy[j, 1] = world.exhibits[g, 1]
+    world.target_dwell[j] = int(world.rng_targets.uniform(0.0, 2.0 * p.dwell_mean) / p.dt)
+    n_e = world.exhibits.shape[0]
+    world.target_goal[j] = (g + 1 + int(world.rng_targets.random() * (n_e - 1))) % n_e
+
+
+@compiled
+def move_targets(world: World, sensing: Sensing, p: KernelParams) -> None:
+    """Every target by its motion model (targets.motion)."""
+    for j in range(world.target_xy.shape[0]):
+        if p.target_motion == RANDOM_WALK:
+            random_walk_target(j, world, p)
+        elif p.target_motion == STRAIGHT:
+            straight_target(j, world, p)
+        elif p.target_motion == WAYPOINTS:
+            waypoint_target(j, world, p)
+        else:
+            evasive_target(j, world, sensing, p)
+
+
+# --- the loop --------------------------------------------------------------------------------------------
+
+
+@compiled
+def record_step(
+    t: int, world: World, sensing: Sensing, memory: Memory, state: np.ndarray, rec: Record
+) -> None:
+    """The full-rate record of step t (positions at its start)."""
+    for i in range(world.robot_xy.shape[0]):
+        rec.observed[t, i] = sensing.observed[i]
+        rec.weight[t, i] = memory.weight[i]
+        rec.state[t, i] = state[i]
+        rec.robot_xy[t, i, 0] = world.robot_xy[i, 0]
+        rec.robot_xy[t, i, 1] = world.robot_xy[i, 1]
+    for j in range(world.target_xy.shape[0]):
+        rec.target_xy[t, j, 0] = world.target_xy[j, 0]
+        rec.target_xy[t, j, 1] = world.target_xy[j, 1]
+
+
+@njit(cache=True, _nrt=False)
+def run_kernel(
+    p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
+    state: np.ndarray, sums: np.ndarray, rec: Record,
+) -> None:  # fmt: skip
+    """Run steps ``t_start`` to ``t_end - 1``: sense, metrics, each robot's weight from its controller,
+    force and velocity, then move robots and targets. ``state`` (n_r,) int64 receives each robot's learning
+    state, ``sums`` (N_SUMS,) the metric sums; ``rec`` is written when it has rows."""
+    n_r = world.robot_xy.shape[0]
+    recording = rec.robot_xy.shape[0] > 0
     for t in range(t_start, t_end):
-        # --- sensing: every distance once, from positions at the start of the step
+        sense(world, sensing, p)
+        add_step_metrics(sensing, sums)
         for i in range(n_r):
-            for j in range(n_t):
-                dx = target_xy[j, 0] - robot_xy[i, 0]
-                dy = target_xy[j, 1] - robot_xy[i, 1]
-                d_rt[i, j] = math.sqrt(dx * dx + dy * dy)
-            d_rr[i, i] = np.inf
-            for m in range(i + 1, n_r):
-                dx = robot_xy[m, 0] - robot_xy[i, 0]
-                dy = robot_xy[m, 1] - robot_xy[i, 1]
-                d = math.sqrt(dx * dx + dy * dy)
-                d_rr[i, m] = d
-                d_rr[m, i] = d
-        for j in range(n_t):
-            observers[j] = 0
-        busy = 0
+            state[i] = state_index(sensing.n_targets[i], sensing.n_robots[i], p.cap_t, p.cap_r)
+            memory.weight[i] = controller_weight(i, t, state[i], sensing, memory, p)
+        if recording:
+            record_step(t, world, sensing, memory, state, rec)
+        if not p.external_velocity:
+            for i in range(n_r):
+                fx, fy = force(i, memory.weight[i], world, sensing, p)
+                world.velocity[i, 0], world.velocity[i, 1] = velocity(fx, fy, world.speed[i], p)
         for i in range(n_r):
-            nt = 0
-            mask = 0
-            for j in range(n_t):
-                if d_rt[i, j] < sense_r:
-                    nt += 1
-                    observers[j] += 1
-                    mask |= 1 << j
-            nr = 0
-            for m in range(n_r):
-                if d_rr[i, m] < robot_r:
-                    nr += 1
-            n_seen_t[i] = nt
-            n_seen_r[i] = nr
-            if nt > 0:
-                busy += 1
-            if record:
-                rec_observed[t, i] = mask
-            # conflict: a detected robot is within the sensing radius of a target this robot tracks
-            c = False
-            far = False
-            for j in range(n_t):
-                if d_rt[i, j] < sense_r:
-                    for m in range(n_r):
-                        if d_rr[i, m] < robot_r and d_rt[m, j] < sense_r:
-                            c = True
-                            if d_rt[i, j] > d_rt[m, j]:
-                                far = True
-            conflict[i] = c
-            conflict_far[i] = far
-        # --- metrics of this step
-        seen = 0
-        waste = False
-        for j in range(n_t):
-            if observers[j] > 0:
-                seen += 1
-            if observers[j] > 1:
-                waste = True
-        sums[SUM_TRACK_FRACTION] += seen / n_t
-        sums[SUM_WASTE_STEPS] += 1.0 if waste else 0.0
-        sums[SUM_TRACKED] += seen
-        sums[SUM_BUSY] += busy
-
-        # --- controllers: each robot's attraction weight for this step
-        for i in range(n_r):
-            state = state_index(n_seen_t[i], n_seen_r[i], p.cap_t, p.cap_r)
-            if p.mode == ALL:
-                weights[i] = adjust_weight(weights[i], conflict[i], was_conflict[i], p)
-                was_conflict[i] = conflict[i]
-            elif p.mode == SELECTIVE:
-                weights[i] = adjust_weight(weights[i], conflict_far[i], was_conflict[i], p)
-                was_conflict[i] = conflict_far[i]
-            elif p.mode == LEARN:
-                decide = t == 0
-                if t > 0:
-                    if n_seen_t[i] > 0:
-                        acc_tt[i] += p.r_tt
-                    if n_seen_r[i] > 0:
-                        acc_nr[i] += p.r_nr
-                    if conflict[i]:
-                        acc_wt[i] += p.r_wt
-                    decide = state != cur_state[i] or t - last_decision[i] >= p.reselect
-                if decide:
-                    s0 = cur_state[i]
-                    a0 = cur_action[i]
-                    sc = 0.0
-                    reward = 0.0
-                    updated_q = np.nan
-                    froze_prev = False
-                    if t > 0:
-                        a_prev, b_prev = state_counts(s0, p.cap_r)
-                        m_now, n_now = state_counts(state, p.cap_r)
-                        sc = (m_now - a_prev) * p.r_sc_t - (n_now - b_prev) * p.r_sc_r
-                        reward = acc_tt[i] + acc_nr[i] + acc_wt[i] + sc
-                        if not frozen[i, s0]:
-                            best_next = q[i, state, 0]
-                            for a in range(1, n_a):
-                                best_next = max(best_next, q[i, state, a])
-                            discount = p.gamma
-                            if p.gamma_steps > 0:  # semi-MDP: discount by the interval's length
-                                discount = p.gamma ** ((t - last_decision[i]) / p.gamma_steps)
-                            change = p.alpha * (reward + discount * best_next - q[i, s0, a0])
-                            q[i, s0, a0] += change
-                            updates[i, s0, a0] += 1
-                            updated_q = q[i, s0, a0]
-                            if p.coordination and should_freeze(q[i, s0], updates[i, s0], a0, change, p):
-                                frozen[i, s0] = True
-                                freeze_step[i, s0] = t
-                                froze_prev = True
-                    action, explored = select_action(q[i, state], frozen[i, state], p.explore, rng_explore)
-                    visits[i, state] += 1
-                    if record_decisions and n_dec < rec_decisions.shape[0]:
-                        row = rec_decisions[n_dec]
-                        row[D_STEP] = t
-                        row[D_ROBOT] = i
-                        row[D_PREV_STATE] = s0 if t > 0 else -1
-                        row[D_STATE] = state
-                        row[D_ACTION] = action
-                        row[D_WEIGHT] = action_weights[action]
-                        row[D_EXPLORED] = 1.0 if explored else 0.0
-                        row[D_FROZEN] = 1.0 if frozen[i, state] else 0.0
-                        row[D_FROZE_PREV] = 1.0 if froze_prev else 0.0
-                        row[D_UPDATED_Q] = updated_q
-                        row[D_REWARD_TT] = acc_tt[i]
-                        row[D_REWARD_NR] = acc_nr[i]
-                        row[D_REWARD_SC] = sc
-                        row[D_REWARD_WT] = acc_wt[i]
-                        row[D_REWARD] = reward
-                        for a in range(n_a):
-                            row[N_DECISION_FIELDS + a] = q[i, state, a]
-                        n_dec += 1
-                    cur_state[i] = state
-                    cur_action[i] = action
-                    last_decision[i] = t
-                    acc_tt[i] = 0.0
-                    acc_nr[i] = 0.0
-                    acc_wt[i] = 0.0
-                weights[i] = action_weights[cur_action[i]]
-            if record:
-                rec_weight[t, i] = weights[i]
-                rec_state[t, i] = state
-                rec_robot_xy[t, i, 0] = robot_xy[i, 0]
-                rec_robot_xy[t, i, 1] = robot_xy[i, 1]
-
-        # --- behaviour network: force -> velocity, from the positions at the start of the step
-        for i in range(n_r):
-            fx = 0.0
-            fy = 0.0
-            for j in range(n_t):
-                d = d_rt[i, j]
-                if d < sense_r and d > 0.0:
-                    g = weights[i] * attraction_profile(d, contact, p.repel_below, p.full_at) / d
-                    fx += g * (target_xy[j, 0] - robot_xy[i, 0])
-                    fy += g * (target_xy[j, 1] - robot_xy[i, 1])
-            for m in range(n_r):
-                d = d_rr[i, m]
-                if d < robot_r and d > 0.0:
-                    g = repulsion_profile(d, contact, robot_r, p.robot_gain) / d
-                    fx += g * (robot_xy[i, 0] - robot_xy[m, 0])
-                    fy += g * (robot_xy[i, 1] - robot_xy[m, 1])
-            x = robot_xy[i, 0]
-            y = robot_xy[i, 1]
-            if x < p.wall_range:
-                fx += p.wall_gain * (p.wall_range - x) / p.wall_range
-            if p.arena - x < p.wall_range:
-                fx -= p.wall_gain * (p.wall_range - (p.arena - x)) / p.wall_range
-            if y < p.wall_range:
-                fy += p.wall_gain * (p.wall_range - y) / p.wall_range
-            if p.arena - y < p.wall_range:
-                fy -= p.wall_gain * (p.wall_range - (p.arena - y)) / p.wall_range
-            if n_seen_t[i] == 0:
-                fx += p.wander_gain * math.cos(wander_heading[i])
-                fy += p.wander_gain * math.sin(wander_heading[i])
-            norm = math.sqrt(fx * fx + fy * fy)
-            # full speed along F once |F| >= full_speed_force, proportionally slower below it
-            scale = speed[i] / max(norm, p.full_speed_force) if norm > 1e-12 else 0.0
-            vel[i, 0] = scale * fx
-            vel[i, 1] = scale * fy
-
-        # --- integrate robots; a robot stopped by a wall turns its wander heading away from it
-        for i in range(n_r):
-            x = robot_xy[i, 0] + vel[i, 0] * p.dt
-            y = robot_xy[i, 1] + vel[i, 1] * p.dt
-            h = wander_heading[i] + p.wander_noise * rng_wander.standard_normal()
-            if x < lo or x > hi:
-                x = min(max(x, lo), hi)
-                h = math.pi - h
-            if y < lo or y > hi:
-                y = min(max(y, lo), hi)
-                h = -h
-            robot_xy[i, 0] = x
-            robot_xy[i, 1] = y
-            wander_heading[i] = h
-
-        # --- targets: random walk of the heading at constant speed, reflecting off the walls
-        for j in range(n_t):
-            if record:
-                rec_target_xy[t, j, 0] = target_xy[j, 0]
-                rec_target_xy[t, j, 1] = target_xy[j, 1]
-            h = target_heading[j] + p.target_noise * rng_targets.standard_normal()
-            x = target_xy[j, 0] + p.target_speed * p.dt * math.cos(h)
-            y = target_xy[j, 1] + p.target_speed * p.dt * math.sin(h)
-            if x < lo:
-                x = 2.0 * lo - x
-                h = math.pi - h
-            elif x > hi:
-                x = 2.0 * hi - x
-                h = math.pi - h
-            if y < lo:
-                y = 2.0 * lo - y
-                h = -h
-            elif y > hi:
-                y = 2.0 * hi - y
-                h = -h
-            target_xy[j, 0] = x
-            target_xy[j, 1] = y
-            target_heading[j] = h
-    return n_dec
+            move_robot(i, world.velocity[i, 0], world.velocity[i, 1], world, p)
+        move_targets(world, sensing, p)

@@ -1,10 +1,13 @@
-"""The readable reference of one step of the model, in plain Python: docs/spec.md as it reads.
+"""The readable reference of the model, in plain Python: docs/spec.md as it reads.
 
-``museum.kernel.run_kernel`` is the fast twin; ``tests/test_kernel.py`` runs both from the same scene and
-random streams and holds them equal. Keep the order of floating-point operations the same in both.
+``museum.kernel`` is the fast twin: every function or method here has a compiled counterpart of the same
+name, and ``tests/test_kernel.py`` holds each pair equal on random inputs, whole episodes exactly over a
+short horizon and long episodes statistically. Keep the order of floating-point operations the same in
+both.
 
-The controllers share one contract: ``weight(robot, sensed) -> float`` is called once per robot per step
-with what that robot senses, and returns the attraction weight it moves with in this step.
+The controllers share the kernel's contract: ``weight(i, t, state, sensed) -> float`` is called once per
+robot per step with what that robot senses, and returns the attraction weight it moves with in this step
+(the compiled twin adds the memory and parameters as arguments, since compiled functions hold no state).
 """
 
 from __future__ import annotations
@@ -14,7 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from museum.kernel import N_DECISION_FIELDS, KernelParams
+from museum.kernel import (
+    EVASIVE,
+    FREEZE_SECOND,
+    FREEZE_UPDATED,
+    N_DECISION_FIELDS,
+    RANDOM_WALK,
+    STRAIGHT,
+    WAYPOINTS,
+    KernelParams,
+)
 from museum.states import state_counts, state_index
 
 
@@ -28,22 +40,33 @@ class Sensed:
     conflict_far: bool  # ... and this robot is the farther of the two from that target
 
 
+# --- controllers ---------------------------------------------------------------------------------------
+
+
 class Controller:
     """Sets each robot's attraction weight from what it senses."""
 
-    def weight(self, robot: int, sensed: Sensed, state: int, step: int) -> float:
+    def weight(self, i: int, t: int, state: int, sensed: Sensed) -> float:
         raise NotImplementedError
 
 
 class PotentialField(Controller):
-    """apf: weight 1 always."""
+    """apf: weight 1 always (kernel: apf_weight)."""
 
-    def weight(self, robot: int, sensed: Sensed, state: int, step: int) -> float:
+    def weight(self, i: int, t: int, state: int, sensed: Sensed) -> float:
         return 1.0
 
 
+def adjust_weight(w: float, conflict: bool, was_conflict: bool, p: KernelParams) -> float:
+    """One step of the all-/selective-adjust heuristic for one robot."""
+    if conflict:
+        return max(w * p.ratio, p.floor) if not p.decay_event or not was_conflict else w
+    return 1.0 if p.recovery_reset else w
+
+
 class AdjustWeight(Controller):
-    """all-adjust (every robot in conflict) or selective-adjust (only the farther robot) heuristic."""
+    """all-adjust (every robot in conflict) or selective-adjust (only the farther robot) heuristic
+    (kernel: all_adjust_weight, selective_adjust_weight)."""
 
     def __init__(self, p: KernelParams, n_robots: int, selective: bool):
         self.p = p
@@ -51,20 +74,50 @@ class AdjustWeight(Controller):
         self.w = [1.0] * n_robots
         self.was_conflict = [False] * n_robots
 
-    def weight(self, robot: int, sensed: Sensed, state: int, step: int) -> float:
-        p = self.p
+    def weight(self, i: int, t: int, state: int, sensed: Sensed) -> float:
         conflict = sensed.conflict_far if self.selective else sensed.conflict
-        if conflict:
-            if not p.decay_event or not self.was_conflict[robot]:
-                self.w[robot] = max(self.w[robot] * p.ratio, p.floor)
-        elif p.recovery_reset:
-            self.w[robot] = 1.0
-        self.was_conflict[robot] = conflict
-        return self.w[robot]
+        self.w[i] = adjust_weight(self.w[i], conflict, self.was_conflict[i], self.p)
+        self.was_conflict[i] = conflict
+        return self.w[i]
+
+
+def state_change_reward(prev_state: int, state: int, p: KernelParams) -> float:
+    """SC: gained targets earn r_sc_t each, gained robots cost r_sc_r each."""
+    (m, n), (a, b) = state_counts(state, p.cap_r), state_counts(prev_state, p.cap_r)
+    return (m - a) * p.r_sc_t - (n - b) * p.r_sc_r
+
+
+def should_freeze(values, updates, updated: int, change: float, p: KernelParams) -> bool:
+    """Best value above the mean (rule 'second': above the second best) by freeze_margin of its magnitude,
+    once every action has been updated freeze_min_updates times, and (freeze_tolerance > 0) only when this
+    update moved the updated value by at most freeze_tolerance."""
+    if p.freeze_tolerance > 0 and abs(change) > p.freeze_tolerance:
+        return False
+    if min(updates) < p.freeze_min_updates:
+        return False
+    best = int(np.argmax(values))
+    if p.freeze_rule == FREEZE_UPDATED and updated != best:
+        return False
+    if p.freeze_rule == FREEZE_SECOND:
+        second = max(v for a, v in enumerate(values) if a != best)
+        return values[best] - second > p.freeze_margin * abs(second)
+    mean = sum(values) / len(values)
+    return values[best] - mean > p.freeze_margin * abs(mean)
+
+
+def select_action(values, frozen: bool, explore: float, rng) -> tuple[int, bool]:
+    """argmax of Q plus uniform noise (never stored); greedy in a frozen state. Returns (action, explored)."""
+    greedy = int(np.argmax(values))
+    if frozen:
+        return greedy, False
+    noisy = [values[a] + rng.uniform(-explore, explore) for a in range(len(values))]
+    action = int(np.argmax(noisy))
+    return action, action != greedy
 
 
 class Learner(Controller):
-    """The learning controller: Q-learning over (targets, robots) states choosing the weight."""
+    """The learning controller: Q-learning over (targets, robots) states choosing the weight (kernel:
+    learn_weight, with accumulate_rewards, decide, q_update, record_decision)."""
 
     def __init__(self, p: KernelParams, action_weights, q: np.ndarray, frozen, freeze_step, rng):
         self.p = p
@@ -78,76 +131,67 @@ class Learner(Controller):
         self.acc = [[0.0, 0.0, 0.0] for _ in range(n_r)]  # TT, NR, WT since the last decision
         self.decisions: list[list[float]] = []
 
-    def weight(self, robot: int, sensed: Sensed, state: int, step: int) -> float:
-        p = self.p
-        acc = self.acc[robot]
-        if step > 0:
-            if sensed.targets:
-                acc[0] += p.r_tt
-            if sensed.robots:
-                acc[1] += p.r_nr
-            if sensed.conflict:
-                acc[2] += p.r_wt
-        if step == 0 or state != self.state[robot] or step - self.last_decision[robot] >= p.reselect:
-            self.decide(robot, state, step)
-        return self.action_weights[self.action[robot]]
+    def weight(self, i: int, t: int, state: int, sensed: Sensed) -> float:
+        if t > 0:
+            self.accumulate_rewards(i, sensed)
+        if t == 0 or state != self.state[i] or t - self.last_decision[i] >= self.p.reselect:
+            self.decide(i, t, state)
+        return self.action_weights[self.action[i]]
 
-    def decide(self, robot: int, state: int, step: int) -> None:
-        p, q = self.p, self.q[robot]
-        s0, a0 = self.state[robot], self.action[robot]
-        acc = self.acc[robot]
+    def accumulate_rewards(self, i: int, sensed: Sensed) -> None:
+        """TT tracking a target, NR near a robot, WT in conflict, per step."""
+        acc, p = self.acc[i], self.p
+        if sensed.targets:
+            acc[0] += p.r_tt
+        if sensed.robots:
+            acc[1] += p.r_nr
+        if sensed.conflict:
+            acc[2] += p.r_wt
+
+    def q_update(self, i: int, t: int, state: int, reward: float) -> tuple[float, bool]:
+        """Update Q of the current decision (unless frozen), then the coordination rule."""
+        p, q = self.p, self.q[i]
+        s0, a0 = self.state[i], self.action[i]
+        if self.frozen[i, s0]:
+            return math.nan, False
+        discount = p.gamma
+        if p.gamma_steps > 0:  # semi-MDP: discount by the interval's length
+            discount = p.gamma ** ((t - self.last_decision[i]) / p.gamma_steps)
+        change = p.alpha * (reward + discount * max(q[state]) - q[s0, a0])
+        q[s0, a0] += change
+        self.updates[i, s0, a0] += 1
+        if p.coordination and should_freeze(q[s0], self.updates[i, s0], a0, change, p):
+            self.frozen[i, s0] = True
+            self.freeze_step[i, s0] = t
+            return q[s0, a0], True
+        return q[s0, a0], False
+
+    def decide(self, i: int, t: int, state: int) -> None:
+        """End robot i's current decision (reward, Q update, freeze) and choose the action of the next."""
+        acc = self.acc[i]
         sc = reward = 0.0
-        updated_q = math.nan
-        froze = False
-        if step > 0:
-            (m, n), (a, b) = state_counts(state, p.cap_r), state_counts(s0, p.cap_r)
-            sc = (m - a) * p.r_sc_t - (n - b) * p.r_sc_r
+        updated_q, froze = math.nan, False
+        if t > 0:
+            sc = state_change_reward(self.state[i], state, self.p)
             reward = acc[0] + acc[1] + acc[2] + sc
-            if not self.frozen[robot, s0]:
-                discount = p.gamma
-                if p.gamma_steps > 0:
-                    discount = p.gamma ** ((step - self.last_decision[robot]) / p.gamma_steps)
-                change = p.alpha * (reward + discount * max(q[state]) - q[s0, a0])
-                q[s0, a0] += change
-                self.updates[robot, s0, a0] += 1
-                updated_q = q[s0, a0]
-                if p.coordination and self.should_freeze(q[s0], self.updates[robot, s0], a0, change):
-                    self.frozen[robot, s0] = True
-                    self.freeze_step[robot, s0] = step
-                    froze = True
-        greedy = int(np.argmax(q[state]))
-        if self.frozen[robot, state]:
-            action, explored = greedy, False
-        else:
-            noisy = [q[state, a] + self.rng.uniform(-p.explore, p.explore) for a in range(q.shape[1])]
-            action = int(np.argmax(noisy))
-            explored = action != greedy
-        row = [step, robot, s0 if step > 0 else -1, state, action, self.action_weights[action], explored]
-        row += [bool(self.frozen[robot, state]), froze, updated_q, acc[0], acc[1], sc, acc[2], reward]
-        self.decisions.append([float(v) for v in row] + list(q[state]))
-        assert len(self.decisions[-1]) == N_DECISION_FIELDS + q.shape[1]
-        self.state[robot], self.action[robot], self.last_decision[robot] = state, action, step
-        self.acc[robot] = [0.0, 0.0, 0.0]
+            updated_q, froze = self.q_update(i, t, state, reward)
+        action, explored = select_action(self.q[i, state], self.frozen[i, state], self.p.explore, self.rng)
+        self.record_decision(i, t, state, action, explored, froze, updated_q, sc, reward)
+        self.state[i], self.action[i], self.last_decision[i] = state, action, t
+        self.acc[i] = [0.0, 0.0, 0.0]
 
-    def should_freeze(self, values: np.ndarray, updates: np.ndarray, updated: int, change: float) -> bool:
-        """Best value above the mean (rule 'second': above the second best) by freeze_margin of its
-        magnitude, once every action has been updated freeze_min_updates times, and (freeze_tolerance > 0)
-        only when this update moved the updated value by at most freeze_tolerance."""
-        if self.p.freeze_tolerance > 0 and abs(change) > self.p.freeze_tolerance:
-            return False
-        if min(updates) < self.p.freeze_min_updates:
-            return False
-        best = int(np.argmax(values))
-        if self.p.freeze_rule == 1 and updated != best:
-            return False
-        if self.p.freeze_rule == 2:
-            second = max(v for a, v in enumerate(values) if a != best)
-            return values[best] - second > self.p.freeze_margin * abs(second)
-        mean = sum(values) / len(values)
-        return values[best] - mean > self.p.freeze_margin * abs(mean)
+    def record_decision(self, i, t, state, action, explored, froze, updated_q, sc, reward) -> None:
+        acc = self.acc[i]
+        row = [t, i, self.state[i] if t > 0 else -1, state, action, self.action_weights[action], explored]
+        row += [bool(self.frozen[i, state]), froze, updated_q, acc[0], acc[1], sc, acc[2], reward]
+        self.decisions.append([float(v) for v in row] + list(self.q[i, state]))
+        assert len(self.decisions[-1]) == N_DECISION_FIELDS + self.q.shape[2]
 
 
-def attraction(d: float, p: KernelParams) -> float:
+# --- the behaviour network -----------------------------------------------------------------------------
+
+
+def attraction_profile(d: float, p: KernelParams) -> float:
     """Target attraction profile: repels closer than repel_below, rises to 1 by full_at, then 1."""
     contact = 2 * p.radius
     if d < p.repel_below:
@@ -159,101 +203,210 @@ def attraction(d: float, p: KernelParams) -> float:
     return 1.0
 
 
-def repulsion(d: float, p: KernelParams) -> float:
+def repulsion_profile(d: float, p: KernelParams) -> float:
     """Robot repulsion: gain at contact, falling linearly to 0 at the robot sensing radius."""
     return p.robot_gain * min(1.0, (p.robot_r - d) / (p.robot_r - 2 * p.radius))
 
 
-class World:
-    """Bodies and their motion; ``step`` advances the whole world by dt."""
+def add_walls(fx: float, fy: float, x: float, y: float, p: KernelParams) -> tuple[float, float]:
+    """Each wall pushes, rising linearly from 0 at wall_range to wall_gain at the wall."""
+    L, wr = p.arena, p.wall_range
+    if x < wr:
+        fx += p.wall_gain * (wr - x) / wr
+    if L - x < wr:
+        fx -= p.wall_gain * (wr - (L - x)) / wr
+    if y < wr:
+        fy += p.wall_gain * (wr - y) / wr
+    if L - y < wr:
+        fy -= p.wall_gain * (wr - (L - y)) / wr
+    return fx, fy
 
-    def __init__(self, p: KernelParams, speed, robot_xy, target_xy, target_heading, wander_heading):
+
+def add_wander(fx: float, fy: float, heading: float, p: KernelParams) -> tuple[float, float]:
+    """The wander force along the robot's wander heading (while no target is detected)."""
+    return fx + p.wander_gain * math.cos(heading), fy + p.wander_gain * math.sin(heading)
+
+
+def velocity(fx: float, fy: float, speed: float, p: KernelParams) -> tuple[float, float]:
+    """v = v_max * s_i * F / max(|F|, full_speed_force): full speed along F unless F is weak."""
+    norm = math.sqrt(fx * fx + fy * fy)
+    scale = speed / max(norm, p.full_speed_force) if norm > 1e-12 else 0.0
+    return scale * fx, scale * fy
+
+
+def reflect(x: float, y: float, h: float, lo: float, hi: float) -> tuple[float, float, float]:
+    """Mirror a point that left [lo, hi]^2 back inside, and its heading with it."""
+    if x < lo:
+        x, h = 2.0 * lo - x, math.pi - h
+    elif x > hi:
+        x, h = 2.0 * hi - x, math.pi - h
+    if y < lo:
+        y, h = 2.0 * lo - y, -h
+    elif y > hi:
+        y, h = 2.0 * hi - y, -h
+    return x, y, h
+
+
+class World:
+    """Bodies and their motion; ``sense``, ``force`` and ``move`` advance the world by one step."""
+
+    def __init__(
+        self, p: KernelParams, speed, robot_xy, target_xy, target_heading, wander_heading, exhibits=(),
+        target_goal=None,
+    ):  # fmt: skip
         self.p = p
         self.speed = [float(v) for v in speed]
         self.robots = [list(map(float, xy)) for xy in robot_xy]
         self.targets = [list(map(float, xy)) for xy in target_xy]
         self.target_heading = [float(h) for h in target_heading]
         self.wander_heading = [float(h) for h in wander_heading]
+        self.exhibits = [list(map(float, xy)) for xy in exhibits]
+        self.target_goal = (
+            [int(g) for g in target_goal] if target_goal is not None else [0] * len(self.targets)
+        )
+        self.target_dwell = [0] * len(self.targets)
 
-    def sense(self) -> list[Sensed]:
-        p, R, T = self.p, self.robots, self.targets
-        d_rt = [[math.sqrt((t[0] - r[0]) ** 2 + (t[1] - r[1]) ** 2) for t in T] for r in R]
-        d_rr = [
+    # sensing
+    def measure_distances(self) -> None:
+        R, T = self.robots, self.targets
+        self.d_rt = [[math.sqrt((t[0] - r[0]) ** 2 + (t[1] - r[1]) ** 2) for t in T] for r in R]
+        self.d_rr = [
             [math.sqrt((o[0] - r[0]) ** 2 + (o[1] - r[1]) ** 2) if o is not r else math.inf for o in R]
             for r in R
         ]
-        self.d_rt, self.d_rr = d_rt, d_rr
-        out = []
-        for i in range(len(R)):
-            seen_t = [j for j in range(len(T)) if d_rt[i][j] < p.sense_r]
-            seen_r = [m for m in range(len(R)) if d_rr[i][m] < p.robot_r]
-            shared = [(j, m) for j in seen_t for m in seen_r if d_rt[m][j] < p.sense_r]
-            far = any(d_rt[i][j] > d_rt[m][j] for j, m in shared)
-            out.append(Sensed(seen_t, seen_r, bool(shared), far))
-        return out
 
-    def force(self, i: int, sensed: Sensed, w: float) -> tuple[float, float]:
-        p, r = self.p, self.robots[i]
-        fx = fy = 0.0
+    def sense_robot(self, i: int) -> Sensed:
+        p, d_rt, d_rr = self.p, self.d_rt, self.d_rr
+        seen_t = [j for j in range(len(self.targets)) if d_rt[i][j] < p.sense_r]
+        seen_r = [m for m in range(len(self.robots)) if d_rr[i][m] < p.robot_r]
+        shared = [(j, m) for j in seen_t for m in seen_r if d_rt[m][j] < p.sense_r]
+        far = any(d_rt[i][j] > d_rt[m][j] for j, m in shared)
+        return Sensed(seen_t, seen_r, bool(shared), far)
+
+    def sense(self) -> list[Sensed]:
+        self.measure_distances()
+        return [self.sense_robot(i) for i in range(len(self.robots))]
+
+    # the behaviour network
+    def add_attraction(self, fx: float, fy: float, i: int, w: float, sensed: Sensed) -> tuple[float, float]:
+        r = self.robots[i]
         for j in sensed.targets:
             d = self.d_rt[i][j]
             if d > 0.0:
-                g = w * attraction(d, p) / d
+                g = w * attraction_profile(d, self.p) / d
                 fx += g * (self.targets[j][0] - r[0])
                 fy += g * (self.targets[j][1] - r[1])
+        return fx, fy
+
+    def add_repulsion(self, fx: float, fy: float, i: int, sensed: Sensed) -> tuple[float, float]:
+        r = self.robots[i]
         for m in sensed.robots:
             d = self.d_rr[i][m]
             if d > 0.0:
-                g = repulsion(d, p) / d
+                g = repulsion_profile(d, self.p) / d
                 fx += g * (r[0] - self.robots[m][0])
                 fy += g * (r[1] - self.robots[m][1])
-        x, y, L, wr = r[0], r[1], p.arena, p.wall_range
-        if x < wr:
-            fx += p.wall_gain * (wr - x) / wr
-        if L - x < wr:
-            fx -= p.wall_gain * (wr - (L - x)) / wr
-        if y < wr:
-            fy += p.wall_gain * (wr - y) / wr
-        if L - y < wr:
-            fy -= p.wall_gain * (wr - (L - y)) / wr
+        return fx, fy
+
+    def force(self, i: int, sensed: Sensed, w: float) -> tuple[float, float]:
+        fx, fy = self.add_attraction(0.0, 0.0, i, w, sensed)
+        fx, fy = self.add_repulsion(fx, fy, i, sensed)
+        fx, fy = add_walls(fx, fy, self.robots[i][0], self.robots[i][1], self.p)
         if not sensed.targets:
-            fx += p.wander_gain * math.cos(self.wander_heading[i])
-            fy += p.wander_gain * math.sin(self.wander_heading[i])
+            fx, fy = add_wander(fx, fy, self.wander_heading[i], self.p)
         return fx, fy
 
     def velocity(self, i: int, fx: float, fy: float) -> tuple[float, float]:
-        """v = v_max * s_i * F / max(|F|, full_speed_force): full speed along F unless F is weak."""
-        norm = math.sqrt(fx * fx + fy * fy)
-        scale = self.speed[i] / max(norm, self.p.full_speed_force) if norm > 1e-12 else 0.0
-        return scale * fx, scale * fy
+        return velocity(fx, fy, self.speed[i], self.p)
 
-    def move(self, velocities, rng_wander, rng_targets) -> None:
+    # motion
+    def move_robot(self, i: int, vx: float, vy: float, rng_wander) -> None:
+        """Integrate; a robot stopped by a wall turns its wander heading away from it."""
         p = self.p
         lo, hi = p.radius, p.arena - p.radius
+        x = self.robots[i][0] + vx * p.dt
+        y = self.robots[i][1] + vy * p.dt
+        h = self.wander_heading[i] + p.wander_noise * rng_wander.standard_normal()
+        if x < lo or x > hi:
+            x, h = min(max(x, lo), hi), math.pi - h
+        if y < lo or y > hi:
+            y, h = min(max(y, lo), hi), -h
+        self.robots[i] = [x, y]
+        self.wander_heading[i] = h
+
+    def advance_target(self, j: int, h: float, speed: float) -> None:
+        p = self.p
+        x = self.targets[j][0] + speed * p.dt * math.cos(h)
+        y = self.targets[j][1] + speed * p.dt * math.sin(h)
+        x, y, h = reflect(x, y, h, p.radius, p.arena - p.radius)
+        self.targets[j] = [x, y]
+        self.target_heading[j] = h
+
+    def random_walk_target(self, j: int, rng) -> None:
+        self.advance_target(
+            j, self.target_heading[j] + self.p.target_noise * rng.standard_normal(), self.p.target_speed
+        )
+
+    def straight_target(self, j: int) -> None:
+        self.advance_target(j, self.target_heading[j], self.p.target_speed)
+
+    def evasion(self, j: int) -> tuple[float, float]:
+        """Sum of repulsions from the robots within evade_radius, each falling from 1 to 0 at the radius."""
+        p, t = self.p, self.targets[j]
+        fx = fy = 0.0
+        for i, r in enumerate(self.robots):
+            d = self.d_rt[i][j]
+            if d < p.evade_radius and d > 0.0:
+                g = (p.evade_radius - d) / p.evade_radius / d
+                fx += g * (t[0] - r[0])
+                fy += g * (t[1] - r[1])
+        return fx, fy
+
+    def evasive_target(self, j: int, rng) -> None:
+        noise = self.p.target_noise * rng.standard_normal()  # drawn every step: aligned streams
+        fx, fy = self.evasion(j)
+        norm = math.sqrt(fx * fx + fy * fy)
+        if norm > 1e-12:
+            self.advance_target(j, math.atan2(fy, fx), self.p.evade_speed * min(1.0, norm))
+        else:
+            self.advance_target(j, self.target_heading[j] + noise, self.p.target_speed)
+
+    def waypoint_target(self, j: int, rng) -> None:
+        p = self.p
+        if self.target_dwell[j] > 0:
+            self.target_dwell[j] -= 1
+            return
+        g = self.target_goal[j]
+        ex, ey = self.exhibits[g]
+        dx, dy = ex - self.targets[j][0], ey - self.targets[j][1]
+        d = math.sqrt(dx * dx + dy * dy)
+        reach = p.target_speed * p.dt
+        if d > reach:
+            self.targets[j] = [self.targets[j][0] + reach * dx / d, self.targets[j][1] + reach * dy / d]
+            self.target_heading[j] = math.atan2(dy, dx)
+            return
+        self.targets[j] = [ex, ey]
+        self.target_dwell[j] = int(rng.uniform(0.0, 2.0 * p.dwell_mean) / p.dt)
+        n_e = len(self.exhibits)
+        self.target_goal[j] = (g + 1 + int(rng.random() * (n_e - 1))) % n_e
+
+    def move_targets(self, rng_targets) -> None:
+        motion = self.p.target_motion
+        for j in range(len(self.targets)):
+            if motion == RANDOM_WALK:
+                self.random_walk_target(j, rng_targets)
+            elif motion == STRAIGHT:
+                self.straight_target(j)
+            elif motion == WAYPOINTS:
+                self.waypoint_target(j, rng_targets)
+            else:
+                assert motion == EVASIVE
+                self.evasive_target(j, rng_targets)
+
+    def move(self, velocities, rng_wander, rng_targets) -> None:
         for i, (vx, vy) in enumerate(velocities):
-            x = self.robots[i][0] + vx * p.dt
-            y = self.robots[i][1] + vy * p.dt
-            h = self.wander_heading[i] + p.wander_noise * rng_wander.standard_normal()
-            if x < lo or x > hi:
-                x, h = min(max(x, lo), hi), math.pi - h
-            if y < lo or y > hi:
-                y, h = min(max(y, lo), hi), -h
-            self.robots[i] = [x, y]
-            self.wander_heading[i] = h
-        for j, (x, y) in enumerate(self.targets):
-            h = self.target_heading[j] + p.target_noise * rng_targets.standard_normal()
-            x = x + p.target_speed * p.dt * math.cos(h)
-            y = y + p.target_speed * p.dt * math.sin(h)
-            if x < lo:
-                x, h = 2.0 * lo - x, math.pi - h
-            elif x > hi:
-                x, h = 2.0 * hi - x, math.pi - h
-            if y < lo:
-                y, h = 2.0 * lo - y, -h
-            elif y > hi:
-                y, h = 2.0 * hi - y, -h
-            self.targets[j] = [x, y]
-            self.target_heading[j] = h
+            self.move_robot(i, vx, vy, rng_wander)
+        self.move_targets(rng_targets)
 
 
 def state_of(sensed: Sensed, p: KernelParams) -> int:
@@ -262,14 +415,15 @@ def state_of(sensed: Sensed, p: KernelParams) -> int:
 
 
 def run_reference(p: KernelParams, steps: int, world: World, controller: Controller, rng_wander, rng_targets):
-    """Run ``steps`` steps; returns per-step robot positions, observation masks and weights."""
-    xy, observed, weights = [], [], []
+    """Run ``steps`` steps; returns per-step robot positions, target positions, observation masks, weights."""
+    xy, txy, observed, weights = [], [], [], []
     for t in range(steps):
         sensed = world.sense()
         xy.append([list(r) for r in world.robots])
+        txy.append([list(r) for r in world.targets])
         observed.append([sum(1 << j for j in s.targets) for s in sensed])
-        w = [controller.weight(i, s, state_of(s, p), t) for i, s in enumerate(sensed)]
+        w = [controller.weight(i, t, state_of(s, p), s) for i, s in enumerate(sensed)]
         weights.append(w)
         velocities = [world.velocity(i, *world.force(i, s, w[i])) for i, s in enumerate(sensed)]
         world.move(velocities, rng_wander, rng_targets)
-    return np.array(xy), np.array(observed, dtype=np.uint32), np.array(weights)
+    return np.array(xy), np.array(txy), np.array(observed, dtype=np.uint32), np.array(weights)

@@ -37,19 +37,16 @@ def fixed_policy_episode(
     n_r, steps = cfg.scenario.n_robots, cfg.steps
     n_s = states.n_states(p.cap_t, p.cap_r)
     s11 = ep.state_index(cfg, 1, 1)
-    q = np.zeros((n_r, n_s, 3))
-    q[:, :, 2] = 1.0  # large everywhere: the greedy action, and alpha 0 keeps it so
-    for i, a in enumerate(pair):
-        q[i, s11] = 0.0
-        q[i, s11, a] = 1.0
     trace = ep.new_trace(steps, n_r, cfg.scenario.n_targets, 3, learning=True)
+    memory = ep.new_memory(n_r, n_s, ep.action_weights(cfg), 0.0, trace.decisions, streams.explore)
+    memory.q[:, :, 2] = 1.0  # large everywhere: the greedy action, and alpha 0 keeps it so
+    for i, a in enumerate(pair):
+        memory.q[i, s11] = 0.0
+        memory.q[i, s11, a] = 1.0
     sums = np.zeros(N_SUMS)
-    speed = np.asarray(ep.speed_factors(cfg)) * cfg.scenario.robot_speed
-    n = ep.simulate(
-        p, steps, speed, ep.action_weights(cfg), scene, streams, np.ones(n_r), q, np.zeros((n_r, n_s), bool),
-        np.full((n_r, n_s), -1), np.zeros((n_r, n_s), np.int64), np.zeros((n_r, n_s, 3), np.int64), sums, trace,
-    )  # fmt: skip
-    d = trace.decisions[:n]
+    world = ep.new_world(scene, streams, np.asarray(ep.speed_factors(cfg)) * cfg.scenario.robot_speed)
+    ep.simulate(p, steps, world, memory, sums, trace)
+    d = trace.decisions[: memory.n_decisions[0]]
     robot, reward = DECISION_COLUMN["robot"], DECISION_COLUMN["reward"]
     pay = [100 * d[d[:, robot] == i, reward].sum() / steps for i in range(n_r)]
     return 100 * sums[SUM_WASTE_STEPS] / steps, pay, (100 * (trace.state == s11).mean(axis=0)).tolist()

@@ -132,7 +132,7 @@ def test_q_update_on_timeout_by_hand():
     shared = Sensed(targets=[0], robots=[1], conflict=True, conflict_far=False)
     s11 = state_index(1, 1, 3, 3)
     for t in range(101):
-        learner.weight(0, shared, s11, t)
+        learner.weight(0, t, s11, shared)
     a = learner.decisions[0][4]
     reward = 100 * (0.005 - 0.01 - 0.1)
     assert learner.decisions[1][14] == pytest.approx(reward)
@@ -150,8 +150,8 @@ def test_state_change_reward_by_hand():
     shared = Sensed([0], [1], True, False)
     alone = Sensed([0], [], False, False)
     for t in range(5):
-        learner.weight(0, shared, 5, t)
-    learner.weight(0, alone, 4, 5)
+        learner.weight(0, t, 5, shared)
+    learner.weight(0, 5, 4, alone)
     row = learner.decisions[-1]
     tt, nr, sc, wt, total = (
         row[DECISION_COLUMN[f]] for f in ("reward_tt", "reward_nr", "reward_sc", "reward_wt", "reward")

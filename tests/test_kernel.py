@@ -3,24 +3,34 @@
 import numpy as np
 import pytest
 
-from museum.config import LearnConfig
+from museum.config import LearnConfig, TargetsConfig, speed_factors
 from museum.episode import action_weights, episode_streams, initial_scene, kernel_params, run_episode
 from museum.kernel import LEARN, MODE_CODES
 from museum.metrics import episode_metrics
 from museum.reference import AdjustWeight, Learner, PotentialField, World, run_reference
+from museum.states import n_states
 from tests.conftest import EXTENDED
+
+MOTIONS = ("random_walk", "evasive", "waypoints", "straight")
+SHORT = 300
+"""steps of the exact whole-episode comparison: short enough that floating-point noise in libm (a 1e-16
+difference in one cos) cannot grow into a different observation; long runs are compared statistically"""
 
 
 def reference_run(cfg, k):
+    """The readable twin over a whole episode of cfg: (robot xy, target xy, observed, weights, learner)."""
     streams = episode_streams(cfg.seed, k)
     scene = initial_scene(cfg, streams)
     p = kernel_params(cfg)
-    speed = np.ones(cfg.scenario.n_robots) * cfg.scenario.robot_speed
-    world = World(p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading)
-    n_s = (p.cap_t + 1) * (p.cap_r + 1)
+    speed = np.asarray(speed_factors(cfg)) * cfg.scenario.robot_speed
+    world = World(
+        p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading,
+        scene.exhibits, scene.target_goal,
+    )  # fmt: skip
     learner = None
     if p.mode == LEARN:
-        q = np.full((cfg.scenario.n_robots, n_s, 3), cfg.learn.q_init)
+        n_s = n_states(p.cap_t, p.cap_r)
+        q = np.full((cfg.scenario.n_robots, n_s, len(cfg.learn.weights)), cfg.learn.q_init)
         frozen = np.zeros((cfg.scenario.n_robots, n_s), bool)
         controller = learner = Learner(
             p, action_weights(cfg), q, frozen, np.full_like(frozen, -1, int), streams.explore
@@ -29,29 +39,71 @@ def reference_run(cfg, k):
         controller = PotentialField()
     else:
         controller = AdjustWeight(p, cfg.scenario.n_robots, selective=p.mode == MODE_CODES["selective"])
-    xy, observed, weights = run_reference(p, cfg.steps, world, controller, streams.wander, streams.targets)
-    return xy, observed, weights, learner
+    xy, txy, observed, weights = run_reference(
+        p, cfg.steps, world, controller, streams.wander, streams.targets
+    )
+    return xy, txy, observed, weights, learner
 
 
-@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn", "learn_nc", "learn_variants"])
-@pytest.mark.parametrize("extended", [False, True])
-def test_kernel_equals_reference(small_cfg, mode, extended):
+def config_of(small_cfg, mode, extended=False, motion="random_walk", steps=SHORT):
     variants = mode == "learn_variants"
-    cfg = small_cfg("learn" if variants else mode, steps=1500, **({"scenario": EXTENDED} if extended else {}))
+    cfg = small_cfg(
+        "learn" if variants else mode, steps=steps, **({"scenario": EXTENDED} if extended else {})
+    )
+    cfg.targets = TargetsConfig(motion=motion)
     if variants:  # the options beyond the paper's rule must match too
         cfg.learn = LearnConfig(
             freeze_rule="second", freeze_min_updates=2, gamma_steps=100, freeze_margin=0.1
         )
+    return cfg
+
+
+@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn", "learn_nc", "learn_variants"])
+@pytest.mark.parametrize("extended", [False, True])
+def test_kernel_equals_reference_over_a_short_episode(small_cfg, mode, extended):
+    cfg = config_of(small_cfg, mode, extended)
     fast = run_episode(cfg, 1, record=True)
-    xy, observed, weights, learner = reference_run(cfg, 1)
+    xy, txy, observed, weights, learner = reference_run(cfg, 1)
     np.testing.assert_array_equal(fast.trace.observed, observed)
     np.testing.assert_array_equal(fast.trace.weight, weights.astype(np.float32))
     np.testing.assert_allclose(fast.trace.robot_xy, xy.astype(np.float32), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(fast.trace.target_xy, txy.astype(np.float32), rtol=0, atol=1e-6)
     if learner is not None:
-        assert len(learner.decisions) > 10
+        assert len(learner.decisions) > 5
         np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
         np.testing.assert_array_equal(fast.q, learner.q)
     assert fast.metrics == pytest.approx(episode_metrics(observed, cfg.scenario.n_targets))
+
+
+@pytest.mark.parametrize("motion", MOTIONS)
+@pytest.mark.parametrize("mode", ["apf", "selective", "learn"])
+def test_every_target_model_equals_its_reference(small_cfg, motion, mode):
+    cfg = config_of(small_cfg, mode, extended=True, motion=motion)
+    fast = run_episode(cfg, 2, record=True)
+    xy, txy, observed, _, _ = reference_run(cfg, 2)
+    np.testing.assert_allclose(fast.trace.target_xy, txy.astype(np.float32), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(fast.trace.robot_xy, xy.astype(np.float32), rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(fast.trace.observed, observed)
+    moved = np.abs(np.diff(txy, axis=0)).sum(axis=(1, 2))
+    assert (moved > 0).mean() > 0.5  # the targets do move
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn"])
+def test_long_episodes_agree_statistically(small_cfg, mode):
+    """Over long episodes the twins may part by rounding (libm); their metrics must still agree: the
+    mean of each metric over 6 seeds within 3 standard errors of the difference plus 1 point."""
+    fast, slow = [], []
+    for k in range(6):
+        cfg = config_of(small_cfg, mode, steps=6000)
+        fast.append(run_episode(cfg, k).metrics)
+        _, _, observed, _, _ = reference_run(cfg, k)
+        slow.append(episode_metrics(observed, cfg.scenario.n_targets))
+    for name in ("track_pct", "waste_pct"):
+        a = np.array([m[name] for m in fast])
+        b = np.array([m[name] for m in slow])
+        se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+        assert abs(a.mean() - b.mean()) <= 3 * se + 1.0, (name, a, b)
 
 
 def test_same_seed_same_episode(small_cfg):

@@ -26,7 +26,7 @@ template: |
                 learn_nc     the learning controller without coordination
     team        homogeneous (default), heterogeneous (robot 0 is 30% faster)
     scenario    simplest (4 m, 1 target, 2 robots; default), extended (6 m, 3 targets, 12 robots)
-    targets     random_walk (default)
+    targets     random_walk (default), evasive (flee robots), waypoints (visit exhibits), straight
     record      mcap (default), mcap_rerun (also a native .rrd), none (no logs)
     model       calibrated (default), literal (the base model of docs/spec.md)
     launcher    local (default), joblib (parallel processes), submitit_local (SLURM's code path here),
@@ -40,7 +40,7 @@ template: |
     scenario.n_robots, scenario.n_targets, scenario.arena, scenario.sense_radius, scenario.robot_speed
     mode.ratio, mode.decay, mode.coordination
     learn.alpha, learn.gamma, learn.weights=[0.1,1,3], learn.reselect_steps, learn.freeze_margin
-    targets.speed, team.lead_speed_factor, team.speed_factors=[1.3,1]
+    targets.speed, targets.evade_radius, targets.exhibits, team.lead_speed_factor, team.speed_factors=[1.3,1]
     record.pose_every, tag=NAME
     hydra.run.dir=DIR, hydra.sweep.dir=DIR  where a run or sweep writes
 

@@ -1,0 +1,222 @@
+"""Each compiled function of museum.kernel against its namesake in museum.reference, on random inputs.
+
+Exactly equal where both twins do the same IEEE operations; to 1e-12 where a trigonometric function is
+involved (numba's and Python's libm may round the last bit differently). Whole episodes are compared in
+tests/test_kernel.py.
+"""
+
+import numpy as np
+import pytest
+
+from museum import kernel as K
+from museum import reference as R
+from museum.config import AdjustMode, ApfMode, Config, LearnConfig, LearnMode, TargetsConfig
+from museum.episode import Scene, Streams, kernel_params, new_memory, new_world
+from museum.states import n_states
+
+TRIG = 1e-12
+
+
+def params(motion="random_walk", **learn):
+    return kernel_params(
+        Config(mode=LearnMode(), targets=TargetsConfig(motion=motion), learn=LearnConfig(**learn))
+    )
+
+
+def random_scene(rng, n_r, n_t, arena, n_e=0):
+    return Scene(
+        robot_xy=rng.uniform(0.05, arena - 0.05, (n_r, 2)),
+        target_xy=rng.uniform(0.05, arena - 0.05, (n_t, 2)),
+        target_heading=rng.uniform(-np.pi, np.pi, n_t),
+        wander_heading=rng.uniform(-np.pi, np.pi, n_r),
+        exhibits=rng.uniform(0.05, arena - 0.05, (n_e, 2)),
+        target_goal=rng.integers(0, max(n_e, 1), n_t).astype(np.int64),
+    )
+
+
+def twins(p, scene, seed):
+    """The same scene as the kernel's World and the reference's World, with equal random streams."""
+
+    def streams():
+        return Streams(*(np.random.default_rng([seed, k]) for k in range(4)))
+
+    s = streams()
+    speed = np.random.default_rng(seed).uniform(0.1, 0.3, scene.robot_xy.shape[0])
+    fast = new_world(
+        Scene(*(np.array(a, copy=True) for a in (scene.robot_xy, scene.target_xy, scene.target_heading,
+                                                  scene.wander_heading, scene.exhibits, scene.target_goal))),
+        s, speed,
+    )  # fmt: skip
+    ref = R.World(p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading,
+                  scene.exhibits, scene.target_goal)  # fmt: skip
+    return fast, ref, streams()
+
+
+def test_profiles_on_random_distances():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        p = params()._replace(
+            radius=rng.uniform(0.01, 0.1), repel_below=rng.uniform(0.05, 0.4), full_at=rng.uniform(0.5, 1.0),
+            robot_gain=rng.uniform(0.5, 3), robot_r=rng.uniform(1.0, 2.0),
+        )  # fmt: skip
+        for d in rng.uniform(0, 1.2, 20):
+            assert K.attraction_profile(d, 2 * p.radius, p.repel_below, p.full_at) == R.attraction_profile(
+                d, p
+            )
+            assert K.repulsion_profile(d, 2 * p.radius, p.robot_r, p.robot_gain) == R.repulsion_profile(d, p)
+
+
+def test_adjust_weight_on_random_inputs():
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        p = kernel_params(
+            Config(mode=AdjustMode(name="all", ratio=float(rng.uniform(0.05, 1)), floor=float(rng.uniform(0, 0.5)),
+                                   decay=str(rng.choice(["step", "event"])), recovery=str(rng.choice(["reset", "none"]))))
+        )  # fmt: skip
+        w, c, was = rng.uniform(0, 1), bool(rng.integers(2)), bool(rng.integers(2))
+        assert K.adjust_weight(w, c, was, p) == R.adjust_weight(w, c, was, p)
+
+
+def test_walls_wander_velocity_reflect_on_random_inputs():
+    rng = np.random.default_rng(2)
+    p = params()
+    for _ in range(1000):
+        x, y, fx, fy = rng.uniform(0, p.arena), rng.uniform(0, p.arena), rng.normal(), rng.normal()
+        assert K.add_walls(fx, fy, x, y, p) == R.add_walls(fx, fy, x, y, p)
+        h = rng.uniform(-10, 10)
+        np.testing.assert_allclose(K.add_wander(fx, fy, h, p), R.add_wander(fx, fy, h, p), rtol=0, atol=TRIG)
+        q = p._replace(full_speed_force=float(rng.choice([0.0, 0.5, 1.0])))
+        speed = rng.uniform(0.05, 0.5)
+        assert K.velocity(fx, fy, speed, q) == R.velocity(fx, fy, speed, q)
+        ox, oy = rng.uniform(-0.5, p.arena + 0.5, 2)
+        assert K.reflect(ox, oy, h, 0.05, p.arena - 0.05) == R.reflect(ox, oy, h, 0.05, p.arena - 0.05)
+
+
+@pytest.mark.parametrize("rule", ["mean", "updated", "second"])
+def test_should_freeze_on_random_tables(rule):
+    rng = np.random.default_rng(3)
+    p = params(freeze_rule=rule, freeze_min_updates=2, freeze_tolerance=0.05)
+    outcomes = set()
+    for _ in range(2000):
+        q = rng.normal(10, 3, 3)
+        updates = rng.integers(0, 5, 3)
+        updated, change = int(rng.integers(3)), rng.normal(0, 0.1)
+        fast = K.should_freeze(q, updates, updated, change, p)
+        assert fast == R.should_freeze(q, updates, updated, change, p)
+        outcomes.add(fast)
+    assert outcomes == {True, False}  # both branches were exercised
+
+
+def test_select_action_and_state_change_reward_on_random_inputs():
+    rng = np.random.default_rng(4)
+    p = params()
+    for k in range(500):
+        q = rng.normal(0, 1, 3)
+        frozen = bool(rng.integers(2))
+        a = K.select_action(q, frozen, 0.5, np.random.default_rng(k))
+        assert a == R.select_action(q, frozen, 0.5, np.random.default_rng(k))
+        s0, s1 = rng.integers(0, n_states(p.cap_t, p.cap_r), 2)
+        assert K.state_change_reward(s0, s1, p) == R.state_change_reward(s0, s1, p)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_sense_and_force_on_random_scenes(seed):
+    rng = np.random.default_rng(seed)
+    p = params()._replace(arena=3.0)
+    n_r, n_t = int(rng.integers(1, 9)), int(rng.integers(1, 5))
+    fast, ref, _ = twins(p, random_scene(rng, n_r, n_t, p.arena), seed)
+    sensing = K.new_sensing(n_r, n_t)
+    K.sense(fast, sensing, p)
+    sensed = ref.sense()
+    np.testing.assert_array_equal(sensing.d_rt, np.array(ref.d_rt))
+    np.testing.assert_array_equal(sensing.d_rr, np.array(ref.d_rr))
+    for i, s in enumerate(sensed):
+        assert sensing.n_targets[i] == len(s.targets) and sensing.n_robots[i] == len(s.robots)
+        assert sensing.conflict[i] == s.conflict and sensing.conflict_far[i] == s.conflict_far
+        assert sensing.observed[i] == sum(1 << j for j in s.targets)
+        w = rng.uniform(0.1, 3)
+        fx, fy = K.force(i, w, fast, sensing, p)
+        rx, ry = ref.force(i, s, w)
+        np.testing.assert_allclose((fx, fy), (rx, ry), rtol=0, atol=TRIG)  # the wander term is a cos
+        if s.targets:  # no trig term: exact
+            assert (fx, fy) == (rx, ry)
+
+
+@pytest.mark.parametrize("motion", ["random_walk", "evasive", "waypoints", "straight"])
+def test_one_step_of_motion_on_random_scenes(motion):
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        p = params(motion)._replace(arena=2.0, evade_radius=0.8, dwell_mean=0.3, target_speed=0.3)
+        n_r, n_t = int(rng.integers(1, 6)), int(rng.integers(1, 5))
+        fast, ref, streams = twins(p, random_scene(rng, n_r, n_t, p.arena, n_e=4), seed)
+        sensing = K.new_sensing(n_r, n_t)
+        for _ in range(30):  # a few steps, so that waypoint targets arrive, dwell and leave
+            K.sense(fast, sensing, p)
+            ref.sense()
+            v = rng.normal(0, 0.3, (n_r, 2))
+            for i in range(n_r):
+                K.move_robot(i, v[i, 0], v[i, 1], fast, p)
+                ref.move_robot(i, v[i, 0], v[i, 1], streams.wander)
+            K.move_targets(fast, sensing, p)
+            ref.move_targets(streams.targets)
+            np.testing.assert_allclose(fast.robot_xy, np.array(ref.robots), rtol=0, atol=TRIG)
+            np.testing.assert_allclose(fast.target_xy, np.array(ref.targets), rtol=0, atol=TRIG)
+            np.testing.assert_allclose(fast.target_heading, ref.target_heading, rtol=0, atol=TRIG)
+            np.testing.assert_array_equal(fast.target_dwell, ref.target_dwell)
+            np.testing.assert_array_equal(fast.target_goal, ref.target_goal)
+
+
+@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn"])
+def test_controllers_on_a_random_sequence_of_sensings(mode):
+    """Both twins' controllers, fed the same random sensings step by step, give the same weights (and the
+    learner the same Q tables and decisions)."""
+    rng = np.random.default_rng(5)
+    schema = {"apf": ApfMode(), "learn": LearnMode()}.get(mode) or AdjustMode(name=mode, ratio=0.7)
+    cfg = Config(mode=schema, learn=LearnConfig(reselect_steps=7, freeze_min_updates=1))
+    p = kernel_params(cfg)
+    n_r, n_s = 3, n_states(p.cap_t, p.cap_r)
+    weights = np.array([0.1, 1.0, 3.0])
+    memory = new_memory(
+        n_r, n_s, weights, 10.0, np.empty((4000, K.N_DECISION_FIELDS + 3)), np.random.default_rng(9)
+    )
+    if mode == "learn":
+        ref = R.Learner(p, weights, np.full((n_r, n_s, 3), 10.0), np.zeros((n_r, n_s), bool),
+                        np.full((n_r, n_s), -1), np.random.default_rng(9))  # fmt: skip
+    elif mode == "apf":
+        ref = R.PotentialField()
+    else:
+        ref = R.AdjustWeight(p, n_r, selective=mode == "selective")
+    sensing = K.new_sensing(n_r, 1)
+    for t in range(600):
+        for i in range(n_r):
+            nt, nr = int(rng.integers(0, 3)), int(rng.integers(0, 3))
+            conflict = bool(nt and nr and rng.integers(2))
+            far = conflict and bool(rng.integers(2))
+            sensing.n_targets[i], sensing.n_robots[i] = nt, nr
+            sensing.conflict[i], sensing.conflict_far[i] = conflict, far
+            state = K.state_index(nt, nr, p.cap_t, p.cap_r)
+            s = R.Sensed(list(range(nt)), list(range(nr)), conflict, far)
+            memory.weight[i] = K.controller_weight(i, t, state, sensing, memory, p)
+            assert memory.weight[i] == ref.weight(i, t, state, s)
+    if mode == "learn":
+        np.testing.assert_array_equal(memory.q, ref.q)
+        np.testing.assert_array_equal(memory.decisions[: memory.n_decisions[0]], np.array(ref.decisions))
+        assert memory.frozen.any() and memory.n_decisions[0] > 300
+
+
+def test_the_twins_share_the_names_of_their_functions():
+    """Every behaviour function of the kernel has a namesake in the reference (module or World/Learner)."""
+    names = ["attraction_profile", "repulsion_profile", "adjust_weight", "should_freeze", "select_action",
+             "state_change_reward", "add_walls", "add_wander", "velocity", "reflect"]  # fmt: skip
+    methods = ["measure_distances", "sense_robot", "sense", "add_attraction", "add_repulsion", "force",
+               "move_robot", "advance_target", "random_walk_target", "straight_target", "evasion",
+               "evasive_target", "waypoint_target", "move_targets"]  # fmt: skip
+    learner = ["accumulate_rewards", "q_update", "decide", "record_decision"]
+    for name in names + methods + learner:
+        assert hasattr(K, name), name
+    for name in names:
+        assert callable(getattr(R, name)), name
+    for name in methods:
+        assert callable(getattr(R.World, name)), name
+    for name in learner:
+        assert callable(getattr(R.Learner, name)), name
