@@ -2,6 +2,11 @@
 
 Runs whole jobs through ``museum.job.run_job`` (the worker pool a sweep uses), so the numbers are what
 a researcher gets. Usage: ``python -m museum.bench [--episodes N] [--steps S] [--workers W] [--no-logging]``.
+
+``--env`` instead times the PettingZoo environment (``museum.env``) at 12 robots, random discrete actions,
+for ``decision_steps`` 1 and 100, in agent-steps/s (one agent acting once); with ``--mpe-python PY`` it
+also times PettingZoo's MPE2 ``simple_spread_v3`` (N=12, random actions) with interpreter PY (a venv with
+mpe2 installed), in the same run, and prints the ratio.
 """
 
 from __future__ import annotations
@@ -34,13 +39,95 @@ def measure(cfg: Config, job_dir: Path | None) -> float:
     return time.perf_counter() - start
 
 
+ENV_ROBOTS = 12
+ENV_SECONDS = 3.0
+"""each environment is stepped for about this long (whole episodes, reset included)"""
+
+MPE_SNIPPET = """
+import sys, time, numpy as np
+from mpe2 import simple_spread_v3
+env = simple_spread_v3.parallel_env(N={n}, max_cycles=25, continuous_actions=False)
+rng = np.random.default_rng(0)
+obs, _ = env.reset(seed=0)
+steps, start = 0, time.perf_counter()
+while time.perf_counter() - start < {seconds}:
+    if not env.agents:
+        env.reset()
+    acts = rng.integers(0, 5, len(env.agents))
+    env.step({{a: int(x) for a, x in zip(env.agents, acts)}})
+    steps += {n}
+print(steps / (time.perf_counter() - start))
+"""
+
+
+def time_env(decision_steps: int, seconds: float = ENV_SECONDS) -> tuple[float, float]:
+    """(agent-steps/s, simulated robot-steps/s) of museum.env at ENV_ROBOTS robots, random weight choices."""
+    import numpy as np
+
+    from museum.env import parallel_env
+
+    scenario = ScenarioConfig(name="extended", arena=6.0, n_robots=ENV_ROBOTS, n_targets=3)
+    env = parallel_env(Config(mode=LearnMode(), scenario=scenario, steps=2000), decision_steps=decision_steps)
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    env.step(dict.fromkeys(env.agents, 0))  # compile or load outside the timing
+    actions = 0
+    simulated = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        if not env.agents:
+            env.reset()
+        t0 = env.t
+        env.step({a: int(x) for a, x in zip(env.agents, rng.integers(0, 3, ENV_ROBOTS), strict=True)})
+        actions += ENV_ROBOTS
+        simulated += (env.t - t0) * ENV_ROBOTS
+    wall = time.perf_counter() - start
+    return actions / wall, simulated / wall
+
+
+def time_mpe(python: str, seconds: float = ENV_SECONDS) -> float | None:
+    """agent-steps/s of MPE2 simple_spread_v3 (N=ENV_ROBOTS) under another interpreter, or None."""
+    import subprocess
+
+    code = MPE_SNIPPET.format(n=ENV_ROBOTS, seconds=seconds)
+    try:
+        out = subprocess.run([python, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    except (OSError, subprocess.SubprocessError) as err:
+        print(f"museum.bench: MPE2 could not be timed with {python}: {err}", file=sys.stderr)
+        return None
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def bench_env(mpe_python: str | None) -> None:
+    """The --env table."""
+    print(f"museum.env, {ENV_ROBOTS} robots, random discrete actions")
+    print(f"{'decision_steps':<16}{'agent-steps/s':>16}{'robot-steps/s':>16}")
+    first = None
+    for k in (1, 100):
+        agent_rate, robot_rate = time_env(k)
+        first = first or agent_rate
+        print(f"{k:<16}{agent_rate / 1e3:>14.1f} k{robot_rate / 1e6:>14.2f} M", flush=True)
+    if mpe_python:
+        mpe = time_mpe(mpe_python)
+        if mpe is not None:
+            print(f"MPE2 simple_spread_v3 N={ENV_ROBOTS}: {mpe / 1e3:.1f} k agent-steps/s; "
+                  f"museum.env at decision_steps=1 is {first / mpe:.1f}x that")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", action="store_true", help="time the PettingZoo environment instead")
+    ap.add_argument(
+        "--mpe-python", help="with --env: an interpreter with mpe2 installed, to time MPE2 beside it"
+    )
     ap.add_argument("--episodes", type=int, default=8)
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--workers", type=int, default=0, help="0 = one per core")
     ap.add_argument("--no-logging", action="store_true", help="skip the logging-overhead measurement")
     args = ap.parse_args(argv)
+    if args.env:
+        bench_env(args.mpe_python)
+        return
     try:
         Config(mode=LearnMode(), episodes=args.episodes, steps=args.steps, workers=args.workers)
     except ConfigError as err:

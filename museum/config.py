@@ -337,6 +337,19 @@ def register_configs() -> None:
     cs.store(group="schema/record", name="base", node=RecordConfig)
 
 
+def compose(overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """A validated Config from Hydra overrides (``["scenario=extended", "mode=apf"]``), composed from
+    ``conf/`` as ``python -m museum.run`` does."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from omegaconf import OmegaConf
+
+    register_configs()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        cfg = hydra_compose("config", overrides=list(overrides))
+    return from_dict(OmegaConf.to_container(cfg, resolve=True))
+
+
 def _choice(where: str, value: Any, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise ConfigError(f"{where}={value!r} is not allowed; choose one of: {', '.join(allowed)}.")

@@ -715,6 +715,40 @@ def move_targets(world: World, sensing: Sensing, p: KernelParams) -> None:
             evasive_target(j, world, sensing, p)
 
 
+# --- observations for museum.env -------------------------------------------------------------------------
+
+
+@compiled
+def observe(world: World, sensing: Sensing, state: np.ndarray, p: KernelParams) -> None:
+    """Sense at the current positions and write each robot's learning state (the env's 'paper' view)."""
+    sense(world, sensing, p)
+    for i in range(world.robot_xy.shape[0]):
+        state[i] = state_index(sensing.n_targets[i], sensing.n_robots[i], p.cap_t, p.cap_r)
+
+
+@compiled
+def local_observation(world: World, sensing: Sensing, p: KernelParams, out: np.ndarray) -> None:
+    """The env's 'local' view, one row per robot: (dx, dy) of each target in target order and of each other
+    robot in robot order, zero where not sensed, then the robot's own velocity (after ``observe``)."""
+    n_r, n_t = world.robot_xy.shape[0], world.target_xy.shape[0]
+    for i in range(n_r):
+        k = 0
+        for j in range(n_t):
+            sensed = sensing.d_rt[i, j] < p.sense_r
+            out[i, k] = world.target_xy[j, 0] - world.robot_xy[i, 0] if sensed else 0.0
+            out[i, k + 1] = world.target_xy[j, 1] - world.robot_xy[i, 1] if sensed else 0.0
+            k += 2
+        for m in range(n_r):
+            if m == i:
+                continue
+            sensed = sensing.d_rr[i, m] < p.robot_r
+            out[i, k] = world.robot_xy[m, 0] - world.robot_xy[i, 0] if sensed else 0.0
+            out[i, k + 1] = world.robot_xy[m, 1] - world.robot_xy[i, 1] if sensed else 0.0
+            k += 2
+        out[i, k] = world.velocity[i, 0]
+        out[i, k + 1] = world.velocity[i, 1]
+
+
 # --- the loop --------------------------------------------------------------------------------------------
 
 
@@ -759,3 +793,24 @@ def run_kernel(
         for i in range(n_r):
             move_robot(i, world.velocity[i, 0], world.velocity[i, 1], world, p)
         move_targets(world, sensing, p)
+
+
+@njit(cache=True, _nrt=False)
+def env_step(
+    p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
+    state: np.ndarray, sums: np.ndarray, rec: Record, rewards: np.ndarray, local: np.ndarray,
+) -> None:  # fmt: skip
+    """One step of ``museum.env``: the loop over the held steps, then what the agents see and earn --
+    ``rewards`` (n_r,) the reward terms TT + NR + WT summed over the steps plus SC for the change of state,
+    ``state`` the new states, ``local`` (n_r, dim or 0) the local view."""
+    for i in range(state.shape[0]):
+        rewards[i] = state[i]  # the state before the step, until SC is known
+    run_kernel(p, t_start, t_end, world, sensing, memory, state, sums, rec)
+    observe(world, sensing, state, p)
+    for i in range(state.shape[0]):
+        sc = state_change_reward(int(rewards[i]), state[i], p)
+        acc = memory.reward_acc[i]
+        rewards[i] = acc[R_TT] + acc[R_NR] + acc[R_WT] + sc
+        acc[:] = 0.0
+    if local.shape[0] > 0:
+        local_observation(world, sensing, p, local)

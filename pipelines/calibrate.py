@@ -18,19 +18,7 @@ import sys
 
 import numpy as np
 
-
-def compose(overrides: list[str]):
-    """A validated Config from Hydra overrides, composed like ``python -m museum.run`` does."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from omegaconf import OmegaConf
-
-    from museum.config import CONF_DIR, from_dict, register_configs
-
-    register_configs()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        cfg = hydra_compose("config", overrides=overrides)
-    return from_dict(OmegaConf.to_container(cfg, resolve=True))
+from museum.config import compose
 
 
 def summarise(rows: list[dict]) -> str:

@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("overrides", nargs="*")
     ap.add_argument("--episodes", type=int, default=10)
     args = ap.parse_args(argv)
-    from pipelines.calibrate import compose
+    from museum.config import compose
 
     for team in ("homogeneous", "heterogeneous"):
         cfg = compose([*args.overrides, "mode=learn_nc", f"team={team}", "record=none"])

@@ -1,0 +1,256 @@
+"""The museum world as a PettingZoo ``ParallelEnv``, stepping the same compiled functions as ``museum.run``.
+
+    from museum.env import parallel_env
+    env = parallel_env(overrides=["scenario=extended"], decision_steps=100)
+    obs, infos = env.reset(seed=0)
+    obs, rewards, terminations, truncations, infos = env.step({a: 1 for a in env.agents})
+
+Agents ``robot_0 .. robot_{n-1}``. Actions: ``discrete`` -- an index into ``learn.weights``, the paper's
+choice of attraction weight, held for ``decision_steps`` simulation steps while the behaviour network
+steers; ``velocity`` -- a 2-D velocity in units of the robot's top speed (Box [-1, 1]^2, its norm capped
+at 1), as in MPE. Observations: ``paper`` -- the learner's discrete state (targets, robots) as one index
+(``museum.states``); ``local`` -- (dx, dy) of every target and every other robot, zero where not sensed,
+then the robot's own velocity. Rewards: the paper's reward terms, TT + NR + WT summed over the held steps,
+plus SC for the change of state. ``infos`` carry the episode's metrics so far. An episode is
+``cfg.steps`` simulation steps (then truncated); ``reset(seed=s, options={"episode": k})`` starts episode k
+of seed s, exactly the episode ``museum.run`` simulates under ``seed=s`` (a later reset without a seed
+starts the next episode).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+
+from museum.config import Config, compose, speed_factors
+
+ACTION_TYPES = ("discrete", "velocity")
+OBSERVATION_TYPES = ("paper", "local")
+RENDER_MODES = ("rgb_array", "rerun")
+
+
+def parallel_env(
+    cfg: Config | None = None,
+    *,
+    overrides: tuple[str, ...] | list[str] = (),
+    action_type: str = "discrete",
+    observation_type: str = "paper",
+    decision_steps: int = 1,
+    render_mode: str | None = None,
+) -> MuseumParallelEnv:
+    """A ParallelEnv of the world of ``cfg`` (default: the composed ``conf/`` with ``overrides``)."""
+    if cfg is None:
+        cfg = compose(list(overrides))
+    elif overrides:
+        raise ValueError("parallel_env: give either cfg or overrides, not both.")
+    return MuseumParallelEnv(cfg, action_type, observation_type, decision_steps, render_mode)
+
+
+def _pettingzoo_base():
+    from pettingzoo import ParallelEnv
+
+    return ParallelEnv
+
+
+class MuseumParallelEnv(_pettingzoo_base()):
+    """See the module docstring."""
+
+    metadata = {"name": "museum_v0", "render_modes": list(RENDER_MODES), "is_parallelizable": True}
+
+    def __init__(
+        self, cfg: Config, action_type: str, observation_type: str, decision_steps: int, render_mode
+    ):
+        from gymnasium import spaces
+
+        from museum import kernel, states
+        from museum.episode import kernel_params
+
+        for name, value, allowed in (
+            ("action_type", action_type, ACTION_TYPES),
+            ("observation_type", observation_type, OBSERVATION_TYPES),
+            ("render_mode", render_mode, (None, *RENDER_MODES)),
+        ):
+            if value not in allowed:
+                raise ValueError(f"parallel_env: {name}={value!r} is not allowed; choose one of: {allowed}.")
+        if isinstance(decision_steps, bool) or not isinstance(decision_steps, int) or decision_steps < 1:
+            raise ValueError(f"parallel_env: decision_steps={decision_steps!r} must be an integer >= 1.")
+        self.cfg = cfg
+        self.action_type, self.observation_type = action_type, observation_type
+        self.decision_steps = decision_steps
+        self.render_mode = render_mode
+        s = cfg.scenario
+        self.n_robots, self.n_targets = s.n_robots, s.n_targets
+        self.possible_agents = [f"robot_{i}" for i in range(self.n_robots)]
+        self.agents: list[str] = []
+        self.weights = np.asarray(cfg.learn.weights, dtype=np.float64)
+        self.p = kernel_params(cfg)._replace(
+            mode=kernel.EXTERNAL, external_velocity=action_type == "velocity"
+        )
+        self.n_states = states.n_states(self.p.cap_t, self.p.cap_r)
+        self._speed = np.asarray(speed_factors(cfg)) * s.robot_speed
+        if action_type == "discrete":
+            self._action_space = spaces.Discrete(len(self.weights))
+        else:
+            self._action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self._obs_dim = 2 * self.n_targets + 2 * (self.n_robots - 1) + 2
+        if observation_type == "paper":
+            self._observation_space = spaces.Discrete(self.n_states)
+        else:
+            bound = float(np.hypot(s.arena, s.arena))
+            self._observation_space = spaces.Box(-bound, bound, (self._obs_dim,), dtype=np.float32)
+        self._seed, self._episode = cfg.seed, -1
+        self._entry = None
+        self._kernel = kernel
+
+    @functools.cache  # noqa: B019 -- PettingZoo asks for the very same object per agent
+    def observation_space(self, agent: str):
+        return self._observation_space
+
+    @functools.cache  # noqa: B019
+    def action_space(self, agent: str):
+        return self._action_space
+
+    # --- episode -----------------------------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        from museum.episode import episode_streams, initial_scene, new_memory, new_world
+        from museum.metrics import N_SUMS
+
+        options = options or {}
+        if seed is not None:
+            self._seed, self._episode = int(seed), int(options.get("episode", 0))
+        else:
+            self._episode = int(options.get("episode", self._episode + 1))
+        streams = episode_streams(self._seed, self._episode)
+        scene = initial_scene(self.cfg, streams)
+        k = self._kernel
+        self.world = new_world(scene, streams, self._speed)
+        no_record = np.empty((0, k.N_DECISION_FIELDS + len(self.weights)))
+        self.memory = new_memory(self.n_robots, self.n_states, self.weights, 0.0, no_record, streams.explore)
+        self.sensing = k.new_sensing(self.n_robots, self.n_targets)
+        self._state = np.zeros(self.n_robots, dtype=np.int64)
+        self.sums = np.zeros(N_SUMS)
+        self.rec = k.Record(
+            np.empty((0, self.n_robots, 2), np.float32), np.empty((0, self.n_targets, 2), np.float32),
+            np.empty((0, self.n_robots), np.uint32), np.empty((0, self.n_robots), np.float32),
+            np.empty((0, self.n_robots), np.uint8),
+        )  # fmt: skip
+        self._local = np.zeros((self.n_robots if self.observation_type == "local" else 0, self._obs_dim))
+        self._rewards = np.zeros(self.n_robots)
+        self.t = 0
+        self.agents = list(self.possible_agents)
+        k.observe(self.world, self.sensing, self._state, self.p)
+        if self._local.shape[0]:
+            k.local_observation(self.world, self.sensing, self.p, self._local)
+        self._step = self._compiled_step()
+        self._infos = {a: {} for a in self.agents}
+        return self._observations(), self._infos
+
+    def _compiled_step(self):
+        """kernel.env_step's compiled entry point for these argument types: numba's dispatcher spends
+        ~240 us per call working out the types of the NamedTuples; the entry point takes ~17 us."""
+        k = self._kernel
+        if self._entry is None:
+            k.env_step(
+                self.p,
+                0,
+                0,
+                self.world,
+                self.sensing,
+                self.memory,
+                self._state,
+                self.sums,
+                self.rec,
+                self._rewards,
+                self._local,
+            )  # fmt: skip  -- 0 steps: compiles or loads, changes nothing
+            types = k.env_step.typeof_pyval
+            sig = tuple(types(a) for a in (self.p, 0, 0, self.world, self.sensing, self.memory, self._state,
+                                           self.sums, self.rec, self._rewards, self._local))  # fmt: skip
+            self._entry = k.env_step.overloads[sig].entry_point
+        return self._entry
+
+    def step(self, actions: dict[str, Any]):
+        p = self.p
+        if not self.agents:
+            raise RuntimeError("museum env: step() after the episode ended; call reset().")
+        for i, agent in enumerate(self.possible_agents):
+            a = actions.get(agent)
+            if a is None:
+                continue
+            if self.action_type == "discrete":
+                self.memory.weight[i] = self.weights[int(a)]
+            else:
+                v = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
+                norm = float(np.hypot(v[0], v[1]))
+                self.world.velocity[i] = v * (self._speed[i] / max(norm, 1.0))
+        end = min(self.t + self.decision_steps, self.cfg.steps)
+        self._step(p, self.t, end, self.world, self.sensing, self.memory, self._state, self.sums, self.rec,
+                   self._rewards, self._local)  # fmt: skip
+        self.t = end
+        rewards = {agent: float(r) for agent, r in zip(self.agents, self._rewards, strict=True)}
+        done = self.t >= self.cfg.steps
+        obs = self._observations()
+        from museum.metrics import metrics_from_sums
+
+        info = {"step": self.t, **metrics_from_sums(self.sums, self.t)}
+        infos = dict.fromkeys(self.agents, info)
+        terminations = dict.fromkeys(self.agents, False)
+        truncations = dict.fromkeys(self.agents, done)
+        if self.render_mode == "rerun":
+            self.render()
+        if done:
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def _observations(self) -> dict:
+        if self.observation_type == "paper":
+            return {a: int(s) for a, s in zip(self.agents, self._state.tolist(), strict=True)}
+        out = self._local.astype(np.float32)
+        return {a: out[i] for i, a in enumerate(self.agents)}
+
+    def state(self) -> np.ndarray:
+        """The global state: every robot's and target's position (for centralised critics)."""
+        return np.concatenate([self.world.robot_xy.ravel(), self.world.target_xy.ravel()]).astype(np.float32)
+
+    # --- rendering ---------------------------------------------------------------------------------------
+
+    def render(self):
+        """rgb_array: a top view (robots blue, targets red, sensing range grey); rerun: logs the step to the
+        current rerun recording (``rerun.init(...)`` / ``spawn`` it first to see it)."""
+        if self.render_mode is None:
+            return None
+        if self.render_mode == "rgb_array":
+            return top_view(self.world.robot_xy, self.world.target_xy, self.cfg.scenario.arena,
+                            self.cfg.scenario.body_diameter, self.p.sense_r)  # fmt: skip
+        import rerun as rr
+
+        rr.set_time("step", sequence=self.t)
+        r = self.cfg.scenario.body_diameter / 2
+        rr.log("world/robots", rr.Points2D(self.world.robot_xy, radii=r, colors=[60, 110, 220]))
+        rr.log("world/targets", rr.Points2D(self.world.target_xy, radii=r, colors=[220, 60, 50]))
+        return None
+
+    def close(self) -> None:
+        pass
+
+
+def top_view(
+    robot_xy, target_xy, arena: float, diameter: float, sense_r: float, size: int = 256
+) -> np.ndarray:
+    """(size, size, 3) uint8 image of the arena, y up: targets red, robots blue, sensing discs grey."""
+    img = np.full((size, size, 3), 255, np.uint8)
+    scale = size / arena
+    yy, xx = np.mgrid[0:size, 0:size]
+    cx, cy = (xx + 0.5) / scale, (size - 1 - yy + 0.5) / scale
+
+    def disc(xy, radius, colour):
+        for x, y in np.asarray(xy):
+            img[(cx - x) ** 2 + (cy - y) ** 2 <= radius**2] = colour
+
+    disc(robot_xy, sense_r, (235, 235, 235))
+    disc(target_xy, max(diameter / 2, 1.5 / scale), (220, 60, 50))
+    disc(robot_xy, max(diameter / 2, 1.5 / scale), (60, 110, 220))
+    return img

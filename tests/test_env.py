@@ -1,0 +1,163 @@
+"""museum.env: PettingZoo's own API and seed tests, and the env against museum.run's episodes."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
+
+from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig  # noqa: E402
+from museum.env import parallel_env  # noqa: E402
+from museum.episode import run_episode  # noqa: E402
+
+SMALL = dict(steps=300, episodes=1)
+EXTENDED = ScenarioConfig(name="extended", arena=6.0, n_robots=6, n_targets=3)
+
+
+@pytest.mark.parametrize("action_type", ["discrete", "velocity"])
+@pytest.mark.parametrize("observation_type", ["paper", "local"])
+def test_pettingzoo_parallel_api_and_seed_tests(action_type, observation_type):
+    def make():
+        return parallel_env(
+            Config(mode=LearnMode(), scenario=EXTENDED, **SMALL), action_type=action_type,
+            observation_type=observation_type, decision_steps=3,
+        )  # fmt: skip
+
+    parallel_api_test(make(), num_cycles=200)
+    parallel_seed_test(make, num_cycles=200)
+
+
+@pytest.mark.parametrize("decision_steps", [1, 7])
+def test_fixed_weights_reproduce_museum_run_exactly(decision_steps):
+    """Weight 1 for every robot is the apf mode: the env's trajectory is museum.run's, bit for bit."""
+    cfg = Config(mode=ApfMode(), scenario=EXTENDED, steps=700)
+    want = run_episode(cfg, 3, record=True).trace
+    env = parallel_env(cfg, decision_steps=decision_steps)
+    one = list(env.weights).index(1.0)
+    env.reset(seed=cfg.seed, options={"episode": 3})
+    t = 0
+    while env.agents:
+        env.step({a: one for a in env.agents})
+        t = min(t + decision_steps, cfg.steps)
+        if t < cfg.steps:
+            np.testing.assert_array_equal(env.world.robot_xy.astype(np.float32), want.robot_xy[t])
+            np.testing.assert_array_equal(env.world.target_xy.astype(np.float32), want.target_xy[t])
+    assert t == cfg.steps
+
+
+def test_replaying_a_learning_run_weights_reproduces_it():
+    """The weights a learning run chose, step by step, as discrete actions: the same episode."""
+    cfg = Config(mode=LearnMode(), steps=2000)
+    run = run_episode(cfg, 1, record=True)
+    env = parallel_env(cfg)
+    env.reset(seed=cfg.seed, options={"episode": 1})
+    index = {float(np.float32(w)): a for a, w in enumerate(env.weights)}
+    for t in range(cfg.steps - 1):
+        obs, *_ = env.step({a: index[float(run.trace.weight[t, i])] for i, a in enumerate(env.agents)})
+        np.testing.assert_array_equal(env.world.robot_xy.astype(np.float32), run.trace.robot_xy[t + 1])
+        assert [obs[a] for a in env.agents] == run.trace.state[
+            t + 1
+        ].tolist()  # 'paper' = the learner's state
+    _, _, _, trunc, infos = env.step(dict.fromkeys(env.agents, 0))
+    assert all(trunc.values()) and not env.agents
+    assert infos["robot_0"]["waste_pct"] == pytest.approx(run.metrics["waste_pct"])
+    assert infos["robot_0"]["track_pct"] == pytest.approx(run.metrics["track_pct"])
+
+
+def test_rewards_are_the_paper_terms_on_a_hand_built_scene():
+    """Two robots 0.5 m apart, a target between them: each tracks it (TT), senses the other (NR) and is in
+    conflict (WT) on every held step; no change of state, so no SC."""
+    cfg = Config(mode=LearnMode(), steps=50)
+    env = parallel_env(cfg, decision_steps=5)
+    env.reset(seed=0)
+    env.world.robot_xy[:] = [[1.75, 2.0], [2.25, 2.0]]
+    env.world.target_xy[:] = [[2.0, 2.0]]
+    env.world.speed[:] = 0.0  # hold the scene still
+    env.p = env.p._replace(target_speed=0.0, target_noise=0.0)
+    from museum import kernel
+
+    kernel.observe(env.world, env.sensing, env._state, env.p)
+    _, rewards, *_ = env.step({"robot_0": 0, "robot_1": 2})
+    per_step = env.p.r_tt + env.p.r_nr + env.p.r_wt
+    assert rewards == {"robot_0": pytest.approx(5 * per_step), "robot_1": pytest.approx(5 * per_step)}
+    assert env.memory.weight.tolist() == [env.weights[0], env.weights[2]]
+    # as if robot 0 had seen nothing before: SC = +1 target * r_sc_t - 1 robot * r_sc_r
+    env._state[0] = 0
+    _, rewards, *_ = env.step({"robot_0": 0, "robot_1": 2})
+    assert rewards["robot_0"] == pytest.approx(5 * per_step + env.p.r_sc_t - env.p.r_sc_r)
+    assert rewards["robot_1"] == pytest.approx(5 * per_step)
+
+
+def test_velocity_actions_move_at_most_the_top_speed():
+    cfg = Config(mode=ApfMode(), steps=100)
+    env = parallel_env(cfg, action_type="velocity")
+    env.reset(seed=0)
+    start = env.world.robot_xy.copy()
+    env.step({"robot_0": np.array([1.0, 0.0], np.float32), "robot_1": np.array([3.0, 4.0], np.float32)})
+    moved = env.world.robot_xy - start
+    dt, v = cfg.scenario.dt, cfg.scenario.robot_speed
+    np.testing.assert_allclose(moved[0], [v * dt, 0.0], atol=1e-12)
+    np.testing.assert_allclose(np.hypot(*moved[1]), v * dt, atol=1e-12)  # clipped to [-1, 1], then norm 1
+
+
+def test_local_observation_by_hand():
+    cfg = Config(mode=ApfMode(), scenario=ScenarioConfig(n_robots=3), steps=10)
+    env = parallel_env(cfg, observation_type="local")
+    env.reset(seed=0)
+    env.world.robot_xy[:] = [[1.0, 1.0], [1.5, 1.0], [3.5, 3.5]]
+    env.world.target_xy[:] = [[1.0, 1.6]]
+    from museum import kernel
+
+    kernel.observe(env.world, env.sensing, env._state, env.p)
+    kernel.local_observation(env.world, env.sensing, env.p, env._local)
+    obs = env._observations()
+    # robot 0: target +0.6 north; robot 1 at +0.5 east (sensed), robot 2 far (zeros); own velocity 0
+    np.testing.assert_allclose(obs["robot_0"], [0.0, 0.6, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0], atol=1e-6)
+    assert env.observation_space("robot_0").contains(obs["robot_0"])
+
+
+def test_rgb_array_draws_bodies_where_they_are():
+    cfg = Config(mode=ApfMode(), steps=10)
+    env = parallel_env(cfg, render_mode="rgb_array")
+    env.reset(seed=0)
+    env.world.robot_xy[:] = [[1.0, 1.0], [3.0, 3.0]]
+    env.world.target_xy[:] = [[2.0, 3.5]]
+    img = env.render()
+    assert img.shape == (256, 256, 3) and img.dtype == np.uint8
+    px = lambda x, y: img[int(256 - y * 64), int(x * 64)].tolist()  # noqa: E731 -- 64 px per m, y up
+    assert px(1.0, 1.0) == [60, 110, 220] and px(2.0, 3.5) == [220, 60, 50]
+    assert px(1.5, 1.0) == [235, 235, 235] and px(0.05, 3.9) == [255, 255, 255]
+
+
+def test_bad_arguments_name_the_value():
+    cfg = Config(mode=ApfMode(), steps=10)
+    for kw, word in (({"action_type": "torque"}, "action_type"), ({"decision_steps": 0}, "decision_steps"),
+                     ({"observation_type": "pixels"}, "observation_type")):  # fmt: skip
+        with pytest.raises(ValueError, match=word):
+            parallel_env(cfg, **kw)
+
+
+def test_overrides_compose_the_real_conf():
+    env = parallel_env(overrides=["scenario=extended", "targets=evasive"])
+    assert env.possible_agents == [f"robot_{i}" for i in range(12)]
+    assert env.cfg.targets.motion == "evasive"
+    env.reset(seed=1)
+    assert len(env.agents) == 12
+
+
+def test_adjust_modes_config_still_gives_the_weight_choice():
+    env = parallel_env(Config(mode=AdjustMode(name="all", ratio=0.8), steps=5))
+    assert env.action_space("robot_0").n == 3
+
+
+def test_the_independent_q_example_runs_against_the_env_api(capsys):
+    from pipelines.independent_q import main
+
+    main(["--episodes", "2", "--decision-steps", "20", "steps=3000"])
+    lines = capsys.readouterr().out.splitlines()
+    rows = [line.split() for line in lines[1:3]]
+    cfg = Config(mode=LearnMode(), steps=3000)
+    for k, row in enumerate(rows):  # the built-in learner's columns are museum.run's episodes
+        assert float(row[2]) == pytest.approx(run_episode(cfg, k).metrics["waste_pct"], abs=0.05)
+        assert 0.0 <= float(row[1]) <= 100.0
+    assert lines[-2].startswith("mean env Q: waste") and lines[-1].startswith("mean learn: waste")
