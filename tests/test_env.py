@@ -161,3 +161,27 @@ def test_the_independent_q_example_runs_against_the_env_api(capsys):
         assert float(row[2]) == pytest.approx(run_episode(cfg, k).metrics["waste_pct"], abs=0.05)
         assert 0.0 <= float(row[1]) <= 100.0
     assert lines[-2].startswith("mean env Q: waste") and lines[-1].startswith("mean learn: waste")
+
+
+def test_rerun_render_mode_logs_every_step(tmp_path):
+    import re
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import rerun as rr
+
+    rec = rr.RecordingStream("museum_env_test")
+    with rec:
+        rec.save(tmp_path / "env.rrd")
+        env = parallel_env(Config(mode=ApfMode(), steps=6), render_mode="rerun", decision_steps=2)
+        env.reset(seed=0)
+        while env.agents:
+            env.step(dict.fromkeys(env.agents, 1))
+    rec.flush()
+    rerun = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+    dump = subprocess.run([rerun, "rrd", "print", "-vvv", str(tmp_path / "env.rrd")], capture_output=True,
+                          text=True, timeout=120).stdout  # fmt: skip
+    for entity in ("/world/robots", "/world/targets"):  # one chunk each with a row per env step (2, 4, 6)
+        assert re.search(rf"with 3 rows \([^)]*\) - {entity} -", dump), entity
