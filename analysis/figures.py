@@ -6,9 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from analysis.load import GROUP_FIELDS
 from analysis.stats import error_bars, mean_interval
-from museum.config import MODES, action_name
+from museum.config import MODES, PARAMETER_SECTIONS, action_name, section_columns
 
 TEAMS = ("homogeneous", "heterogeneous")
 
@@ -185,12 +184,12 @@ def fig_freeze_timing(simplest: pd.DataFrame):
     return fig
 
 
-SENSITIVITY = tuple(column for column in GROUP_FIELDS if column != "max_robots_state")
-"""the parameters the paper left open, as the report's columns (analysis.load.GROUP_FIELDS)"""
+SENSITIVITY = tuple(c for c in section_columns(PARAMETER_SECTIONS) if c not in PARAMETER_SECTIONS)
+"""every model parameter, as the episode table's columns (the section names are labels, not parameters)"""
 
 
 def varying_parameters(frame: pd.DataFrame) -> list[str]:
-    """The parameters the paper left open that take more than one value in ``frame``."""
+    """The model parameters that take more than one value in ``frame``."""
     return [p for p in SENSITIVITY if p in frame and frame[p].dropna().nunique() > 1]
 
 

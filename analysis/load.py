@@ -15,15 +15,18 @@ import numpy as np
 import pandas as pd
 
 from museum.atomic import write_atomic
+from museum.config import PARAMETER_SECTIONS, section_columns
 from museum.metrics import METRIC_NAMES, episode_metrics
 
 CACHE = ".museum_rows.json"
 
 
+ROWS_VERSION = 2
+"""cached rows of another version are read again (2: every config field is a column)"""
 # every row has these columns, so a report on logs without (say) a learning run lacks values, not columns
-COLUMNS = ("mode", "ratio", "coordination", "team", "scenario", "n_robots", "n_targets", "tag", "episode", "seed",
-           *METRIC_NAMES, "weight_diff_level", "weight_diff", "tracker", "visited_11", "frozen_11", "steps", "job",
-           "path", "config_id", "identity")  # fmt: skip
+COLUMNS = (*section_columns(("mode", *PARAMETER_SECTIONS)), "tag", "seed", "steps", "episode", *METRIC_NAMES,
+           "weight_diff_level", "weight_diff", "tracker", "visited_11", "frozen_11", "job", "path", "config_id",
+           "identity")  # fmt: skip
 
 
 def find_logs(dirs: list[Path]) -> tuple[list[Path], list[str]]:
@@ -57,7 +60,7 @@ def row_from_log(path: Path) -> dict:
 
 
 def _row_from_log(path: Path) -> dict:
-    from museum.config import flatten, identity_hash
+    from museum.config import IDENTITY_EXCLUDES, config_columns, flatten, identity_hash
     from museum.logs.reader import LogError, read_episode
 
     log = read_episode(path)
@@ -78,9 +81,9 @@ def _row_from_log(path: Path) -> dict:
     row["steps"] = int(log.summary["steps"])
     row["job"] = str(path.parent.parent)
     row["path"] = str(path)
-    # the grouping fields from the log's identity; a log without one: from its config
+    # every config field as a column, from the log's identity; a log without one: from its config
     source = full if isinstance(full, dict) else flatten(tree if isinstance(tree, dict) else {})
-    fields = {column: source.get(key) for column, key in GROUP_FIELDS.items()}
+    fields = config_columns({k: v for k, v in source.items() if k not in IDENTITY_EXCLUDES and k != "seed"})
     row.update(fields)
     if row.get("mode") == "learn":
         row.update(learning_curves(log, fields.get("max_robots_state") or 3, fields.get("q_init", 10.0)))
@@ -120,15 +123,6 @@ def learning_curves(log, max_robots_state: int, q_init: float) -> dict:
     return out
 
 
-# report column -> identity key (museum.config.identity) of the config fields the report groups by; all but
-# the last are the parameters the paper left open, in the order Fig. 8 draws them (figures.SENSITIVITY)
-GROUP_FIELDS = {"sense_radius": "scenario.sense_radius", "robot_sense_radius": "scenario.robot_sense_radius",
-                "robot_speed": "scenario.robot_speed", "target_speed": "targets.speed",
-                "full_speed_force": "behaviour.full_speed_force", "alpha": "learn.alpha", "gamma": "learn.gamma",
-                "reselect_steps": "learn.reselect_steps", "freeze_margin": "learn.freeze_margin",
-                "q_init": "learn.q_init", "max_robots_state": "learn.max_robots_state"}  # fmt: skip
-
-
 def _parse_yaml(text: str):
     """The config metadata as plain data (libyaml's C parser when present: 10x OmegaConf's)."""
     import yaml
@@ -151,7 +145,7 @@ def _valid_hit(hit, st) -> bool:
         and isinstance(hit.get("row"), dict)
         and hit.get("size") == st.st_size
         and hit.get("mtime_ns") == st.st_mtime_ns
-        and "config_id" in hit["row"]  # rows cached by an older version are read again
+        and hit.get("version") == ROWS_VERSION  # rows cached by another version are read again
     )
 
 
@@ -200,6 +194,7 @@ def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[st
             rows.append(row)
             st = path.stat()
             caches[path.parent / CACHE][path.name] = {
+                "version": ROWS_VERSION,
                 "size": st.st_size,
                 "mtime_ns": st.st_mtime_ns,
                 "row": row,

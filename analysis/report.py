@@ -31,7 +31,7 @@ from analysis.figures import (
 from analysis.load import load_rows
 from analysis.stats import difference_interval, fmt_interval, has_interval, mean_interval, share_interval
 from museum.atomic import write_atomic
-from museum.config import ACTION_NAMES, identity_diff
+from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
 
 
 def tracker_verdict(share: float, low: float, high: float, paper: float, faster_claim: bool) -> str:
@@ -210,17 +210,22 @@ def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str
     return out
 
 
+PAPER_MOTION = "random_walk"
+
+
 def paper_rows(df: pd.DataFrame) -> pd.DataFrame:
     """The runs the paper's claims and figures are about: untagged runs (the paper presets, one-off runs);
     when there are none, the 'base' jobs of a sensitivity sweep. Tagged variants only feed Fig. 8."""
+    motion = df["target_motion"].fillna(PAPER_MOTION) if "target_motion" in df else None
+    if motion is not None:
+        df = df[motion == PAPER_MOTION]  # the paper's targets random-walk; the other models have their table
     tag = df["tag"].fillna("") if "tag" in df else pd.Series("", index=df.index)
     untagged = df[tag == ""]
     return untagged if not untagged.empty else df[tag == "base"]
 
 
-# what must be equal for two episodes of different arms to be a pair (same start, same targets)
-PAIR_KEYS = ("scenario", "team", "n_robots", "n_targets", "seed", "steps", "episode", "sense_radius",
-             "robot_sense_radius", "robot_speed", "target_speed", "full_speed_force")  # fmt: skip
+# what must be equal for two episodes of different arms to be a pair (same world: start and targets)
+PAIR_KEYS = (*section_columns(WORLD_SECTIONS), "seed", "steps", "episode")
 
 
 def first_freeze_table(learn: pd.DataFrame) -> pd.DataFrame:
@@ -249,6 +254,21 @@ def first_freeze_table(learn: pd.DataFrame) -> pd.DataFrame:
             row[f"... other ends {names[a]}"] = int((other == a).sum())
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def motion_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Beyond the paper: track and waste per target motion model and arm (untagged runs of every model),
+    when the logs hold a model other than the paper's."""
+    if "target_motion" not in df or set(df["target_motion"].dropna()) <= {PAPER_MOTION}:
+        return pd.DataFrame()
+    untagged = df[df["tag"].fillna("") == ""]
+    rows = []
+    keys = ["target_motion", "scenario", "team", "n_robots", "arm"]
+    for (motion, scen, team, n, a), g in untagged.groupby(keys, sort=False):
+        rows.append({"targets": motion, "scenario": scen, "team": team, "robots": n, "arm": a, "episodes": len(g),
+                     "track %": fmt_interval(*mean_interval(g["track_pct"]), len(g)),
+                     "waste %": fmt_interval(*mean_interval(g["waste_pct"]), len(g))})  # fmt: skip
+    return pd.DataFrame(rows).sort_values(["scenario", "team", "robots", "targets", "arm"], kind="stable")
 
 
 def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
@@ -340,7 +360,7 @@ def _css(verdict: str) -> str:
 
 
 # what one arm's episodes share in the claims and figures: more than one configuration in a cell is mixing
-CELL_KEYS = ("scenario", "team", "n_robots", "n_targets", "arm", "tag")
+CELL_KEYS = ("scenario", "target_motion", "team", "n_robots", "n_targets", "arm", "tag")
 
 
 def split_mixed(frame: pd.DataFrame, keys: tuple[str, ...]) -> tuple[pd.DataFrame, list[str]]:
@@ -437,6 +457,9 @@ def build_report(dirs: list[Path], out: Path) -> int:
     ]
     verdicts = claims(paper, missing)
     tabs = tables(paper)
+    motions, _ = split_mixed(df, CELL_KEYS)  # its problems are reported above
+    if not motion_table(motions).empty:
+        tabs.append(("Beyond the paper: target motion models (untagged runs)", motion_table(motions)))
     jobs = df["job"].nunique()
     m = md_escape
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]

@@ -498,6 +498,45 @@ def identity(cfg: Config) -> dict[str, Any]:
     return {k: v for k, v in sorted(flat.items()) if k not in IDENTITY_EXCLUDES}
 
 
+WORLD_SECTIONS = ("scenario", "team", "targets", "behaviour")
+"""the sections that fix the world an episode happens in (equal for two arms of a pair)"""
+PARAMETER_SECTIONS = (*WORLD_SECTIONS, "learn")
+"""the sections whose fields are a model's parameters (the report's sensitivity axes)"""
+
+
+def column_name(key: str) -> str:
+    """The episode-table column of a config key: a section's ``name`` is the section (``mode``, ``team``,
+    ``scenario``); a field of ``targets`` is ``target_<field>`` (``target_speed``, ``target_motion``);
+    any other field is its own name (``scenario.sense_radius`` -> ``sense_radius``)."""
+    section, _, field_name = key.rpartition(".")
+    if field_name == "name" and section:
+        return section
+    if section == "targets":
+        return f"target_{field_name}"
+    return field_name
+
+
+def config_columns(ident: dict[str, Any]) -> dict[str, Any]:
+    """The identity of a configuration as flat episode-table columns (lists as JSON text, so that they
+    group and compare); the one mapping from config to columns, as mesa's batch runner does."""
+    import json
+
+    return {column_name(k): json.dumps(v) if isinstance(v, list) else v for k, v in ident.items()}
+
+
+def section_columns(sections: tuple[str, ...]) -> tuple[str, ...]:
+    """The columns of every field of the given sections (``mode``: of every mode schema)."""
+    out: list[str] = []
+    for where in sections:
+        schemas = set(MODE_SCHEMAS.values()) if where == "mode" else {SECTIONS[where]}
+        for schema in sorted(schemas, key=lambda c: c.__name__):
+            for f in dataclasses.fields(schema):
+                column = column_name(f"{where}.{f.name}")
+                if column not in out:
+                    out.append(column)
+    return tuple(out)
+
+
 def identity_hash(ident: dict[str, Any]) -> str:
     """A short stable hash of an identity (stored in each log; equal hashes = same configuration)."""
     import hashlib

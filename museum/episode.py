@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from museum import states
-from museum.config import AdjustMode, Config, ConfigError, LearnMode, speed_factors
+from museum.config import AdjustMode, Config, ConfigError, LearnMode, config_columns, identity, speed_factors
 from museum.kernel import (
     FREEZE_MEAN,
     FREEZE_SECOND,
@@ -379,16 +379,10 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
 
 
 def episode_row(cfg: Config, result: EpisodeResult) -> dict:
-    """One tidy row: the config fields that identify the job, the episode and its metrics."""
+    """One tidy row: every field of the configuration as a flat column (``museum.config.config_columns``),
+    the episode and its metrics, and the learning outcome."""
     row = {
-        "mode": cfg.mode.name,
-        "ratio": getattr(cfg.mode, "ratio", None),
-        "coordination": getattr(cfg.mode, "coordination", None),
-        "team": cfg.team.name,
-        "scenario": cfg.scenario.name,
-        "n_robots": cfg.scenario.n_robots,
-        "n_targets": cfg.scenario.n_targets,
-        "tag": cfg.tag,
+        **config_columns(identity(cfg)),
         "episode": result.episode,
         "seed": result.seed,
         **{k: result.metrics[k] for k in METRIC_NAMES},

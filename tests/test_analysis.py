@@ -210,3 +210,40 @@ def test_an_arm_of_two_configurations_is_not_pooled():
     assert list(kept["arm"]) == ["apf"] * 4
     assert len(problems) == 1 and "5 episodes of 2 configurations" in problems[0]
     assert "learn.alpha 0.3 -> 0.9" in problems[0]
+
+
+def test_every_config_field_is_a_column_so_a_new_sweep_axis_needs_no_code(tmp_path, small_cfg):
+    """A parameter no analysis code names (behaviour.wall_gain) swept in two jobs: the episode table has it
+    as a column, the report's sensitivity axes include it, and the two jobs are not pooled."""
+    from analysis.figures import varying_parameters
+    from analysis.report import PAIR_KEYS
+    from museum.config import config_columns, identity
+
+    for gain in (1.0, 2.5):
+        cfg = small_cfg("apf", steps=200)
+        cfg.behaviour.wall_gain = gain
+        run_job(cfg, tmp_path / f"gain{gain}")
+    frame, problems = load_rows([tmp_path])
+    assert not problems
+    assert sorted(frame["wall_gain"].unique()) == [1.0, 2.5]
+    assert "wall_gain" in varying_parameters(frame)
+    assert "wall_gain" in PAIR_KEYS  # a world parameter: episodes of different gains never pair
+    assert set(config_columns(identity(cfg))) <= set(frame.columns)
+
+
+def test_the_report_groups_by_target_motion_model(tmp_path, small_cfg):
+    from museum.config import TargetsConfig
+
+    for motion in ("random_walk", "straight", "waypoints"):
+        for mode in ("apf", "learn"):
+            cfg = small_cfg(mode, steps=300)
+            cfg.targets = TargetsConfig(motion=motion)
+            run_job(cfg, tmp_path / f"{motion}-{mode}")
+    out = tmp_path / "report"
+    assert build_report([tmp_path], out) == 3 * 2 * 2
+    md = (out / "report.md").read_text()
+    section = md.split("## Beyond the paper: target motion models (untagged runs)")[1].split("## ")[0]
+    for motion in ("random_walk", "straight", "waypoints"):
+        assert section.count(f"| {motion} ") == 2, motion  # one row per arm
+    per_arm = md.split("## Per arm")[1].split("## ")[0]
+    assert "n=2," in per_arm and "n=6," not in per_arm  # the paper's tables: random_walk episodes only
