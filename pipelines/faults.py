@@ -50,10 +50,11 @@ def case(item: int, expected: str):
 # --- helpers ----------------------------------------------------------------------------------------
 
 
-def run_module(module: str, *args: str, cwd: Path, timeout: float = 180, env: dict | None = None):
-    """Run ``python -m module args`` to completion."""
+def run_module(module: str, *args, cwd: Path | None = None, timeout: float = 180, env: dict | None = None):
+    """Run ``python -m module args`` to completion, output captured as text (``env`` is added to this
+    process's environment): the one way the fault cases and the tests call a command line."""
     return subprocess.run(
-        [sys.executable, "-m", module, *args],
+        [sys.executable, "-m", module, *map(str, args)],
         cwd=cwd,
         capture_output=True,
         text=True,

@@ -1,6 +1,7 @@
 import pytest
 
 from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig
+from pipelines.faults import run_module  # noqa: F401 -- the one command-line helper, shared with the fault cases
 
 
 @pytest.fixture

@@ -1,8 +1,5 @@
 """The report from stored logs: metrics recomputed exactly, figures and problems listed."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -13,6 +10,7 @@ from analysis.report import build_report, claims
 from museum.episode import run_episode
 from museum.job import run_job
 from museum.logs.writer import write_episode
+from tests.conftest import run_module
 
 
 def test_rows_recompute_metrics_and_problems_are_listed(tmp_path, small_cfg):
@@ -130,11 +128,7 @@ def test_claim_verdicts_on_a_known_table():
 
 def test_nothing_readable_exits_nonzero(tmp_path):
     (tmp_path / "a.mcap").write_text("nope")
-    proc = subprocess.run(
-        [sys.executable, "-m", "analysis.report", str(tmp_path), "--out", str(tmp_path / "o")],
-        capture_output=True,
-        text=True,
-    )
+    proc = run_module("analysis.report", tmp_path, "--out", tmp_path / "o")
     assert (
         proc.returncode == 1 and "no readable episode log" in proc.stderr and "Traceback" not in proc.stderr
     )

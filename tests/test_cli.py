@@ -1,21 +1,14 @@
 """The command line: a run writes its job dir; bad input is one clear message, no traceback."""
 
-import subprocess
-import sys
-
 import pytest
 
 from museum.logs.reader import read_summary
+from tests.conftest import run_module
 
 
 def run_cli(tmp_path, *args):
-    return subprocess.run(
-        [sys.executable, "-m", "museum.run", f"hydra.run.dir={tmp_path}/run", "progress=false", *args],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    return run_module("museum.run", f"hydra.run.dir={tmp_path}/run", "progress=false", *args, cwd=tmp_path,
+                      timeout=120)  # fmt: skip
 
 
 def test_run_writes_logs_and_table(tmp_path):
@@ -51,23 +44,8 @@ def test_bad_input_is_a_clear_error(tmp_path, override, needle):
 
 
 def test_multirun_over_all_modes(tmp_path):
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "museum.run",
-            "-m",
-            "mode=learn,apf,all,selective",
-            "episodes=2",
-            "steps=300",
-            f"hydra.sweep.dir={tmp_path}/sweep",
-            "progress=false",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=180,
-    )
+    proc = run_module("museum.run", "-m", "mode=learn,apf,all,selective", "episodes=2", "steps=300",
+                      f"hydra.sweep.dir={tmp_path}/sweep", "progress=false", cwd=tmp_path, timeout=180)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir())
     assert jobs == ["0_mode=learn", "1_mode=apf", "2_mode=all", "3_mode=selective"]

@@ -5,6 +5,7 @@ Real processes, signals and mounts; a case that needs root for a mount is skippe
 import pytest
 
 from pipelines.faults import CASES, run_case
+from tests.conftest import run_module
 
 
 @pytest.mark.faults
@@ -18,9 +19,6 @@ def test_fault_case(case):
 
 
 def test_the_faults_command_lists_every_case():
-    import subprocess
-    import sys
-
-    out = subprocess.run([sys.executable, "-m", "pipelines.faults", "--list"], capture_output=True, text=True)
+    out = run_module("pipelines.faults", "--list")
     assert out.returncode == 0, out.stderr
     assert [line.split()[1].rstrip(":") for line in out.stdout.splitlines()] == [c.name for c in CASES]

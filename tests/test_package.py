@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from museum.config import CONF_DIR
+from tests.conftest import run_module
 
 ROOT = Path(__file__).resolve().parent.parent
 USER_GROUPS = ("mode", "team", "scenario", "targets", "record", "model", "launcher", "experiment")
@@ -91,8 +92,9 @@ def test_a_checkout_records_its_commit_and_whether_it_was_dirty(tmp_path, small_
 
 
 def help_text() -> str:
-    return subprocess.run([sys.executable, "-m", "museum.run", "--help"], capture_output=True, text=True,
-                          check=True).stdout  # fmt: skip
+    proc = run_module("museum.run", "--help")
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
 
 
 def test_help_lists_every_user_group_and_option_and_no_schema():
@@ -108,8 +110,7 @@ def test_help_lists_every_user_group_and_option_and_no_schema():
 
 def test_shell_completion_offers_the_options_of_a_group():
     env = {**os.environ, "COMP_LINE": "museum-run mode=", "COMP_POINT": "16"}
-    out = subprocess.run([sys.executable, "-m", "museum.run", "-sc", "query=bash"], capture_output=True, text=True,
-                         env=env).stdout.split()  # fmt: skip
+    out = run_module("museum.run", "-sc", "query=bash", env=env).stdout.split()
     assert {f"mode={p.stem}" for p in (CONF_DIR / "mode").glob("*.yaml")} <= set(out)
 
 

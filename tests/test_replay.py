@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from museum.job import run_job
+from tests.conftest import run_module
 
 RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
 
@@ -27,12 +28,7 @@ def learn_job(tmp_path, small_cfg):
 
 def test_replay_from_the_log_verifies(learn_job, tmp_path):
     out = tmp_path / "replay.rrd"
-    proc = subprocess.run(
-        [sys.executable, "-m", "museum.replay", str(learn_job), "--episode", "0", "--save", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    proc = run_module("museum.replay", learn_job, "--episode", "0", "--save", out, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert out.stat().st_size > 10_000
     checked = verify(out)
@@ -61,12 +57,7 @@ def test_native_recording_is_written_and_verifies(learn_job):
 
 
 def test_replay_names_a_missing_episode(learn_job):
-    proc = subprocess.run(
-        [sys.executable, "-m", "museum.replay", str(learn_job), "--episode", "7", "--save", "x.rrd"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    proc = run_module("museum.replay", learn_job, "--episode", "7", "--save", "x.rrd", timeout=60)
     assert proc.returncode == 2 and "ep_007.mcap" in proc.stderr and "ep_000.mcap" in proc.stderr
     assert "Traceback" not in proc.stderr
 

@@ -13,6 +13,7 @@ from hydra import compose, initialize_config_dir
 from museum.config import CONF_DIR, from_dict, register_configs
 from museum.logs.reader import read_summary
 from pipelines.paper import preset_jobs
+from tests.conftest import run_module
 
 
 def test_paper_presets_list_the_papers_jobs():
@@ -40,21 +41,8 @@ def test_paper_arms_are_the_papers_parameters(arm, mode, ratio):
 
 
 def multirun(tmp_path, *args, timeout=240):
-    return subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "museum.run",
-            "-m",
-            f"hydra.sweep.dir={tmp_path}/sweep",
-            "progress=false",
-            *args,
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=timeout,
-    )
+    return run_module("museum.run", "-m", f"hydra.sweep.dir={tmp_path}/sweep", "progress=false", *args,
+                      cwd=tmp_path, timeout=timeout)  # fmt: skip
 
 
 def test_a_failing_job_is_reported_while_the_others_finish(tmp_path):
@@ -140,9 +128,9 @@ def test_ray_launcher_on_an_existing_cluster(tmp_path):
                             "--disable-usage-stats"], capture_output=True, text=True, timeout=180)  # fmt: skip
     try:
         assert start.returncode == 0, start.stderr
-        proc = subprocess.run([sys.executable, "-m", "museum.run", "-m", "launcher=ray", "mode=apf,learn", "episodes=2",
-                               "steps=2000", f"hydra.sweep.dir={tmp_path}/sweep", "progress=false"],
-                              capture_output=True, text=True, cwd=tmp_path, timeout=600, env=env)  # fmt: skip
+        proc = run_module("museum.run", "-m", "launcher=ray", "mode=apf,learn", "episodes=2", "steps=2000",
+                          f"hydra.sweep.dir={tmp_path}/sweep", "progress=false", cwd=tmp_path, timeout=600,
+                          env=env)  # fmt: skip
         assert proc.returncode == 0, proc.stderr[-3000:]
         assert (
             "existing" in proc.stdout + proc.stderr or "Connected to Ray cluster" in proc.stdout + proc.stderr
@@ -180,12 +168,8 @@ def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):
         read_summary(path)  # every file that exists is complete
     assert json.loads((tmp_path / "run" / "job.json").read_text())["status"] == "interrupted"
     kept = {p.name: p.stat().st_mtime_ns for p in done}
-    rerun = subprocess.run(
-        [*args[:-2], "episodes=" + str(len(done) + 2), "steps=20000"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
+    rerun = run_module(
+        *args[2:-2], "episodes=" + str(len(done) + 2), "steps=20000", cwd=tmp_path, timeout=120
     )
     assert rerun.returncode == 0, rerun.stderr
     assert {p.name: p.stat().st_mtime_ns for p in done} == kept
