@@ -154,17 +154,15 @@ class Learner(Controller):
         s0, a0 = self.state[i], self.action[i]
         if self.frozen[i, s0]:
             return math.nan, False
-        discount = p.gamma
-        if p.gamma_steps > 0:  # semi-MDP: discount by the interval's length
-            discount = p.gamma ** ((t - self.last_decision[i]) / p.gamma_steps)
+        # semi-MDP (gamma_steps > 0): discount by the interval's length
+        discount = p.gamma ** ((t - self.last_decision[i]) / p.gamma_steps) if p.gamma_steps > 0 else p.gamma
         change = p.alpha * (reward + discount * max(q[state]) - q[s0, a0])
         q[s0, a0] += change
         self.updates[i, s0, a0] += 1
-        if p.coordination and should_freeze(q[s0], self.updates[i, s0], a0, change, p):
-            self.frozen[i, s0] = True
-            self.freeze_step[i, s0] = t
-            return q[s0, a0], True
-        return q[s0, a0], False
+        froze = bool(p.coordination and should_freeze(q[s0], self.updates[i, s0], a0, change, p))
+        if froze:
+            self.frozen[i, s0], self.freeze_step[i, s0] = True, t
+        return q[s0, a0], froze
 
     def decide(self, i: int, t: int, state: int) -> None:
         """End robot i's current decision (reward, Q update, freeze) and choose the action of the next."""
