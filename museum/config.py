@@ -18,10 +18,8 @@ from omegaconf import MISSING
 
 from museum.states import n_states as count_states
 
-MODES = ("apf", "all", "selective", "learn")
 TARGET_MOTIONS = ("random_walk", "evasive", "waypoints", "straight")
 """target motion models (docs/spec.md "Targets"); the config group ``targets`` has one file each"""
-"""the control modes, in the order of their kernel codes (museum.kernel.MODE_CODES)"""
 ACTION_NAMES = ("small", "mid", "large")
 """names of the learning actions, by index into learn.weights (more weights: a3, a4, ...)"""
 
@@ -312,6 +310,9 @@ MODE_SCHEMAS: dict[str, type] = {
     "selective": AdjustMode,
     "learn": LearnMode,
 }
+"""the schema of each control mode (a new controller: its schema here)"""
+MODES = tuple(MODE_SCHEMAS)
+"""the control modes, in the order of their kernel codes (museum.kernel.MODE_CODES)"""
 SECTIONS: dict[str, type] = {
     "scenario": ScenarioConfig,
     "team": TeamConfig,
@@ -328,9 +329,8 @@ def register_configs() -> None:
 
     cs = ConfigStore.instance()
     cs.store(name="base_config", node=Config)
-    cs.store(group="schema/mode", name="apf", node=ApfMode)
-    cs.store(group="schema/mode", name="adjust", node=AdjustMode)
-    cs.store(group="schema/mode", name="learn", node=LearnMode)
+    for schema in set(MODE_SCHEMAS.values()):  # ApfMode -> schema/mode/apf, used by conf/mode/*.yaml
+        cs.store(group="schema/mode", name=schema.__name__.removesuffix("Mode").lower(), node=schema)
     cs.store(group="schema/scenario", name="base", node=ScenarioConfig)
     cs.store(group="schema/team", name="base", node=TeamConfig)
     cs.store(group="schema/targets", name="base", node=TargetsConfig)

@@ -186,6 +186,17 @@ class Learner(Controller):
         assert len(self.decisions[-1]) == N_DECISION_FIELDS + self.q.shape[2]
 
 
+def make_controller(mode: str, p: KernelParams, n_robots: int, learner: dict | None = None) -> Controller:
+    """The reference controller of a mode (``learner``: the Learner's tables and stream, for mode learn)."""
+    if mode == "apf":
+        return PotentialField()
+    if mode in ("all", "selective"):
+        return AdjustWeight(p, n_robots, selective=mode == "selective")
+    if mode == "learn":
+        return Learner(p, **(learner or {}))
+    raise ValueError(f"no reference controller for mode {mode!r}")
+
+
 # --- the behaviour network -----------------------------------------------------------------------------
 
 

@@ -5,9 +5,9 @@ import pytest
 
 from museum.config import LearnConfig, TargetsConfig, speed_factors
 from museum.episode import action_weights, episode_streams, initial_scene, kernel_params, run_episode
-from museum.kernel import LEARN, MODE_CODES
+from museum.kernel import LEARN
 from museum.metrics import episode_metrics
-from museum.reference import AdjustWeight, Learner, PotentialField, World, run_reference
+from museum.reference import World, make_controller, run_reference
 from museum.states import n_states
 from tests.conftest import EXTENDED
 
@@ -27,18 +27,13 @@ def reference_run(cfg, k):
         p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading,
         scene.exhibits, scene.target_goal,
     )  # fmt: skip
-    learner = None
-    if p.mode == LEARN:
-        n_s = n_states(p.cap_t, p.cap_r)
-        q = np.full((cfg.scenario.n_robots, n_s, len(cfg.learn.weights)), cfg.learn.q_init)
-        frozen = np.zeros((cfg.scenario.n_robots, n_s), bool)
-        controller = learner = Learner(
-            p, action_weights(cfg), q, frozen, np.full_like(frozen, -1, int), streams.explore
-        )
-    elif p.mode == MODE_CODES["apf"]:
-        controller = PotentialField()
-    else:
-        controller = AdjustWeight(p, cfg.scenario.n_robots, selective=p.mode == MODE_CODES["selective"])
+    n_r, n_s = cfg.scenario.n_robots, n_states(p.cap_t, p.cap_r)
+    tables = dict(
+        action_weights=action_weights(cfg), q=np.full((n_r, n_s, len(cfg.learn.weights)), cfg.learn.q_init),
+        frozen=np.zeros((n_r, n_s), bool), freeze_step=np.full((n_r, n_s), -1), rng=streams.explore,
+    )  # fmt: skip
+    controller = make_controller(cfg.mode.name, p, n_r, tables)
+    learner = controller if p.mode == LEARN else None
     xy, txy, observed, weights = run_reference(
         p, cfg.steps, world, controller, streams.wander, streams.targets
     )
