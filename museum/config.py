@@ -416,7 +416,7 @@ def validate(cfg: Config) -> None:
         if not isinstance(getattr(cfg, name), schema):
             raise ConfigError(f"{name} must be a {schema.__name__}, not {getattr(cfg, name)!r}.")
     m = cfg.mode
-    if not isinstance(m, ApfMode | AdjustMode | LearnMode):
+    if not isinstance(m, tuple(MODE_SCHEMAS.values())):
         raise ConfigError(f"mode={m!r} is not allowed; choose one of: {', '.join(MODES)}.")
     _choice("mode", m.name, tuple(name for name, schema in MODE_SCHEMAS.items() if schema is type(m)))
     for where, section in _sections(cfg):

@@ -185,3 +185,13 @@ def test_rerun_render_mode_logs_every_step(tmp_path):
                           text=True, timeout=120).stdout  # fmt: skip
     for entity in ("/world/robots", "/world/targets"):  # one chunk each with a row per env step (2, 4, 6)
         assert re.search(rf"with 3 rows \([^)]*\) - {entity} -", dump), entity
+
+
+def test_the_readme_example_runs(capsys):
+    from pathlib import Path
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    block = readme.split("**Other learners on the same world**")[1].split("```python\n")[1].split("```")[0]
+    exec(compile(block, "README.md", "exec"), {})
+    waste = float(capsys.readouterr().out.strip())
+    assert 0.0 <= waste <= 100.0
