@@ -111,15 +111,27 @@ def test_same_seed_same_episode(small_cfg):
     assert not np.array_equal(a.trace.target_xy, c.trace.target_xy)
 
 
-def test_every_mode_sees_the_same_targets(small_cfg):
+@pytest.mark.parametrize("motion", ["random_walk", "waypoints", "straight"])
+def test_every_mode_sees_the_same_targets(small_cfg, motion):
     traces = [
-        run_episode(small_cfg(m, steps=3000), 2, record=True).trace
+        run_episode(config_of(small_cfg, m, motion=motion, steps=3000), 2, record=True).trace
         for m in ("apf", "all", "selective", "learn")
     ]
     for t in traces[1:]:
         np.testing.assert_array_equal(t.target_xy, traces[0].target_xy)
         np.testing.assert_array_equal(t.robot_xy[0], traces[0].robot_xy[0])  # same start
     assert not np.array_equal(traces[0].robot_xy, traces[3].robot_xy)  # but the robots differ
+
+
+def test_evasive_targets_share_the_random_walks_stream(small_cfg):
+    """Common random numbers: an evasive target that never senses a robot walks exactly the random walk,
+    draw for draw; one that does flee leaves it."""
+    walk = run_episode(config_of(small_cfg, "apf", motion="random_walk", steps=3000), 2, record=True).trace
+    blind = config_of(small_cfg, "apf", motion="evasive", steps=3000)
+    blind.targets.evade_radius = 1e-9
+    np.testing.assert_array_equal(run_episode(blind, 2, record=True).trace.target_xy, walk.target_xy)
+    fleeing = run_episode(config_of(small_cfg, "apf", motion="evasive", steps=3000), 2, record=True).trace
+    assert not np.array_equal(fleeing.target_xy, walk.target_xy)
 
 
 def test_metrics_on_a_scripted_trajectory():

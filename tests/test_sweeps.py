@@ -186,3 +186,13 @@ def test_calibrate_summary_line_by_hand():
         {"track_pct": 95.0, "waste_pct": 20.0, "weight_diff_level": 1, "tracker": 0},
     ]
     assert summarise(rows) == "track  95.0 waste  20.0 same 0.25 r0> 0.50 levels [1, 1, 2]"
+
+
+def test_a_sweep_over_target_motion_models_and_modes(tmp_path):
+    proc = multirun(tmp_path, "targets=random_walk,evasive,waypoints,straight", "mode=apf,learn", "episodes=1",
+                    "steps=300", "workers=1")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    logs = sorted((tmp_path / "sweep").glob("*/episodes/ep_000.mcap"))
+    assert len(logs) == 8
+    motions = {read_summary(p)["row"]["target_motion"] for p in logs}
+    assert motions == {"random_walk", "evasive", "waypoints", "straight"}
