@@ -179,13 +179,9 @@ def test_controllers_on_a_random_sequence_of_sensings(mode):
     memory = new_memory(
         n_r, n_s, weights, 10.0, np.empty((4000, K.N_DECISION_FIELDS + 3)), np.random.default_rng(9)
     )
-    if mode == "learn":
-        ref = R.Learner(p, weights, np.full((n_r, n_s, 3), 10.0), np.zeros((n_r, n_s), bool),
-                        np.full((n_r, n_s), -1), np.random.default_rng(9))  # fmt: skip
-    elif mode == "apf":
-        ref = R.PotentialField()
-    else:
-        ref = R.AdjustWeight(p, n_r, selective=mode == "selective")
+    tables = dict(action_weights=weights, q=np.full((n_r, n_s, 3), 10.0), frozen=np.zeros((n_r, n_s), bool),
+                  freeze_step=np.full((n_r, n_s), -1), rng=np.random.default_rng(9))  # fmt: skip
+    ref = R.make_controller(mode, p, n_r, tables)
     sensing = K.new_sensing(n_r, 1)
     for t in range(600):
         for i in range(n_r):
