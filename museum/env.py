@@ -176,16 +176,18 @@ class MuseumParallelEnv(_pettingzoo_base()):
         p = self.p
         if not self.agents:
             raise RuntimeError("museum env: step() after the episode ended; call reset().")
-        for i, agent in enumerate(self.possible_agents):
-            a = actions.get(agent)
-            if a is None:
-                continue
+        unknown = sorted(set(actions) - set(self.agents))
+        if unknown:
+            raise ValueError(f"museum env: {unknown[0]!r} is not an agent of this env; agents: "
+                             f"robot_0 .. robot_{self.n_robots - 1}.")  # fmt: skip
+        parsed = [(i, self._parse_action(agent, actions.get(agent))) for i, agent in enumerate(self.agents)]
+        for i, value in parsed:  # all checked before any is applied
+            if value is None:
+                continue  # an agent left out keeps its previous action
             if self.action_type == "discrete":
-                self.memory.weight[i] = self.weights[int(a)]
+                self.memory.weight[i] = self.weights[value]
             else:
-                v = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
-                norm = float(np.hypot(v[0], v[1]))
-                self.world.velocity[i] = v * (self._speed[i] / max(norm, 1.0))
+                self.world.velocity[i] = value * self._speed[i]
         end = min(self.t + self.decision_steps, self.cfg.steps)
         self._step(p, self.t, end, self.world, self.sensing, self.memory, self._state, self.sums, self.rec,
                    self._rewards, self._local)  # fmt: skip
@@ -204,6 +206,25 @@ class MuseumParallelEnv(_pettingzoo_base()):
         if done:
             self.agents = []
         return obs, rewards, terminations, truncations, infos
+
+    def _parse_action(self, agent: str, a):
+        """The weight index or the velocity (in units of top speed, norm <= 1) of one agent's action."""
+        if a is None:
+            return None
+        if self.action_type == "discrete":
+            if isinstance(a, int | np.integer) and not isinstance(a, bool) and 0 <= a < len(self.weights):
+                return int(a)
+            raise ValueError(f"museum env: action {a!r} of {agent} is not allowed; a discrete action is an "
+                             f"integer in [0, {len(self.weights) - 1}] (an index into learn.weights).")  # fmt: skip
+        try:
+            v = np.asarray(a, dtype=np.float64)
+        except (TypeError, ValueError):
+            v = np.empty(0)
+        if v.shape != (2,) or not np.isfinite(v).all():
+            raise ValueError(f"museum env: action {a!r} of {agent} is not allowed; a velocity action is 2 "
+                             "finite numbers in [-1, 1] (units of the robot's top speed).")  # fmt: skip
+        v = np.clip(v, -1.0, 1.0)
+        return v / max(float(np.hypot(v[0], v[1])), 1.0)
 
     def _observations(self) -> dict:
         if self.observation_type == "paper":

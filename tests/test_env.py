@@ -137,6 +137,33 @@ def test_bad_arguments_name_the_value():
             parallel_env(cfg, **kw)
 
 
+@pytest.mark.parametrize(
+    "action_type, bad", [("discrete", 3), ("discrete", -1), ("discrete", 1.5), ("discrete", None),
+                         ("velocity", [np.nan, 0.0]), ("velocity", [1.0]), ("velocity", "fast")],
+)  # fmt: skip
+def test_a_bad_action_is_named_and_changes_nothing(action_type, bad):
+    env = parallel_env(Config(mode=ApfMode(), steps=10), action_type=action_type)
+    env.reset(seed=0)
+    before = env.world.robot_xy.copy()
+    actions = {"robot_0": 0 if action_type == "discrete" else np.ones(2), "robot_1": bad}  # the bad one last
+    if bad is None:  # an agent left out keeps its previous action: allowed
+        env.step(actions)
+        return
+    weight = env.memory.weight.copy()
+    with pytest.raises(ValueError, match="robot_1"):
+        env.step(actions)
+    np.testing.assert_array_equal(env.world.robot_xy, before)
+    np.testing.assert_array_equal(env.memory.weight, weight)  # robot_0's valid action was not applied either
+    assert env.t == 0 and not env.world.velocity.any()
+
+
+def test_an_action_for_an_unknown_agent_is_named():
+    env = parallel_env(Config(mode=ApfMode(), steps=10))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="robot_7"):
+        env.step({"robot_0": 1, "robot_7": 1})
+
+
 def test_overrides_compose_the_real_conf():
     env = parallel_env(overrides=["scenario=extended", "targets=evasive"])
     assert env.possible_agents == [f"robot_{i}" for i in range(12)]
