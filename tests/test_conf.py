@@ -63,3 +63,14 @@ def test_every_option_composes_into_a_valid_config(hydra_conf, group, option):
             for value in str(values).split(","):
                 job = compose("config", overrides=[f"experiment={option}", f"{key}={value}"])
                 from_dict(task(job))
+
+
+def test_every_target_motion_model_has_its_conf_file_and_kernel_code():
+    from museum.config import TARGET_MOTIONS
+    from museum.config import compose as museum_compose
+    from museum.kernel import MOTION_CODES
+
+    files = {p.stem for p in (CONF_DIR / "targets").glob("*.yaml")}
+    assert files == set(TARGET_MOTIONS) == set(MOTION_CODES)
+    for name in TARGET_MOTIONS:
+        assert museum_compose([f"targets={name}"]).targets.motion == name
