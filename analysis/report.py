@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.claims import evaluate_claims
 from analysis.figures import (
     arm,
     arm_order,
@@ -29,184 +30,22 @@ from analysis.figures import (
     varying_parameters,
 )
 from analysis.load import load_rows
-from analysis.stats import difference_interval, fmt_interval, has_interval, mean_interval, share_interval
+from analysis.stats import fmt_interval, mean_interval, share_interval
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
 
 
-def tracker_verdict(share: float, low: float, high: float, paper: float, faster_claim: bool) -> str:
-    """The heterogeneous claim is that the faster robot is the tracker *more often* (60%): agreeing needs
-    a share above one half and compatible with 60%; the homogeneous claim is an even split (46.7%).
-    Shares and interval ends in %."""
-    if not has_interval(low):
-        return "inconclusive: too few episodes for an interval"
-    if faster_claim:
-        if low > 50:
-            return "agrees"
-        if high < paper:
-            return "differs"
-        return (
-            "agrees"
-            if share > 50 and low <= paper <= high
-            else "inconclusive: cannot tell 50% from 60% at this n"
-        )
-    return "agrees" if low <= 50 <= high else "differs"
-
-
-def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str]]:
-    """(paper's claim, our numbers, verdict) for every claim whose data is present; the claims whose data
-    is absent are appended to ``missing`` with what they need."""
-    out: list[tuple[str, str, str]] = []
+def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str, str]]:
+    """(paper's claim, our numbers, verdict, the test behind it) for every claim of ``analysis.claims``
+    whose data is present; the claims whose data is absent are appended to ``missing`` with what they
+    need."""
     missing = [] if missing is None else missing
-    s = df[df["scenario"] == "simplest"]
-    if s.empty:
-        missing.append("Claims of the simplest scenario (Fig. 2, Fig. 3): need scenario=simplest runs")
-    else:
-        tr = s.groupby("arm")["track_pct"].mean()
-        ok = bool((tr >= 95).all())
-        out.append(
-            (
-                "Simplest: every mode tracks the target ~98% of the time",
-                ", ".join(f"{a} {v:.1f}%" for a, v in tr.items()),
-                "agrees" if ok else "differs",
-            )
-        )
-        for team in ("homogeneous", "heterogeneous"):
-            t = s[s["team"] == team]
-            if t.empty:
-                missing.append(f"Fig. 3 claims ({team}): need team={team} runs")
-                continue
-            w = t.groupby("arm")["waste_pct"].mean()
-            heur = w[[a for a in w.index if a.split()[0] in ("all", "selective")]]
-            if not ("apf" in w and len(heur)):
-                missing.append(
-                    f"Fig. 3 ({team}) APF vs heuristics: needs mode=apf and mode=all or selective runs"
-                )
-            else:
-                ok = w["apf"] > 2 * heur.max()
-                out.append(
-                    (
-                        f"Fig. 3 ({team}): pure APF waste is high, heuristics much lower",
-                        f"APF {w['apf']:.1f}% vs heuristics {heur.min():.1f}-{heur.max():.1f}%",
-                        "agrees" if ok else "differs",
-                    )
-                )
-                spread = heur.max() - heur.min()
-                out.append(
-                    (
-                        f"Fig. 3 ({team}): heuristics are sensitive to the ratio",
-                        f"range across ratios {spread:.1f} points",
-                        "agrees" if spread >= 5 else "differs",
-                    )
-                )
-            if not ("learn" in w and len(heur)):
-                missing.append(f"Fig. 3 ({team}) learning vs heuristics: needs mode=learn and heuristic runs")
-            else:
-                ok = w["learn"] <= heur.max() + 2
-                extra = " (paper: slightly better than the heuristics)" if team == "heterogeneous" else ""
-                out.append(
-                    (
-                        f"Fig. 3 ({team}): learning is as good as the heuristics{extra}",
-                        f"learn {w['learn']:.1f}% vs heuristics {heur.min():.1f}-{heur.max():.1f}% (mean {heur.mean():.1f}%)",
-                        ("agrees" if ok else "differs")
-                        + (
-                            ""
-                            if team != "heterogeneous" or w["learn"] < heur.mean()
-                            else ", not better than their mean"
-                        ),
-                    )
-                )
-        learn = s[s["mode"] == "learn"]
-        if learn.empty or not learn["weight_diff_level"].notna().any():
-            missing.append(
-                "Fig. 2 claims (weights in state (1,1), tracker share): need mode=learn runs of 2+ robots"
-            )
+    out = []
+    for claim, result in evaluate_claims(df):
+        if result is None:
+            missing.append(f"{claim.paper}: needs {claim.needs}")
         else:
-            for coord, want in ((True, "none"), (False, "some")):
-                part = learn[learn["coordination"].astype(bool) == coord]
-                if part.empty:
-                    continue
-                same = 100 * float((part["weight_diff_level"] == 0).mean())
-                ok = same == 0 if coord else same > 0
-                out.append(
-                    (
-                        f"Fig. 2: {'with' if coord else 'without'} coordination, {want} equal-weight pairs in (1,1)",
-                        f"{same:.0f}% of trials equal",
-                        "agrees" if ok else "differs",
-                    )
-                )
-            lc = learn[learn["coordination"].astype(bool)]
-            by_team = (
-                {t: g["weight_diff"].to_numpy(float) for t, g in lc.groupby("team")}
-                if "weight_diff" in lc
-                else {}
-            )
-            if not {"homogeneous", "heterogeneous"} <= set(by_team):
-                missing.append(
-                    "Fig. 2 homogeneous vs heterogeneous weight difference: needs mode=learn runs of both teams"
-                )
-            else:
-                hom, het = by_team["homogeneous"], by_team["heterogeneous"]
-                gap, lo, hi = difference_interval(hom, het)
-                if not has_interval(lo):
-                    verdict = "inconclusive: too few episodes for an interval"
-                else:
-                    verdict = "agrees" if lo > 0 else ("differs" if hi < 0 else "inconclusive: within noise")
-                out.append(
-                    (
-                        "Fig. 2: homogeneous teams learn larger weight differences than heterogeneous ones",
-                        f"mean difference {hom.mean():.2f} vs {het.mean():.2f} "
-                        f"(gap {fmt_interval(gap, lo, hi, min(len(hom), len(het)), 2)})",
-                        verdict,
-                    )
-                )
-            for team, paper in (("heterogeneous", 60.0), ("homogeneous", 46.7)):
-                t = lc[lc["team"] == team]
-                if t.empty:
-                    continue
-                share, lo, hi = (100 * v for v in share_interval(t["tracker"] == 0))
-                out.append(
-                    (
-                        f"{team}: robot 0 {'(30% faster) ' if team == 'heterogeneous' else ''}is the tracker in {paper}% of trials",
-                        f"{fmt_interval(share, lo, hi, len(t), 0)} % (n={len(t)}, Wilson)",
-                        tracker_verdict(share, lo, hi, paper, team == "heterogeneous"),
-                    )
-                )
-    e = df[df["scenario"] == "extended"]
-    if e.empty:
-        missing.append("Claims of the extended scenario (Fig. 4, Fig. 5): need scenario=extended runs")
-    else:
-        tt = e.groupby("arm")["tracked_targets"].mean()
-        out.append(
-            (
-                "Fig. 4: with 3-12 robots all modes track almost all of the 3 targets",
-                ", ".join(f"{a} {v:.2f}" for a, v in tt.items()),
-                "agrees" if (tt >= 2.7).all() else "differs",
-            )
-        )
-        busy = e.groupby("arm")["busy_robots"].mean()
-        heur = busy[[a for a in busy.index if a.split()[0] in ("all", "selective")]]
-        if not ("apf" in busy and len(heur)):
-            missing.append("Fig. 5 APF vs heuristics (extended): needs mode=apf and heuristic runs")
-        else:
-            out.append(
-                (
-                    "Fig. 5: pure APF keeps more robots busy than the heuristics and learning",
-                    ", ".join(f"{a} {v:.2f}" for a, v in busy.items()),
-                    "agrees" if busy["apf"] > max(heur.max(), busy.get("learn", -1)) else "differs",
-                )
-            )
-        if not ("learn" in busy and len(heur)):
-            missing.append("Fig. 5 learning vs heuristics (extended): needs mode=learn and heuristic runs")
-        else:
-            gap = busy["learn"] - heur.mean()
-            out.append(
-                (
-                    "Fig. 5: learning is about as good as the heuristics",
-                    f"learn {busy['learn']:.2f} vs heuristics mean {heur.mean():.2f} ({gap:+.2f})",
-                    "agrees" if abs(gap) <= 0.5 else "differs",
-                )
-            )
+            out.append((claim.paper, result.ours, result.verdict, result.detail))
     return out
 
 
@@ -355,7 +194,7 @@ def _png(fig) -> bytes:
 
 
 def _css(verdict: str) -> str:
-    """The verdict's first word (agrees, differs, inconclusive) as its CSS class."""
+    """The verdict (agrees, differs, undecided) as its CSS class."""
     return verdict.split()[0].strip(",:")
 
 
@@ -464,8 +303,8 @@ def build_report(dirs: list[Path], out: Path) -> int:
     m = md_escape
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
     if verdicts:
-        md += ["| paper | ours | verdict |", "|---|---|---|"]
-        md += [f"| {m(c)} | {m(n)} | {m(v)} |" for c, n, v in verdicts]
+        md += ["| paper | ours | verdict | test |", "|---|---|---|---|"]
+        md += [f"| {m(c)} | {m(n)} | {m(v)} | {m(d)} |" for c, n, v, d in verdicts]
     else:
         md += ["No claim of the paper has its data in these logs (see Missing)."]
     for name, (title, _fig) in figures.items():
@@ -481,16 +320,16 @@ def build_report(dirs: list[Path], out: Path) -> int:
     h = [
         "<!doctype html><html><head><meta charset='utf-8'><title>museum report</title>",
         "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}"
-        "td,th{border:1px solid #ccc;padding:3px 6px}.differs{color:#b00}.agrees{color:#070}.inconclusive{color:#a60}</style></head><body>",
+        "td,th{border:1px solid #ccc;padding:3px 6px}.differs{color:#b00}.agrees{color:#070}.undecided{color:#a60}</style></head><body>",
         "<h1>museum report</h1>",
         f"<p>{len(df)} episodes from {jobs} jobs.</p>",
         "<h2>Claims</h2>",
     ]
     if verdicts:
-        h.append("<table><tr><th>paper</th><th>ours</th><th>verdict</th></tr>")
+        h.append("<table><tr><th>paper</th><th>ours</th><th>verdict</th><th>test</th></tr>")
         h += [
-            f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(_css(v))}'>{e(v)}</td></tr>"
-            for c, n, v in verdicts
+            f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(_css(v))}'>{e(v)}</td><td>{e(d)}</td></tr>"
+            for c, n, v, d in verdicts
         ]
         h.append("</table>")
     else:

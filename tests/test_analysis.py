@@ -4,9 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.figures import arm
 from analysis.load import load_rows
-from analysis.report import build_report, claims
+from analysis.report import build_report
 from museum.episode import run_episode
 from museum.job import run_job
 from museum.logs.writer import write_episode
@@ -96,36 +95,6 @@ def test_sensitivity_uses_each_parameter_alone():
     assert line.get_xdata().tolist() == [0.8, 1.0] and line.get_ydata().tolist() == pytest.approx([8.1, 10.1])
 
 
-def test_claim_verdicts_on_a_known_table():
-    df = pd.DataFrame(
-        [
-            {
-                "scenario": "simplest",
-                "team": "homogeneous",
-                "mode": m,
-                "ratio": r,
-                "coordination": c,
-                "track_pct": 98.0,
-                "waste_pct": w,
-                "weight_diff_level": lv,
-                "tracker": 0,
-                "episode": 0,
-            }
-            for m, r, c, w, lv in [
-                ("apf", None, None, 90.0, None),
-                ("all", 0.8, None, 30.0, None),
-                ("selective", 0.1, None, 10.0, None),
-                ("learn", None, True, 20.0, 2),
-            ]
-        ]
-    )
-    df["arm"] = df.apply(arm, axis=1)
-    verdicts = {c: v for c, _, v in claims(df)}
-    assert verdicts["Fig. 3 (homogeneous): pure APF waste is high, heuristics much lower"] == "agrees"
-    assert verdicts["Fig. 3 (homogeneous): learning is as good as the heuristics"] == "agrees"
-    assert verdicts["Fig. 2: with coordination, none equal-weight pairs in (1,1)"] == "agrees"
-
-
 def test_nothing_readable_exits_nonzero(tmp_path):
     (tmp_path / "a.mcap").write_text("nope")
     proc = run_module("analysis.report", tmp_path, "--out", tmp_path / "o")
@@ -160,25 +129,6 @@ def test_first_freeze_table_counts_by_hand():
     t = first_freeze_table(df).iloc[0]
     assert (t["episodes"], t["someone froze"], t["first froze small"], t["first froze large"]) == (4, 3, 3, 0)
     assert t["... other ends small"] == 1 and t["robot 0 first %"] == pytest.approx(66.7, abs=0.5)
-
-
-@pytest.mark.parametrize(
-    "share, half, faster, verdict",
-    [
-        (70, 10, True, "agrees"),
-        (33, 16, True, "differs"),
-        (50, 19, True, "inconclusive"),
-        (47, 19, False, "agrees"),
-        (90, 10, False, "differs"),
-        (50, float("nan"), True, "inconclusive: too few"),
-        (50, float("nan"), False, "inconclusive: too few"),
-    ],  # fmt: skip
-)
-def test_tracker_verdicts(share, half, faster, verdict):
-    from analysis.report import tracker_verdict
-
-    got = tracker_verdict(share, share - half, share + half, 60.0 if faster else 46.7, faster)
-    assert got.startswith(verdict)
 
 
 def test_markdown_escapes_markup_from_logs():

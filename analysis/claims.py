@@ -1,0 +1,430 @@
+"""The paper's claims as data: each with its words, its number, the statistic we compute, the named
+threshold and the statistical decision that gives its verdict. The report and the tests use this list only.
+
+A verdict is a decision on a 95% interval (percentile bootstrap for means and differences, Wilson for
+shares; ``analysis.stats``) against the claim's threshold:
+- ``agrees``: the whole interval is on the claim's side of the threshold;
+- ``differs``: the whole interval is on the other side;
+- ``undecided``: the interval straddles the threshold, or there are too few episodes for one
+  (``stats.MIN_EPISODES``). The detail then says the largest effect the data still allow.
+Each detail also names the test and its p-value (Welch's t-test or a binomial test against the threshold).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from analysis.stats import MIN_EPISODES, difference_interval, has_interval, mean_interval, share_interval
+
+AGREES, DIFFERS, UNDECIDED = "agrees", "differs", "undecided"
+
+# the named thresholds (the paper gives words; these are how we read them)
+TRACK_ALL = 95.0
+"""'every mode tracks the target ~98% of the time': each arm's mean track % at least this"""
+APF_WASTE_FACTOR = 2.0
+"""'pure APF waste is high, heuristics much lower': APF's waste above this times the worst heuristic's"""
+RATIO_SPREAD = 5.0
+"""'heuristics are sensitive to the ratio': best and worst heuristic arms differ by at least this (points)"""
+LEARN_MARGIN = 2.0
+"""'learning is as good as the heuristics': learning's waste at most this above the worst heuristic's"""
+NONE_SHARE = 0.10
+"""'with coordination, none equal-weight pairs': fewer than this share of trials end with equal weights"""
+SOME_SHARE = 0.05
+"""'without coordination, some equal-weight pairs': at least one, and not fewer than this share"""
+WEIGHT_GAP = 0.0
+"""'homogeneous teams learn larger weight differences': the gap (homogeneous - heterogeneous) above this"""
+FASTER_TRACKER = 0.5
+"""'the faster robot is the tracker in 60%': robot 0 the tracker in more than this share"""
+EVEN_MARGIN = 0.15
+"""'homogeneous: robot 0 is the tracker in 46.7%' (an even split): the share within 0.5 +- this"""
+TRACKED_ALL = 2.7
+"""'all modes track almost all of the 3 targets': each arm's mean tracked targets at least this"""
+APF_BUSY_GAP = 0.0
+"""'pure APF keeps more robots busy': APF's busy robots above the busiest other arm's by more than this"""
+BUSY_MARGIN = 0.5
+"""'learning is about as good as the heuristics' (busy robots): within this of the heuristics' mean"""
+
+
+@dataclass(frozen=True)
+class Result:
+    """What a claim's evaluation found."""
+
+    ours: str  # our numbers
+    verdict: str  # AGREES, DIFFERS or UNDECIDED
+    detail: str  # the test, its interval and p-value, and what the data still allow
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper and how it is decided."""
+
+    id: str
+    paper: str  # the paper's words
+    paper_value: str  # the paper's number
+    statistic: str  # what we compute
+    threshold: str  # the named threshold
+    test: str  # the decision
+    needs: str  # what data it needs (the report's 'Missing' line)
+    evaluate: Callable[[pd.DataFrame], Result | None]  # None: the data it needs are absent
+
+
+# --- decisions ---------------------------------------------------------------------------------------------
+
+
+def decide_at_least(low: float, high: float, bound: float) -> str:
+    """The claim: the quantity is at least ``bound``."""
+    if not has_interval(low):
+        return UNDECIDED
+    return AGREES if low >= bound else DIFFERS if high < bound else UNDECIDED
+
+
+def decide_above(low: float, high: float, bound: float) -> str:
+    """The claim: the quantity is greater than ``bound``."""
+    if not has_interval(low):
+        return UNDECIDED
+    return AGREES if low > bound else DIFFERS if high < bound else UNDECIDED
+
+
+def decide_at_most(low: float, high: float, bound: float) -> str:
+    """The claim: the quantity is at most ``bound``."""
+    if not has_interval(low):
+        return UNDECIDED
+    return AGREES if high <= bound else DIFFERS if low > bound else UNDECIDED
+
+
+def decide_within(low: float, high: float, lo_bound: float, hi_bound: float) -> str:
+    """The claim: the quantity lies within [lo_bound, hi_bound] (an equivalence test)."""
+    if not has_interval(low):
+        return UNDECIDED
+    if lo_bound <= low and high <= hi_bound:
+        return AGREES
+    return DIFFERS if high < lo_bound or low > hi_bound else UNDECIDED
+
+
+def _p(p: float) -> str:
+    return "p n/a" if p is None or math.isnan(p) else f"p = {p:.2g}"
+
+
+def welch_p(a, b, offset: float = 0.0) -> float:
+    """Two-sided p of Welch's t-test of mean(a) - mean(b) = offset."""
+    from scipy import stats
+
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if min(a.size, b.size) < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
+        return math.nan
+    return float(stats.ttest_ind(a, b + offset, equal_var=False).pvalue)
+
+
+def one_sample_p(values, bound: float) -> float:
+    """Two-sided p of the one-sample t-test of mean = bound."""
+    from scipy import stats
+
+    v = np.asarray(values, float)
+    if v.size < 2 or np.ptp(v) == 0:
+        return math.nan
+    return float(stats.ttest_1samp(v, bound).pvalue)
+
+
+def binomial_p(successes: int, n: int, share: float) -> float:
+    """Two-sided p of the exact binomial test of the share = ``share``."""
+    from scipy import stats
+
+    return float(stats.binomtest(successes, n, share).pvalue) if n else math.nan
+
+
+def _interval(mean: float, low: float, high: float, digits: int = 1, scale: float = 1.0) -> str:
+    if not has_interval(low):
+        return f"{scale * mean:.{digits}f} (too few episodes for an interval)"
+    return f"{scale * mean:.{digits}f} [{scale * low:.{digits}f}, {scale * high:.{digits}f}]"
+
+
+def _allows(verdict: str, text: str) -> str:
+    return "" if verdict == AGREES else f"; {text}"
+
+
+# --- selections ----------------------------------------------------------------------------------------
+
+
+def _scenario(df: pd.DataFrame, name: str) -> pd.DataFrame:
+    return df[df["scenario"] == name] if "scenario" in df else df[:0]
+
+
+def _team(df: pd.DataFrame, team: str) -> pd.DataFrame:
+    return df[df["team"] == team]
+
+
+def heuristic_arms(df: pd.DataFrame) -> list[str]:
+    return sorted(a for a in df["arm"].unique() if a.split()[0] in ("all", "selective"))
+
+
+def _values(df: pd.DataFrame, arm: str, column: str) -> np.ndarray:
+    return df.loc[df["arm"] == arm, column].to_numpy(float)
+
+
+def _coordinated_learners(df: pd.DataFrame) -> pd.DataFrame:
+    learn = df[(df["mode"] == "learn") & df["weight_diff_level"].notna()]
+    return learn[learn["coordination"].astype(bool)]
+
+
+# --- the claims ----------------------------------------------------------------------------------------
+
+
+def every_arm_at_least(column: str, bound: float, digits: int, scenario: str):
+    """Each arm's mean ``column`` is at least ``bound`` (the worst arm decides)."""
+
+    def evaluate(df: pd.DataFrame) -> Result | None:
+        s = _scenario(df, scenario)
+        if s.empty:
+            return None
+        stats = {a: mean_interval(g[column]) for a, g in s.groupby("arm")}
+        verdicts = [decide_at_least(lo, hi, bound) for _, lo, hi in stats.values()]
+        verdict = DIFFERS if DIFFERS in verdicts else UNDECIDED if UNDECIDED in verdicts else AGREES
+        worst = min(stats, key=lambda a: stats[a][0])
+        lows = [lo for _, lo, _ in stats.values() if has_interval(lo)]
+        detail = (f"worst arm {worst}: {_interval(*stats[worst], digits)}, one-sample t vs {bound:g}: "
+                  f"{_p(one_sample_p(s.loc[s['arm'] == worst, column], bound))}"
+                  + _allows(verdict, f"the data allow a mean as low as {min(lows):.{digits}f}" if lows else
+                            "no interval"))  # fmt: skip
+        return Result(", ".join(f"{a} {m:.{digits}f}" for a, (m, _, _) in stats.items()), verdict, detail)
+
+    return evaluate
+
+
+def apf_vs_heuristics(team: str):
+    def evaluate(df: pd.DataFrame) -> Result | None:
+        t = _team(_scenario(df, "simplest"), team)
+        heur = heuristic_arms(t)
+        if t.empty or "apf" not in set(t["arm"]) or not heur:
+            return None
+        worst = max(heur, key=lambda a: _values(t, a, "waste_pct").mean())
+        apf, worst_v = _values(t, "apf", "waste_pct"), _values(t, worst, "waste_pct")
+        gap, lo, hi = difference_interval(apf, APF_WASTE_FACTOR * worst_v)
+        verdict = decide_above(lo, hi, 0.0)
+        ours = f"APF {apf.mean():.1f}% vs heuristics {min(_values(t, a, 'waste_pct').mean() for a in heur):.1f}-{worst_v.mean():.1f}%"
+        detail = (f"APF - {APF_WASTE_FACTOR:g} x {worst}: {_interval(gap, lo, hi)} points, Welch "
+                  f"{_p(welch_p(apf, APF_WASTE_FACTOR * worst_v))}"
+                  + _allows(verdict, f"the data allow APF as low as {lo:+.1f} points from {APF_WASTE_FACTOR:g}x"
+                            if has_interval(lo) else "no interval"))  # fmt: skip
+        return Result(ours, verdict, detail)
+
+    return evaluate
+
+
+def ratio_sensitivity(team: str):
+    def evaluate(df: pd.DataFrame) -> Result | None:
+        t = _team(_scenario(df, "simplest"), team)
+        heur = heuristic_arms(t)
+        if len(heur) < 2:
+            return None
+        means = {a: _values(t, a, "waste_pct").mean() for a in heur}
+        hi_arm, lo_arm = max(means, key=means.get), min(means, key=means.get)
+        a, b = _values(t, hi_arm, "waste_pct"), _values(t, lo_arm, "waste_pct")
+        gap, lo, hi = difference_interval(a, b)
+        verdict = decide_at_least(lo, hi, RATIO_SPREAD)
+        detail = (f"{hi_arm} - {lo_arm}: {_interval(gap, lo, hi)} points vs {RATIO_SPREAD:g}, Welch "
+                  f"{_p(welch_p(a, b, RATIO_SPREAD))}"
+                  + _allows(verdict, f"the data allow a spread up to {hi:.1f} points" if has_interval(lo)
+                            else "no interval"))  # fmt: skip
+        return Result(f"range across ratios {gap:.1f} points", verdict, detail)
+
+    return evaluate
+
+
+def learning_vs_heuristics(team: str):
+    def evaluate(df: pd.DataFrame) -> Result | None:
+        t = _team(_scenario(df, "simplest"), team)
+        heur = heuristic_arms(t)
+        if "learn" not in set(t["arm"]) or not heur:
+            return None
+        worst = max(heur, key=lambda a: _values(t, a, "waste_pct").mean())
+        learn, worst_v = _values(t, "learn", "waste_pct"), _values(t, worst, "waste_pct")
+        gap, lo, hi = difference_interval(learn, worst_v)
+        verdict = decide_at_most(lo, hi, LEARN_MARGIN)
+        pooled = np.concatenate([_values(t, a, "waste_pct") for a in heur])
+        ours = (
+            f"learn {learn.mean():.1f}% vs heuristics up to {worst_v.mean():.1f}% (mean {pooled.mean():.1f}%)"
+        )
+        detail = (f"learn - {worst}: {_interval(gap, lo, hi)} points vs +{LEARN_MARGIN:g}, Welch "
+                  f"{_p(welch_p(learn, worst_v, LEARN_MARGIN))}"
+                  + _allows(verdict, f"the data allow learning up to {hi:+.1f} points worse" if has_interval(lo)
+                            else "no interval"))  # fmt: skip
+        return Result(ours, verdict, detail)
+
+    return evaluate
+
+
+def equal_weights(coordination: bool):
+    def evaluate(df: pd.DataFrame) -> Result | None:
+        s = _scenario(df, "simplest")
+        learn = s[(s["mode"] == "learn") & s["weight_diff_level"].notna()]
+        part = learn[learn["coordination"].astype(bool) == coordination]
+        if part.empty:
+            return None
+        flags = (part["weight_diff_level"] == 0).to_numpy()
+        share, lo, hi = share_interval(flags)
+        k, n = int(flags.sum()), flags.size
+        if coordination:
+            verdict = decide_at_most(lo, hi, NONE_SHARE)
+            detail = (f"Wilson {_interval(share, lo, hi, 0, 100)} % vs under {100 * NONE_SHARE:g}%, binomial "
+                      f"{_p(binomial_p(k, n, NONE_SHARE))}"
+                      + _allows(verdict, f"the data allow up to {100 * hi:.0f}% equal" if has_interval(lo)
+                                else "no interval"))  # fmt: skip
+        else:
+            verdict = (AGREES if k > 0 and has_interval(lo) and hi >= SOME_SHARE else
+                       DIFFERS if has_interval(lo) and hi < SOME_SHARE else UNDECIDED)  # fmt: skip
+            detail = (f"{k} of {n}, Wilson {_interval(share, lo, hi, 0, 100)} %, binomial vs {100 * SOME_SHARE:g}%: "
+                      f"{_p(binomial_p(k, n, SOME_SHARE))}"
+                      + _allows(verdict, f"the data allow up to {100 * hi:.0f}% equal" if has_interval(lo)
+                                else "no interval"))  # fmt: skip
+        return Result(f"{100 * share:.0f}% of trials equal ({k} of {n})", verdict, detail)
+
+    return evaluate
+
+
+def weight_gap(df: pd.DataFrame) -> Result | None:
+    lc = _coordinated_learners(_scenario(df, "simplest"))
+    by_team = (
+        {t: g["weight_diff"].to_numpy(float) for t, g in lc.groupby("team")} if "weight_diff" in lc else {}
+    )
+    if not {"homogeneous", "heterogeneous"} <= set(by_team):
+        return None
+    hom, het = by_team["homogeneous"], by_team["heterogeneous"]
+    gap, lo, hi = difference_interval(hom, het)
+    verdict = decide_above(lo, hi, WEIGHT_GAP)
+    detail = (f"gap {_interval(gap, lo, hi, 2)}, Welch {_p(welch_p(hom, het))}"
+              + _allows(verdict, f"the data allow a gap from {lo:+.2f} to {hi:+.2f}" if has_interval(lo)
+                        else "no interval"))  # fmt: skip
+    return Result(f"mean difference {hom.mean():.2f} vs {het.mean():.2f}", verdict, detail)
+
+
+def tracker_share(team: str):
+    def evaluate(df: pd.DataFrame) -> Result | None:
+        t = _team(_coordinated_learners(_scenario(df, "simplest")), team)
+        if t.empty:
+            return None
+        flags = (t["tracker"] == 0).to_numpy()
+        share, lo, hi = share_interval(flags)
+        k, n = int(flags.sum()), flags.size
+        if team == "heterogeneous":
+            verdict = decide_above(lo, hi, FASTER_TRACKER)
+            test = f"binomial vs {100 * FASTER_TRACKER:g}%: {_p(binomial_p(k, n, FASTER_TRACKER))}"
+            allows = f"the data allow a share up to {100 * hi:.0f}%"
+        else:
+            verdict = decide_within(lo, hi, 0.5 - EVEN_MARGIN, 0.5 + EVEN_MARGIN)
+            test = (
+                f"equivalence to 50% +- {100 * EVEN_MARGIN:g}; binomial vs 50%: {_p(binomial_p(k, n, 0.5))}"
+            )
+            allows = f"the data allow {100 * lo:.0f}-{100 * hi:.0f}%"
+        detail = (f"Wilson {_interval(share, lo, hi, 0, 100)} %, n = {n}, {test}"
+                  + _allows(verdict, allows if has_interval(lo) else "no interval"))  # fmt: skip
+        return Result(f"{100 * share:.0f}% ({k} of {n})", verdict, detail)
+
+    return evaluate
+
+
+def apf_busiest(df: pd.DataFrame) -> Result | None:
+    e = _scenario(df, "extended")
+    heur = heuristic_arms(e) if not e.empty else []
+    if e.empty or "apf" not in set(e["arm"]) or not heur:
+        return None
+    others = [a for a in e["arm"].unique() if a != "apf"]
+    busiest = max(others, key=lambda a: _values(e, a, "busy_robots").mean())
+    apf, other = _values(e, "apf", "busy_robots"), _values(e, busiest, "busy_robots")
+    gap, lo, hi = difference_interval(apf, other)
+    verdict = decide_above(lo, hi, APF_BUSY_GAP)
+    means = e.groupby("arm")["busy_robots"].mean()
+    detail = (f"APF - {busiest}: {_interval(gap, lo, hi, 2)} robots, Welch {_p(welch_p(apf, other))}"
+              + _allows(verdict, f"the data allow APF up to {hi:+.2f} robots above" if has_interval(lo)
+                        else "no interval"))  # fmt: skip
+    return Result(", ".join(f"{a} {v:.2f}" for a, v in means.items()), verdict, detail)
+
+
+def learning_busy(df: pd.DataFrame) -> Result | None:
+    e = _scenario(df, "extended")
+    heur = heuristic_arms(e) if not e.empty else []
+    if e.empty or "learn" not in set(e["arm"]) or not heur:
+        return None
+    learn = _values(e, "learn", "busy_robots")
+    pooled = np.concatenate([_values(e, a, "busy_robots") for a in heur])
+    gap, lo, hi = difference_interval(learn, pooled)
+    verdict = decide_within(lo, hi, -BUSY_MARGIN, BUSY_MARGIN)
+    detail = (f"learn - heuristics: {_interval(gap, lo, hi, 2)} robots, equivalence to +-{BUSY_MARGIN:g}, "
+              f"Welch {_p(welch_p(learn, pooled))}"
+              + _allows(verdict, f"the data allow {lo:+.2f} to {hi:+.2f}" if has_interval(lo) else "no interval"))  # fmt: skip
+    return Result(
+        f"learn {learn.mean():.2f} vs heuristics mean {pooled.mean():.2f} ({gap:+.2f})", verdict, detail
+    )
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("simplest_tracking", "Simplest: every mode tracks the target ~98% of the time", "~98%",
+          "mean track % per arm", f"TRACK_ALL = {TRACK_ALL:g}", "each arm's bootstrap interval vs the threshold",
+          "scenario=simplest runs", every_arm_at_least("track_pct", TRACK_ALL, 1, "simplest")),
+    *(c for team in ("homogeneous", "heterogeneous") for c in (
+        Claim(f"fig3_apf_{team}", f"Fig. 3 ({team}): pure APF waste is high, heuristics much lower",
+              "APF ~90%, heuristics 10-40%", "waste % of APF minus APF_WASTE_FACTOR x the worst heuristic's",
+              f"APF_WASTE_FACTOR = {APF_WASTE_FACTOR:g}", "bootstrap interval of the difference vs 0",
+              f"mode=apf and mode=all or selective runs, team={team}", apf_vs_heuristics(team)),
+        Claim(f"fig3_ratio_{team}", f"Fig. 3 ({team}): heuristics are sensitive to the ratio",
+              "waste varies with the ratio", "waste % of the worst minus the best heuristic arm",
+              f"RATIO_SPREAD = {RATIO_SPREAD:g}", "bootstrap interval of the difference vs the threshold",
+              f"two or more heuristic arms, team={team}", ratio_sensitivity(team)),
+        Claim(f"fig3_learning_{team}", f"Fig. 3 ({team}): learning is as good as the heuristics"
+              + (" (paper: slightly better than the heuristics)" if team == "heterogeneous" else ""),
+              "learning within the heuristics' range", "waste % of learning minus the worst heuristic's",
+              f"LEARN_MARGIN = {LEARN_MARGIN:g}", "bootstrap interval of the difference vs the margin",
+              f"mode=learn and heuristic runs, team={team}", learning_vs_heuristics(team)),
+    )),
+    Claim("fig2_coordination_none_equal", "Fig. 2: with coordination, none equal-weight pairs in (1,1)", "0 of 30",
+          "share of coordinated learning trials ending with equal weights in (1,1)", f"NONE_SHARE = {NONE_SHARE:g}",
+          "Wilson interval vs the threshold", "mode=learn runs (2 robots)", equal_weights(True)),
+    Claim("fig2_no_coordination_some_equal", "Fig. 2: without coordination, some equal-weight pairs in (1,1)",
+          "some of 30", "share of uncoordinated trials ending with equal weights", f"SOME_SHARE = {SOME_SHARE:g}",
+          "at least one, and a Wilson interval reaching the threshold", "mode=learn_nc runs (2 robots)",
+          equal_weights(False)),
+    Claim("fig2_weight_gap", "Fig. 2: homogeneous teams learn larger weight differences than heterogeneous ones",
+          "larger", "mean weight difference in (1,1), homogeneous minus heterogeneous",
+          f"WEIGHT_GAP = {WEIGHT_GAP:g}", "bootstrap interval of the difference vs 0",
+          "mode=learn runs of both teams", weight_gap),
+    Claim("tracker_heterogeneous", "heterogeneous: robot 0 (30% faster) is the tracker in 60.0% of trials",
+          "60%", "share of trials in which robot 0 is the tracker", f"FASTER_TRACKER = {FASTER_TRACKER:g}",
+          "Wilson interval above the threshold", "mode=learn runs, team=heterogeneous",
+          tracker_share("heterogeneous")),
+    Claim("tracker_homogeneous", "homogeneous: robot 0 is the tracker in 46.7% of trials", "46.7%",
+          "share of trials in which robot 0 is the tracker", f"EVEN_MARGIN = {EVEN_MARGIN:g}",
+          "Wilson interval within 50% +- the margin (equivalence)", "mode=learn runs, team=homogeneous",
+          tracker_share("homogeneous")),
+    Claim("fig4_tracked", "Fig. 4: with 3-12 robots all modes track almost all of the 3 targets", "~3",
+          "mean tracked targets per arm", f"TRACKED_ALL = {TRACKED_ALL:g}",
+          "each arm's bootstrap interval vs the threshold", "scenario=extended runs",
+          every_arm_at_least("tracked_targets", TRACKED_ALL, 2, "extended")),
+    Claim("fig5_apf_busiest", "Fig. 5: pure APF keeps more robots busy than the heuristics and learning", "more",
+          "busy robots of APF minus the busiest other arm", f"APF_BUSY_GAP = {APF_BUSY_GAP:g}",
+          "bootstrap interval of the difference vs 0", "mode=apf and heuristic runs, scenario=extended",
+          apf_busiest),
+    Claim("fig5_learning_busy", "Fig. 5: learning is about as good as the heuristics", "about equal",
+          "busy robots of learning minus the heuristics' (pooled)", f"BUSY_MARGIN = {BUSY_MARGIN:g}",
+          "bootstrap interval within +- the margin (equivalence)", "mode=learn and heuristic runs, scenario=extended",
+          learning_busy),
+)  # fmt: skip
+"""every claim the report decides, in the report's order"""
+
+
+def evaluate_claims(df: pd.DataFrame) -> list[tuple[Claim, Result | None]]:
+    """Each claim with its result (None: its data are absent). ``df`` needs an ``arm`` column."""
+    out = []
+    for claim in CLAIMS:
+        try:
+            result = claim.evaluate(df) if not df.empty else None
+        except KeyError:  # a column the claim needs is absent altogether
+            result = None
+        out.append((claim, result))
+    return out
+
+
+__all__ = ["CLAIMS", "MIN_EPISODES", "Claim", "Result", "evaluate_claims"]

@@ -1,0 +1,189 @@
+"""Every claim of analysis.claims decided on small synthetic episode tables, three ways: one table that must
+give 'agrees', one 'differs', one 'undecided' -- so inverting any verdict, or moving a threshold across
+the data, fails a test."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.claims import AGREES, CLAIMS, DIFFERS, UNDECIDED, evaluate_claims
+from analysis.figures import arm
+
+MODES = {"apf": ("apf", None, None), "all 0.8": ("all", 0.8, None), "selective 0.1": ("selective", 0.1, None),
+         "selective 0.5": ("selective", 0.5, None), "learn": ("learn", None, True),
+         "learn (no coord)": ("learn", None, False)}  # fmt: skip
+
+
+KEYS = {"apf": "apf", "all_0_8": "all 0.8", "selective_0_1": "selective 0.1", "selective_0_5": "selective 0.5",
+        "learn": "learn", "learn__no_coord": "learn (no coord)"}  # fmt: skip
+"""keyword of each arm label in table(...)"""
+
+
+def normal(mean: float, sd: float, n: int = 30, seed: int = 0) -> np.ndarray:
+    """n values with exactly this mean and (population) standard deviation."""
+    z = np.random.default_rng(seed).standard_normal(n)
+    return mean + sd * (z - z.mean()) / (z.std() or 1.0)
+
+
+def flags(k: int, n: int) -> np.ndarray:
+    return np.array([1] * k + [0] * (n - k))
+
+
+def table(scenario="simplest", team="homogeneous", **columns_by_arm) -> pd.DataFrame:
+    """Rows of the given arms: ``arm_label={"waste_pct": values, ...}`` (arm labels with spaces as '_')."""
+    rows = []
+    for key, columns in columns_by_arm.items():
+        mode, ratio, coordination = MODES[KEYS[key]]
+        n = len(next(iter(columns.values())))
+        for k in range(n):
+            row = {"scenario": scenario, "team": team, "mode": mode, "ratio": ratio, "coordination": coordination,
+                   "episode": k, "track_pct": 98.0, "waste_pct": 20.0, "tracked_targets": 2.95,
+                   "busy_robots": 4.0, "weight_diff_level": np.nan, "weight_diff": np.nan, "tracker": np.nan}  # fmt: skip
+            if mode == "learn":
+                row.update(weight_diff_level=2, weight_diff=2.0, tracker=1)
+            row.update({c: v[k] for c, v in columns.items()})
+            rows.append(row)
+    df = pd.DataFrame(rows)
+    df["arm"] = df.apply(arm, axis=1)
+    return df
+
+
+def learners(team: str, coordination: bool = True, **columns) -> pd.DataFrame:
+    key = "learn" if coordination else "learn__no_coord"
+    return table(team=team, **{key: columns})
+
+
+def both_teams(hom: np.ndarray, het: np.ndarray) -> pd.DataFrame:
+    return pd.concat([learners("homogeneous", weight_diff=hom), learners("heterogeneous", weight_diff=het)])
+
+
+def waste(team="homogeneous", **arms) -> pd.DataFrame:
+    return table(team=team, **{a: {"waste_pct": v} for a, v in arms.items()})
+
+
+def extended(column: str, **arms) -> pd.DataFrame:
+    return table(scenario="extended", **{a: {column: v} for a, v in arms.items()})
+
+
+CASES = {
+    "simplest_tracking": {
+        AGREES: table(apf={"track_pct": normal(98, 0.5)}, learn={"track_pct": normal(99, 0.5)}),
+        DIFFERS: table(apf={"track_pct": normal(98, 0.5)}, learn={"track_pct": normal(90, 0.5)}),
+        UNDECIDED: table(apf={"track_pct": normal(98, 0.5)}, learn={"track_pct": normal(95, 3)}),
+    },
+    **{
+        f"fig3_apf_{team}": {
+            AGREES: waste(team, apf=normal(90, 2), all_0_8=normal(20, 2), selective_0_1=normal(10, 2)),
+            DIFFERS: waste(team, apf=normal(50, 2), all_0_8=normal(40, 2), selective_0_1=normal(10, 2)),
+            UNDECIDED: waste(
+                team, apf=normal(60, 10, 10), all_0_8=normal(30, 5, 10), selective_0_1=normal(10, 2)
+            ),
+        }
+        for team in ("homogeneous", "heterogeneous")
+    },
+    **{
+        f"fig3_ratio_{team}": {
+            AGREES: waste(team, selective_0_1=normal(10, 1), selective_0_5=normal(30, 1)),
+            DIFFERS: waste(team, selective_0_1=normal(20, 1), selective_0_5=normal(21, 1)),
+            UNDECIDED: waste(team, selective_0_1=normal(20, 5, 10), selective_0_5=normal(25, 5, 10)),
+        }
+        for team in ("homogeneous", "heterogeneous")
+    },
+    **{
+        f"fig3_learning_{team}": {
+            AGREES: waste(team, selective_0_1=normal(20, 1), learn=normal(15, 1)),
+            DIFFERS: waste(team, selective_0_1=normal(20, 1), learn=normal(40, 1)),
+            UNDECIDED: waste(team, selective_0_1=normal(20, 4), learn=normal(22, 4)),
+        }
+        for team in ("homogeneous", "heterogeneous")
+    },
+    "fig2_coordination_none_equal": {
+        AGREES: learners("homogeneous", weight_diff_level=2 * (1 - flags(0, 60))),
+        DIFFERS: learners("homogeneous", weight_diff_level=2 * (1 - flags(30, 60))),
+        UNDECIDED: learners("homogeneous", weight_diff_level=2 * (1 - flags(3, 30))),
+    },
+    "fig2_no_coordination_some_equal": {
+        AGREES: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(10, 60))),
+        DIFFERS: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(0, 200))),
+        UNDECIDED: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(0, 30))),
+    },
+    "fig2_weight_gap": {
+        AGREES: both_teams(normal(2.0, 0.3), normal(1.0, 0.3)),
+        DIFFERS: both_teams(normal(1.0, 0.3), normal(2.0, 0.3)),
+        UNDECIDED: both_teams(normal(1.5, 1.0, seed=1), normal(1.5, 1.0, seed=2)),
+    },
+    "tracker_heterogeneous": {
+        AGREES: learners("heterogeneous", tracker=1 - flags(48, 60)),
+        DIFFERS: learners("heterogeneous", tracker=1 - flags(12, 60)),
+        UNDECIDED: learners("heterogeneous", tracker=1 - flags(16, 30)),
+    },
+    "tracker_homogeneous": {
+        AGREES: learners("homogeneous", tracker=1 - flags(100, 200)),
+        DIFFERS: learners("homogeneous", tracker=1 - flags(54, 60)),
+        UNDECIDED: learners("homogeneous", tracker=1 - flags(5, 10)),
+    },
+    "fig4_tracked": {
+        AGREES: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.9, 0.02)),
+        DIFFERS: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.0, 0.05)),
+        UNDECIDED: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.7, 0.1)),
+    },
+    "fig5_apf_busiest": {
+        AGREES: extended("busy_robots", apf=normal(8, 0.3), all_0_8=normal(4, 0.3), learn=normal(4.5, 0.3)),
+        DIFFERS: extended("busy_robots", apf=normal(4, 0.3), all_0_8=normal(6, 0.3), learn=normal(4.5, 0.3)),
+        UNDECIDED: extended("busy_robots", apf=normal(5, 1, seed=1), all_0_8=normal(5, 1, seed=2)),
+    },
+    "fig5_learning_busy": {
+        AGREES: extended("busy_robots", all_0_8=normal(4, 0.1), learn=normal(4.05, 0.1)),
+        DIFFERS: extended("busy_robots", all_0_8=normal(4, 0.1), learn=normal(6, 0.1)),
+        UNDECIDED: extended(
+            "busy_robots", all_0_8=normal(4, 1, 10, seed=1), learn=normal(4.5, 1, 10, seed=2)
+        ),
+    },
+}
+
+
+def result_of(claim_id: str, frame: pd.DataFrame):
+    return dict((c.id, r) for c, r in evaluate_claims(frame))[claim_id]
+
+
+@pytest.mark.parametrize("claim_id, verdict", [(c, v) for c in CASES for v in (AGREES, DIFFERS, UNDECIDED)])
+def test_each_claim_gives_each_verdict_on_its_table(claim_id, verdict):
+    result = result_of(claim_id, CASES[claim_id][verdict])
+    assert result is not None, f"{claim_id}: found no data in its table"
+    assert result.verdict == verdict, result
+    assert "p = " in result.detail or "p n/a" in result.detail  # the test is named with its p-value
+    if verdict != AGREES:
+        assert "the data allow" in result.detail  # and what the data still allow
+
+
+def test_every_claim_has_its_three_tables():
+    assert set(CASES) == {c.id for c in CLAIMS}
+    assert len({c.paper for c in CLAIMS}) == len(CLAIMS)
+
+
+def test_too_few_episodes_are_undecided_for_every_claim():
+    for claim_id, tables in CASES.items():
+        few = tables[AGREES].groupby("arm").head(3)  # 3 episodes per arm: no interval
+        result = result_of(claim_id, few)
+        assert result is None or result.verdict == UNDECIDED, (claim_id, result)
+
+
+def test_a_claim_without_its_data_is_missing_not_decided():
+    from analysis.report import claims
+
+    missing: list[str] = []
+    decided = claims(waste(apf=normal(90, 2), selective_0_1=normal(10, 2)), missing)
+    ids = {c.paper for c in CLAIMS}
+    assert {d[0] for d in decided} | {m.split(": needs")[0] for m in missing} == ids
+    assert any("Fig. 4" in m for m in missing) and not any("Fig. 4" in d[0] for d in decided)
+
+
+@pytest.mark.parametrize(
+    "claim_id, frame",
+    [
+        ("fig5_learning_busy", extended("busy_robots", all_0_8=normal(4, 0.1), learn=normal(2, 0.1))),
+        ("tracker_homogeneous", learners("homogeneous", tracker=1 - flags(6, 60))),
+    ],
+)
+def test_equivalence_claims_differ_on_the_other_side_too(claim_id, frame):
+    assert result_of(claim_id, frame).verdict == DIFFERS
