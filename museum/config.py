@@ -342,11 +342,17 @@ def compose(overrides: list[str] | tuple[str, ...] = ()) -> Config:
     ``conf/`` as ``python -m museum.run`` does."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
     from omegaconf import OmegaConf
 
     register_configs()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        cfg = hydra_compose("config", overrides=list(overrides))
+    outer = GlobalHydra.instance().hydra  # inside a Hydra app or test: set aside, then put back
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+            cfg = hydra_compose("config", overrides=list(overrides))
+    finally:
+        GlobalHydra.instance().hydra = outer
     return from_dict(OmegaConf.to_container(cfg, resolve=True))
 
 

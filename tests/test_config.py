@@ -105,3 +105,16 @@ def test_identity_diff_names_fields_and_values():
         Config(mode=LearnMode(), learn=LearnConfig(alpha=0.9), scenario=ScenarioConfig(sense_radius=1.4))
     )
     assert identity_diff(a, b) == "learn.alpha 0.3 -> 0.9, scenario.sense_radius 1.0 -> 1.4"
+
+
+def test_compose_works_inside_an_initialized_hydra_and_leaves_it_as_it_was():
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from museum.config import CONF_DIR, compose
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        outer = GlobalHydra.instance().hydra
+        assert compose(["targets=straight"]).targets.motion == "straight"
+        assert GlobalHydra.instance().hydra is outer
+    assert not GlobalHydra.instance().is_initialized()
