@@ -143,8 +143,23 @@ def _interval(mean: float, low: float, high: float, digits: int = 1, scale: floa
     return f"{scale * mean:.{digits}f} [{scale * low:.{digits}f}, {scale * high:.{digits}f}]"
 
 
-def _allows(verdict: str, text: str) -> str:
-    return "" if verdict == AGREES else f"; {text}"
+def _allows(verdict: str, low: float, text: str) -> str:
+    """What the data still allow, after a verdict other than 'agrees' ('no interval' without one)."""
+    if verdict == AGREES:
+        return ""
+    return f"; {text}" if has_interval(low) else "; no interval"
+
+
+def difference_decision(
+    a, b, label: str, unit: str, decide, bound: float, allows, offset: float = 0.0, digits: int = 1
+) -> tuple[float, str, str]:
+    """(gap, verdict, detail) of the claim that mean(a) - mean(b) compares to ``bound`` as ``decide`` says;
+    ``allows(low, high)`` words what the interval still allows; Welch's test is of the gap = ``offset``."""
+    gap, lo, hi = difference_interval(a, b)
+    verdict = decide(lo, hi, bound)
+    detail = (f"{label}: {_interval(gap, lo, hi, digits)} {unit}, Welch {_p(welch_p(a, b, offset))}"
+              + _allows(verdict, lo, allows(lo, hi)))  # fmt: skip
+    return gap, verdict, detail
 
 
 # --- selections ----------------------------------------------------------------------------------------
@@ -188,31 +203,42 @@ def every_arm_at_least(column: str, bound: float, digits: int, scenario: str):
         lows = [lo for _, lo, _ in stats.values() if has_interval(lo)]
         detail = (f"worst arm {worst}: {_interval(*stats[worst], digits)}, one-sample t vs {bound:g}: "
                   f"{_p(one_sample_p(s.loc[s['arm'] == worst, column], bound))}"
-                  + _allows(verdict, f"the data allow a mean as low as {min(lows):.{digits}f}" if lows else
-                            "no interval"))  # fmt: skip
+                  + _allows(verdict, min(lows, default=math.nan),
+                            f"the data allow a mean as low as {min(lows, default=math.nan):.{digits}f}"))  # fmt: skip
         return Result(", ".join(f"{a} {m:.{digits}f}" for a, (m, _, _) in stats.items()), verdict, detail)
 
     return evaluate
 
 
-def apf_vs_heuristics(team: str):
+def against_worst_heuristic(df: pd.DataFrame, team: str, arm: str):
+    """(the team's simplest rows, its heuristic arms, the one that wastes most, the waste of ``arm``, that
+    of the worst heuristic), or None when either is absent."""
+    t = _team(_scenario(df, "simplest"), team)
+    heur = heuristic_arms(t)
+    if arm not in set(t["arm"]) or not heur:
+        return None
+    worst = max(heur, key=lambda a: _values(t, a, "waste_pct").mean())
+    return t, heur, worst, _values(t, arm, "waste_pct"), _values(t, worst, "waste_pct")
+
+
+def versus_worst_heuristic(team: str, arm: str, judge):
+    """A claim on ``arm``'s waste against the worst heuristic's: ``judge(*against_worst_heuristic(...))``."""
+
     def evaluate(df: pd.DataFrame) -> Result | None:
-        t = _team(_scenario(df, "simplest"), team)
-        heur = heuristic_arms(t)
-        if t.empty or "apf" not in set(t["arm"]) or not heur:
-            return None
-        worst = max(heur, key=lambda a: _values(t, a, "waste_pct").mean())
-        apf, worst_v = _values(t, "apf", "waste_pct"), _values(t, worst, "waste_pct")
-        gap, lo, hi = difference_interval(apf, APF_WASTE_FACTOR * worst_v)
-        verdict = decide_above(lo, hi, 0.0)
-        ours = f"APF {apf.mean():.1f}% vs heuristics {min(_values(t, a, 'waste_pct').mean() for a in heur):.1f}-{worst_v.mean():.1f}%"
-        detail = (f"APF - {APF_WASTE_FACTOR:g} x {worst}: {_interval(gap, lo, hi)} points, Welch "
-                  f"{_p(welch_p(apf, APF_WASTE_FACTOR * worst_v))}"
-                  + _allows(verdict, f"the data allow APF as low as {lo:+.1f} points from {APF_WASTE_FACTOR:g}x"
-                            if has_interval(lo) else "no interval"))  # fmt: skip
-        return Result(ours, verdict, detail)
+        found = against_worst_heuristic(df, team, arm)
+        return None if found is None else judge(*found)
 
     return evaluate
+
+
+def apf_far_above(t, heur, worst, apf, worst_v) -> Result:
+    """APF's waste above APF_WASTE_FACTOR times the worst heuristic's."""
+    _, verdict, detail = difference_decision(
+        apf, APF_WASTE_FACTOR * worst_v, f"APF - {APF_WASTE_FACTOR:g} x {worst}", "points", decide_above, 0.0,
+        lambda lo, hi: f"the data allow APF as low as {lo:+.1f} points from {APF_WASTE_FACTOR:g}x",
+    )  # fmt: skip
+    best = min(_values(t, a, "waste_pct").mean() for a in heur)
+    return Result(f"APF {apf.mean():.1f}% vs heuristics {best:.1f}-{worst_v.mean():.1f}%", verdict, detail)
 
 
 def ratio_sensitivity(team: str):
@@ -223,39 +249,25 @@ def ratio_sensitivity(team: str):
             return None
         means = {a: _values(t, a, "waste_pct").mean() for a in heur}
         hi_arm, lo_arm = max(means, key=means.get), min(means, key=means.get)
-        a, b = _values(t, hi_arm, "waste_pct"), _values(t, lo_arm, "waste_pct")
-        gap, lo, hi = difference_interval(a, b)
-        verdict = decide_at_least(lo, hi, RATIO_SPREAD)
-        detail = (f"{hi_arm} - {lo_arm}: {_interval(gap, lo, hi)} points vs {RATIO_SPREAD:g}, Welch "
-                  f"{_p(welch_p(a, b, RATIO_SPREAD))}"
-                  + _allows(verdict, f"the data allow a spread up to {hi:.1f} points" if has_interval(lo)
-                            else "no interval"))  # fmt: skip
+        gap, verdict, detail = difference_decision(
+            _values(t, hi_arm, "waste_pct"), _values(t, lo_arm, "waste_pct"), f"{hi_arm} - {lo_arm}",
+            f"points vs {RATIO_SPREAD:g}", decide_at_least, RATIO_SPREAD,
+            lambda lo, hi: f"the data allow a spread up to {hi:.1f} points", offset=RATIO_SPREAD,
+        )  # fmt: skip
         return Result(f"range across ratios {gap:.1f} points", verdict, detail)
 
     return evaluate
 
 
-def learning_vs_heuristics(team: str):
-    def evaluate(df: pd.DataFrame) -> Result | None:
-        t = _team(_scenario(df, "simplest"), team)
-        heur = heuristic_arms(t)
-        if "learn" not in set(t["arm"]) or not heur:
-            return None
-        worst = max(heur, key=lambda a: _values(t, a, "waste_pct").mean())
-        learn, worst_v = _values(t, "learn", "waste_pct"), _values(t, worst, "waste_pct")
-        gap, lo, hi = difference_interval(learn, worst_v)
-        verdict = decide_at_most(lo, hi, LEARN_MARGIN)
-        pooled = np.concatenate([_values(t, a, "waste_pct") for a in heur])
-        ours = (
-            f"learn {learn.mean():.1f}% vs heuristics up to {worst_v.mean():.1f}% (mean {pooled.mean():.1f}%)"
-        )
-        detail = (f"learn - {worst}: {_interval(gap, lo, hi)} points vs +{LEARN_MARGIN:g}, Welch "
-                  f"{_p(welch_p(learn, worst_v, LEARN_MARGIN))}"
-                  + _allows(verdict, f"the data allow learning up to {hi:+.1f} points worse" if has_interval(lo)
-                            else "no interval"))  # fmt: skip
-        return Result(ours, verdict, detail)
-
-    return evaluate
+def learning_as_good(t, heur, worst, learn, worst_v) -> Result:
+    """Learning's waste at most LEARN_MARGIN above the worst heuristic's."""
+    _, verdict, detail = difference_decision(
+        learn, worst_v, f"learn - {worst}", f"points vs +{LEARN_MARGIN:g}", decide_at_most, LEARN_MARGIN,
+        lambda lo, hi: f"the data allow learning up to {hi:+.1f} points worse", offset=LEARN_MARGIN,
+    )  # fmt: skip
+    pooled = np.concatenate([_values(t, a, "waste_pct") for a in heur])
+    ours = f"learn {learn.mean():.1f}% vs heuristics up to {worst_v.mean():.1f}% (mean {pooled.mean():.1f}%)"
+    return Result(ours, verdict, detail)
 
 
 def equal_weights(coordination: bool):
@@ -272,15 +284,13 @@ def equal_weights(coordination: bool):
             verdict = decide_at_most(lo, hi, NONE_SHARE)
             detail = (f"Wilson {_interval(share, lo, hi, 0, 100)} % vs under {100 * NONE_SHARE:g}%, binomial "
                       f"{_p(binomial_p(k, n, NONE_SHARE))}"
-                      + _allows(verdict, f"the data allow up to {100 * hi:.0f}% equal" if has_interval(lo)
-                                else "no interval"))  # fmt: skip
+                      + _allows(verdict, lo, f"the data allow up to {100 * hi:.0f}% equal"))  # fmt: skip
         else:
             verdict = (AGREES if k > 0 and has_interval(lo) and hi >= SOME_SHARE else
                        DIFFERS if has_interval(lo) and hi < SOME_SHARE else UNDECIDED)  # fmt: skip
             detail = (f"{k} of {n}, Wilson {_interval(share, lo, hi, 0, 100)} %, binomial vs {100 * SOME_SHARE:g}%: "
                       f"{_p(binomial_p(k, n, SOME_SHARE))}"
-                      + _allows(verdict, f"the data allow up to {100 * hi:.0f}% equal" if has_interval(lo)
-                                else "no interval"))  # fmt: skip
+                      + _allows(verdict, lo, f"the data allow up to {100 * hi:.0f}% equal"))  # fmt: skip
         return Result(f"{100 * share:.0f}% of trials equal ({k} of {n})", verdict, detail)
 
     return evaluate
@@ -294,11 +304,10 @@ def weight_gap(df: pd.DataFrame) -> Result | None:
     if not {"homogeneous", "heterogeneous"} <= set(by_team):
         return None
     hom, het = by_team["homogeneous"], by_team["heterogeneous"]
-    gap, lo, hi = difference_interval(hom, het)
-    verdict = decide_above(lo, hi, WEIGHT_GAP)
-    detail = (f"gap {_interval(gap, lo, hi, 2)}, Welch {_p(welch_p(hom, het))}"
-              + _allows(verdict, f"the data allow a gap from {lo:+.2f} to {hi:+.2f}" if has_interval(lo)
-                        else "no interval"))  # fmt: skip
+    _, verdict, detail = difference_decision(
+        hom, het, "gap", "", decide_above, WEIGHT_GAP,
+        lambda lo, hi: f"the data allow a gap from {lo:+.2f} to {hi:+.2f}", digits=2,
+    )  # fmt: skip
     return Result(f"mean difference {hom.mean():.2f} vs {het.mean():.2f}", verdict, detail)
 
 
@@ -321,7 +330,7 @@ def tracker_share(team: str):
             )
             allows = f"the data allow {100 * lo:.0f}-{100 * hi:.0f}%"
         detail = (f"Wilson {_interval(share, lo, hi, 0, 100)} %, n = {n}, {test}"
-                  + _allows(verdict, allows if has_interval(lo) else "no interval"))  # fmt: skip
+                  + _allows(verdict, lo, allows))  # fmt: skip
         return Result(f"{100 * share:.0f}% ({k} of {n})", verdict, detail)
 
     return evaluate
@@ -335,12 +344,11 @@ def apf_busiest(df: pd.DataFrame) -> Result | None:
     others = [a for a in e["arm"].unique() if a != "apf"]
     busiest = max(others, key=lambda a: _values(e, a, "busy_robots").mean())
     apf, other = _values(e, "apf", "busy_robots"), _values(e, busiest, "busy_robots")
-    gap, lo, hi = difference_interval(apf, other)
-    verdict = decide_above(lo, hi, APF_BUSY_GAP)
+    _, verdict, detail = difference_decision(
+        apf, other, f"APF - {busiest}", "robots", decide_above, APF_BUSY_GAP,
+        lambda lo, hi: f"the data allow APF up to {hi:+.2f} robots above", digits=2,
+    )  # fmt: skip
     means = e.groupby("arm")["busy_robots"].mean()
-    detail = (f"APF - {busiest}: {_interval(gap, lo, hi, 2)} robots, Welch {_p(welch_p(apf, other))}"
-              + _allows(verdict, f"the data allow APF up to {hi:+.2f} robots above" if has_interval(lo)
-                        else "no interval"))  # fmt: skip
     return Result(", ".join(f"{a} {v:.2f}" for a, v in means.items()), verdict, detail)
 
 
@@ -351,11 +359,11 @@ def learning_busy(df: pd.DataFrame) -> Result | None:
         return None
     learn = _values(e, "learn", "busy_robots")
     pooled = np.concatenate([_values(e, a, "busy_robots") for a in heur])
-    gap, lo, hi = difference_interval(learn, pooled)
-    verdict = decide_within(lo, hi, -BUSY_MARGIN, BUSY_MARGIN)
-    detail = (f"learn - heuristics: {_interval(gap, lo, hi, 2)} robots, equivalence to +-{BUSY_MARGIN:g}, "
-              f"Welch {_p(welch_p(learn, pooled))}"
-              + _allows(verdict, f"the data allow {lo:+.2f} to {hi:+.2f}" if has_interval(lo) else "no interval"))  # fmt: skip
+    gap, verdict, detail = difference_decision(
+        learn, pooled, "learn - heuristics", f"robots, equivalence to +-{BUSY_MARGIN:g}",
+        lambda lo, hi, bound: decide_within(lo, hi, -bound, bound), BUSY_MARGIN,
+        lambda lo, hi: f"the data allow {lo:+.2f} to {hi:+.2f}", digits=2,
+    )  # fmt: skip
     return Result(
         f"learn {learn.mean():.2f} vs heuristics mean {pooled.mean():.2f} ({gap:+.2f})", verdict, detail
     )
@@ -369,7 +377,7 @@ CLAIMS: tuple[Claim, ...] = (
         Claim(f"fig3_apf_{team}", f"Fig. 3 ({team}): pure APF waste is high, heuristics much lower",
               "APF ~90%, heuristics 10-40%", "waste % of APF minus APF_WASTE_FACTOR x the worst heuristic's",
               f"APF_WASTE_FACTOR = {APF_WASTE_FACTOR:g}", "bootstrap interval of the difference vs 0",
-              f"mode=apf and mode=all or selective runs, team={team}", apf_vs_heuristics(team)),
+              f"mode=apf and mode=all or selective runs, team={team}", versus_worst_heuristic(team, "apf", apf_far_above)),
         Claim(f"fig3_ratio_{team}", f"Fig. 3 ({team}): heuristics are sensitive to the ratio",
               "waste varies with the ratio", "waste % of the worst minus the best heuristic arm",
               f"RATIO_SPREAD = {RATIO_SPREAD:g}", "bootstrap interval of the difference vs the threshold",
@@ -378,7 +386,7 @@ CLAIMS: tuple[Claim, ...] = (
               + (" (paper: slightly better than the heuristics)" if team == "heterogeneous" else ""),
               "learning within the heuristics' range", "waste % of learning minus the worst heuristic's",
               f"LEARN_MARGIN = {LEARN_MARGIN:g}", "bootstrap interval of the difference vs the margin",
-              f"mode=learn and heuristic runs, team={team}", learning_vs_heuristics(team)),
+              f"mode=learn and heuristic runs, team={team}", versus_worst_heuristic(team, "learn", learning_as_good)),
     )),
     Claim("fig2_coordination_none_equal", "Fig. 2: with coordination, none equal-weight pairs in (1,1)", "0 of 30",
           "share of coordinated learning trials ending with equal weights in (1,1)", f"NONE_SHARE = {NONE_SHARE:g}",
