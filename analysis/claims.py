@@ -13,8 +13,10 @@ Each detail also names the test and its p-value (Welch's t-test or a binomial te
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -57,6 +59,37 @@ class Result:
     ours: str  # our numbers
     verdict: str  # AGREES, DIFFERS or UNDECIDED
     detail: str  # the test, its interval and p-value, and what the data still allow
+    n: int = 0  # episodes in the smallest cell the claim uses
+    n_needed: float = math.nan  # episodes per cell to decide it at 95% confidence and 80% power (inf: never)
+
+
+Z_POWER = 1.959963984540054 + 0.8416212335729143
+"""z of a two-sided 95% test plus z of 80% power: the effect must be this many standard errors away"""
+
+
+def n_for_difference(a, b, effect: float) -> float:
+    """Episodes per arm for a difference of means ``effect`` away from its threshold (observed variances)."""
+    if not effect > 0:
+        return math.inf
+    var = np.var(a, ddof=1) + np.var(b, ddof=1) if min(len(a), len(b)) > 1 else math.nan
+    return math.ceil(Z_POWER**2 * var / effect**2) if var > 0 else float(max(len(a), len(b), 2))
+
+
+def n_for_mean(values, effect: float) -> float:
+    """Episodes for one mean ``effect`` away from its threshold."""
+    if not effect > 0:
+        return math.inf
+    var = np.var(values, ddof=1) if len(values) > 1 else math.nan
+    return math.ceil(Z_POWER**2 * var / effect**2) if var > 0 else float(max(len(values), 2))
+
+
+def n_for_share(share: float, bound: float) -> float:
+    """Episodes for a share to be told from ``bound`` (the normal approximation of the binomial test)."""
+    if share == bound:
+        return math.inf
+    z_a, z_b = 1.959963984540054, 0.8416212335729143
+    root = z_a * math.sqrt(bound * (1 - bound)) + z_b * math.sqrt(share * (1 - share))
+    return math.ceil((root / (share - bound)) ** 2)
 
 
 @dataclass(frozen=True)
@@ -71,6 +104,19 @@ class Claim:
     test: str  # the decision
     needs: str  # what data it needs (the report's 'Missing' line)
     evaluate: Callable[[pd.DataFrame], Result | None]  # None: the data it needs are absent
+    uses: Callable[[str, str, str], bool]  # (scenario, team, arm) -> whether it reads that cell's episodes
+
+
+def cells(scenario: str, team: str | None = None, arms: tuple[str, ...] = ("any",)):
+    """The ``uses`` predicate of a claim on ``scenario`` (and ``team``), for arms among: any, apf,
+    heuristic, learn, learn (no coord)."""
+
+    def uses(cell_scenario: str, cell_team: str, arm: str) -> bool:
+        kind = "heuristic" if arm.split()[0] in ("all", "selective") else arm
+        return (cell_scenario == scenario and (team is None or cell_team == team)
+                and ("any" in arms or kind in arms))  # fmt: skip
+
+    return uses
 
 
 # --- decisions ---------------------------------------------------------------------------------------------
@@ -117,7 +163,9 @@ def welch_p(a, b, offset: float = 0.0) -> float:
     a, b = np.asarray(a, float), np.asarray(b, float)
     if min(a.size, b.size) < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
         return math.nan
-    return float(stats.ttest_ind(a, b + offset, equal_var=False).pvalue)
+    with warnings.catch_warnings():  # one constant sample (every episode tracked 100%) is still a test
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(stats.ttest_ind(a, b + offset, equal_var=False).pvalue)
 
 
 def one_sample_p(values, bound: float) -> float:
@@ -127,7 +175,9 @@ def one_sample_p(values, bound: float) -> float:
     v = np.asarray(values, float)
     if v.size < 2 or np.ptp(v) == 0:
         return math.nan
-    return float(stats.ttest_1samp(v, bound).pvalue)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(stats.ttest_1samp(v, bound).pvalue)
 
 
 def binomial_p(successes: int, n: int, share: float) -> float:
@@ -150,16 +200,27 @@ def _allows(verdict: str, low: float, text: str) -> str:
     return f"; {text}" if has_interval(low) else "; no interval"
 
 
+class Decision(NamedTuple):
+    gap: float
+    verdict: str
+    detail: str
+    n: int
+    n_needed: float
+
+
 def difference_decision(
-    a, b, label: str, unit: str, decide, bound: float, allows, offset: float = 0.0, digits: int = 1
-) -> tuple[float, str, str]:
-    """(gap, verdict, detail) of the claim that mean(a) - mean(b) compares to ``bound`` as ``decide`` says;
-    ``allows(low, high)`` words what the interval still allows; Welch's test is of the gap = ``offset``."""
+    a, b, label: str, unit: str, decide, bound: float, allows, offset: float = 0.0, digits: int = 1,
+    equivalence: bool = False,
+) -> Decision:  # fmt: skip
+    """The claim that mean(a) - mean(b) compares to ``bound`` as ``decide`` says (``equivalence``: lies
+    within +-bound); ``allows(low, high)`` words what the interval still allows; Welch's test is of the
+    gap = ``offset``."""
     gap, lo, hi = difference_interval(a, b)
     verdict = decide(lo, hi, bound)
     detail = (f"{label}: {_interval(gap, lo, hi, digits)} {unit}, Welch {_p(welch_p(a, b, offset))}"
               + _allows(verdict, lo, allows(lo, hi)))  # fmt: skip
-    return gap, verdict, detail
+    effect = bound - abs(gap) if equivalence else abs(gap - bound)
+    return Decision(gap, verdict, detail, min(len(a), len(b)), n_for_difference(a, b, effect))
 
 
 # --- selections ----------------------------------------------------------------------------------------
@@ -205,7 +266,10 @@ def every_arm_at_least(column: str, bound: float, digits: int, scenario: str):
                   f"{_p(one_sample_p(s.loc[s['arm'] == worst, column], bound))}"
                   + _allows(verdict, min(lows, default=math.nan),
                             f"the data allow a mean as low as {min(lows, default=math.nan):.{digits}f}"))  # fmt: skip
-        return Result(", ".join(f"{a} {m:.{digits}f}" for a, (m, _, _) in stats.items()), verdict, detail)
+        groups = {a: g[column].to_numpy(float) for a, g in s.groupby("arm")}
+        needed = max(n_for_mean(v, abs(v.mean() - bound)) for v in groups.values())
+        ours = ", ".join(f"{a} {m:.{digits}f}" for a, (m, _, _) in stats.items())
+        return Result(ours, verdict, detail, min(len(v) for v in groups.values()), needed)
 
     return evaluate
 
@@ -233,12 +297,13 @@ def versus_worst_heuristic(team: str, arm: str, judge):
 
 def apf_far_above(t, heur, worst, apf, worst_v) -> Result:
     """APF's waste above APF_WASTE_FACTOR times the worst heuristic's."""
-    _, verdict, detail = difference_decision(
+    d = difference_decision(
         apf, APF_WASTE_FACTOR * worst_v, f"APF - {APF_WASTE_FACTOR:g} x {worst}", "points", decide_above, 0.0,
         lambda lo, hi: f"the data allow APF as low as {lo:+.1f} points from {APF_WASTE_FACTOR:g}x",
     )  # fmt: skip
     best = min(_values(t, a, "waste_pct").mean() for a in heur)
-    return Result(f"APF {apf.mean():.1f}% vs heuristics {best:.1f}-{worst_v.mean():.1f}%", verdict, detail)
+    return Result(f"APF {apf.mean():.1f}% vs heuristics {best:.1f}-{worst_v.mean():.1f}%", d.verdict, d.detail,
+                  d.n, d.n_needed)  # fmt: skip
 
 
 def ratio_sensitivity(team: str):
@@ -249,25 +314,25 @@ def ratio_sensitivity(team: str):
             return None
         means = {a: _values(t, a, "waste_pct").mean() for a in heur}
         hi_arm, lo_arm = max(means, key=means.get), min(means, key=means.get)
-        gap, verdict, detail = difference_decision(
+        d = difference_decision(
             _values(t, hi_arm, "waste_pct"), _values(t, lo_arm, "waste_pct"), f"{hi_arm} - {lo_arm}",
             f"points vs {RATIO_SPREAD:g}", decide_at_least, RATIO_SPREAD,
             lambda lo, hi: f"the data allow a spread up to {hi:.1f} points", offset=RATIO_SPREAD,
         )  # fmt: skip
-        return Result(f"range across ratios {gap:.1f} points", verdict, detail)
+        return Result(f"range across ratios {d.gap:.1f} points", d.verdict, d.detail, d.n, d.n_needed)
 
     return evaluate
 
 
 def learning_as_good(t, heur, worst, learn, worst_v) -> Result:
     """Learning's waste at most LEARN_MARGIN above the worst heuristic's."""
-    _, verdict, detail = difference_decision(
+    d = difference_decision(
         learn, worst_v, f"learn - {worst}", f"points vs +{LEARN_MARGIN:g}", decide_at_most, LEARN_MARGIN,
         lambda lo, hi: f"the data allow learning up to {hi:+.1f} points worse", offset=LEARN_MARGIN,
     )  # fmt: skip
     pooled = np.concatenate([_values(t, a, "waste_pct") for a in heur])
     ours = f"learn {learn.mean():.1f}% vs heuristics up to {worst_v.mean():.1f}% (mean {pooled.mean():.1f}%)"
-    return Result(ours, verdict, detail)
+    return Result(ours, d.verdict, d.detail, d.n, d.n_needed)
 
 
 def equal_weights(coordination: bool):
@@ -291,7 +356,8 @@ def equal_weights(coordination: bool):
             detail = (f"{k} of {n}, Wilson {_interval(share, lo, hi, 0, 100)} %, binomial vs {100 * SOME_SHARE:g}%: "
                       f"{_p(binomial_p(k, n, SOME_SHARE))}"
                       + _allows(verdict, lo, f"the data allow up to {100 * hi:.0f}% equal"))  # fmt: skip
-        return Result(f"{100 * share:.0f}% of trials equal ({k} of {n})", verdict, detail)
+        needed = n_for_share(share, NONE_SHARE if coordination else SOME_SHARE)
+        return Result(f"{100 * share:.0f}% of trials equal ({k} of {n})", verdict, detail, n, needed)
 
     return evaluate
 
@@ -304,11 +370,13 @@ def weight_gap(df: pd.DataFrame) -> Result | None:
     if not {"homogeneous", "heterogeneous"} <= set(by_team):
         return None
     hom, het = by_team["homogeneous"], by_team["heterogeneous"]
-    _, verdict, detail = difference_decision(
+    d = difference_decision(
         hom, het, "gap", "", decide_above, WEIGHT_GAP,
         lambda lo, hi: f"the data allow a gap from {lo:+.2f} to {hi:+.2f}", digits=2,
     )  # fmt: skip
-    return Result(f"mean difference {hom.mean():.2f} vs {het.mean():.2f}", verdict, detail)
+    return Result(
+        f"mean difference {hom.mean():.2f} vs {het.mean():.2f}", d.verdict, d.detail, d.n, d.n_needed
+    )
 
 
 def tracker_share(team: str):
@@ -331,7 +399,16 @@ def tracker_share(team: str):
             allows = f"the data allow {100 * lo:.0f}-{100 * hi:.0f}%"
         detail = (f"Wilson {_interval(share, lo, hi, 0, 100)} %, n = {n}, {test}"
                   + _allows(verdict, lo, allows))  # fmt: skip
-        return Result(f"{100 * share:.0f}% ({k} of {n})", verdict, detail)
+        if team == "heterogeneous":
+            needed = n_for_share(share, FASTER_TRACKER)
+        else:  # equivalence: the share must be EVEN_MARGIN - |share - 0.5| from the nearer bound
+            effect = EVEN_MARGIN - abs(share - 0.5)
+            needed = (
+                math.ceil((Z_POWER * math.sqrt(share * (1 - share)) / effect) ** 2)
+                if effect > 0
+                else math.inf
+            )
+        return Result(f"{100 * share:.0f}% ({k} of {n})", verdict, detail, n, needed)
 
     return evaluate
 
@@ -344,12 +421,12 @@ def apf_busiest(df: pd.DataFrame) -> Result | None:
     others = [a for a in e["arm"].unique() if a != "apf"]
     busiest = max(others, key=lambda a: _values(e, a, "busy_robots").mean())
     apf, other = _values(e, "apf", "busy_robots"), _values(e, busiest, "busy_robots")
-    _, verdict, detail = difference_decision(
+    d = difference_decision(
         apf, other, f"APF - {busiest}", "robots", decide_above, APF_BUSY_GAP,
         lambda lo, hi: f"the data allow APF up to {hi:+.2f} robots above", digits=2,
     )  # fmt: skip
     means = e.groupby("arm")["busy_robots"].mean()
-    return Result(", ".join(f"{a} {v:.2f}" for a, v in means.items()), verdict, detail)
+    return Result(", ".join(f"{a} {v:.2f}" for a, v in means.items()), d.verdict, d.detail, d.n, d.n_needed)
 
 
 def learning_busy(df: pd.DataFrame) -> Result | None:
@@ -359,66 +436,68 @@ def learning_busy(df: pd.DataFrame) -> Result | None:
         return None
     learn = _values(e, "learn", "busy_robots")
     pooled = np.concatenate([_values(e, a, "busy_robots") for a in heur])
-    gap, verdict, detail = difference_decision(
+    d = difference_decision(
         learn, pooled, "learn - heuristics", f"robots, equivalence to +-{BUSY_MARGIN:g}",
         lambda lo, hi, bound: decide_within(lo, hi, -bound, bound), BUSY_MARGIN,
-        lambda lo, hi: f"the data allow {lo:+.2f} to {hi:+.2f}", digits=2,
+        lambda lo, hi: f"the data allow {lo:+.2f} to {hi:+.2f}", digits=2, equivalence=True,
     )  # fmt: skip
-    return Result(
-        f"learn {learn.mean():.2f} vs heuristics mean {pooled.mean():.2f} ({gap:+.2f})", verdict, detail
-    )
+    ours = f"learn {learn.mean():.2f} vs heuristics mean {pooled.mean():.2f} ({d.gap:+.2f})"
+    return Result(ours, d.verdict, d.detail, d.n, d.n_needed)
 
 
 CLAIMS: tuple[Claim, ...] = (
     Claim("simplest_tracking", "Simplest: every mode tracks the target ~98% of the time", "~98%",
           "mean track % per arm", f"TRACK_ALL = {TRACK_ALL:g}", "each arm's bootstrap interval vs the threshold",
-          "scenario=simplest runs", every_arm_at_least("track_pct", TRACK_ALL, 1, "simplest")),
+          "scenario=simplest runs", every_arm_at_least("track_pct", TRACK_ALL, 1, "simplest"), cells("simplest")),
     *(c for team in ("homogeneous", "heterogeneous") for c in (
         Claim(f"fig3_apf_{team}", f"Fig. 3 ({team}): pure APF waste is high, heuristics much lower",
               "APF ~90%, heuristics 10-40%", "waste % of APF minus APF_WASTE_FACTOR x the worst heuristic's",
               f"APF_WASTE_FACTOR = {APF_WASTE_FACTOR:g}", "bootstrap interval of the difference vs 0",
-              f"mode=apf and mode=all or selective runs, team={team}", versus_worst_heuristic(team, "apf", apf_far_above)),
+              f"mode=apf and mode=all or selective runs, team={team}", versus_worst_heuristic(team, "apf", apf_far_above),
+              cells("simplest", team, ("apf", "heuristic"))),
         Claim(f"fig3_ratio_{team}", f"Fig. 3 ({team}): heuristics are sensitive to the ratio",
               "waste varies with the ratio", "waste % of the worst minus the best heuristic arm",
               f"RATIO_SPREAD = {RATIO_SPREAD:g}", "bootstrap interval of the difference vs the threshold",
-              f"two or more heuristic arms, team={team}", ratio_sensitivity(team)),
+              f"two or more heuristic arms, team={team}", ratio_sensitivity(team), cells("simplest", team, ("heuristic",))),
         Claim(f"fig3_learning_{team}", f"Fig. 3 ({team}): learning is as good as the heuristics"
               + (" (paper: slightly better than the heuristics)" if team == "heterogeneous" else ""),
               "learning within the heuristics' range", "waste % of learning minus the worst heuristic's",
               f"LEARN_MARGIN = {LEARN_MARGIN:g}", "bootstrap interval of the difference vs the margin",
-              f"mode=learn and heuristic runs, team={team}", versus_worst_heuristic(team, "learn", learning_as_good)),
+              f"mode=learn and heuristic runs, team={team}", versus_worst_heuristic(team, "learn", learning_as_good),
+              cells("simplest", team, ("learn", "heuristic"))),
     )),
     Claim("fig2_coordination_none_equal", "Fig. 2: with coordination, none equal-weight pairs in (1,1)", "0 of 30",
           "share of coordinated learning trials ending with equal weights in (1,1)", f"NONE_SHARE = {NONE_SHARE:g}",
-          "Wilson interval vs the threshold", "mode=learn runs (2 robots)", equal_weights(True)),
+          "Wilson interval vs the threshold", "mode=learn runs (2 robots)", equal_weights(True),
+          cells("simplest", arms=("learn",))),
     Claim("fig2_no_coordination_some_equal", "Fig. 2: without coordination, some equal-weight pairs in (1,1)",
           "some of 30", "share of uncoordinated trials ending with equal weights", f"SOME_SHARE = {SOME_SHARE:g}",
           "at least one, and a Wilson interval reaching the threshold", "mode=learn_nc runs (2 robots)",
-          equal_weights(False)),
+          equal_weights(False), cells("simplest", arms=("learn (no coord)",))),
     Claim("fig2_weight_gap", "Fig. 2: homogeneous teams learn larger weight differences than heterogeneous ones",
           "larger", "mean weight difference in (1,1), homogeneous minus heterogeneous",
           f"WEIGHT_GAP = {WEIGHT_GAP:g}", "bootstrap interval of the difference vs 0",
-          "mode=learn runs of both teams", weight_gap),
+          "mode=learn runs of both teams", weight_gap, cells("simplest", arms=("learn",))),
     Claim("tracker_heterogeneous", "heterogeneous: robot 0 (30% faster) is the tracker in 60.0% of trials",
           "60%", "share of trials in which robot 0 is the tracker", f"FASTER_TRACKER = {FASTER_TRACKER:g}",
           "Wilson interval above the threshold", "mode=learn runs, team=heterogeneous",
-          tracker_share("heterogeneous")),
+          tracker_share("heterogeneous"), cells("simplest", "heterogeneous", ("learn",))),
     Claim("tracker_homogeneous", "homogeneous: robot 0 is the tracker in 46.7% of trials", "46.7%",
           "share of trials in which robot 0 is the tracker", f"EVEN_MARGIN = {EVEN_MARGIN:g}",
           "Wilson interval within 50% +- the margin (equivalence)", "mode=learn runs, team=homogeneous",
-          tracker_share("homogeneous")),
+          tracker_share("homogeneous"), cells("simplest", "homogeneous", ("learn",))),
     Claim("fig4_tracked", "Fig. 4: with 3-12 robots all modes track almost all of the 3 targets", "~3",
           "mean tracked targets per arm", f"TRACKED_ALL = {TRACKED_ALL:g}",
           "each arm's bootstrap interval vs the threshold", "scenario=extended runs",
-          every_arm_at_least("tracked_targets", TRACKED_ALL, 2, "extended")),
+          every_arm_at_least("tracked_targets", TRACKED_ALL, 2, "extended"), cells("extended")),
     Claim("fig5_apf_busiest", "Fig. 5: pure APF keeps more robots busy than the heuristics and learning", "more",
           "busy robots of APF minus the busiest other arm", f"APF_BUSY_GAP = {APF_BUSY_GAP:g}",
           "bootstrap interval of the difference vs 0", "mode=apf and heuristic runs, scenario=extended",
-          apf_busiest),
+          apf_busiest, cells("extended")),
     Claim("fig5_learning_busy", "Fig. 5: learning is about as good as the heuristics", "about equal",
           "busy robots of learning minus the heuristics' (pooled)", f"BUSY_MARGIN = {BUSY_MARGIN:g}",
           "bootstrap interval within +- the margin (equivalence)", "mode=learn and heuristic runs, scenario=extended",
-          learning_busy),
+          learning_busy, cells("extended", arms=("learn", "heuristic"))),
 )  # fmt: skip
 """every claim the report decides, in the report's order"""
 
@@ -433,6 +512,35 @@ def evaluate_claims(df: pd.DataFrame) -> list[tuple[Claim, Result | None]]:
             result = None
         out.append((claim, result))
     return out
+
+
+def powered_plan(df: pd.DataFrame, cap: int) -> tuple[dict[str, int], list[str]]:
+    """Episodes each job (``df``'s ``job`` column) needs so that every claim using it is decided at 95%
+    confidence and 80% power (the observed variances), at most ``cap``; and the claims that ``cap`` (or an
+    effect at its threshold, which no n decides) leaves undecided."""
+    need: dict[tuple[str, str, str], float] = {}
+    short = []
+    for claim, result in evaluate_claims(df):
+        if result is None:
+            continue
+        if result.verdict == UNDECIDED and not result.n_needed <= cap:
+            short.append(f"{claim.paper} (needs {fmt_n(result.n_needed)} per cell, cap {cap})")
+        for cell in df[["scenario", "team", "arm"]].drop_duplicates().itertuples(index=False):
+            if claim.uses(*cell) and result.verdict == UNDECIDED:
+                need[tuple(cell)] = max(need.get(tuple(cell), 0), result.n_needed)
+    plan = {}
+    for (scenario, team, arm, job), g in df.groupby(["scenario", "team", "arm", "job"]):
+        wanted = need.get((scenario, team, arm), 0)
+        if wanted > len(g):
+            plan[job] = int(min(cap, wanted))
+    return plan, short
+
+
+def fmt_n(n: float) -> str:
+    """'1,568', or 'no n' for an effect at its threshold."""
+    return (
+        "no n (effect at the threshold)" if math.isinf(n) else f"{int(n):,}" if not math.isnan(n) else "n/a"
+    )
 
 
 __all__ = ["CLAIMS", "MIN_EPISODES", "Claim", "Result", "evaluate_claims"]

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.claims import evaluate_claims
+from analysis.claims import evaluate_claims, fmt_n
 from analysis.figures import (
     arm,
     arm_order,
@@ -35,17 +35,18 @@ from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
 
 
-def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str, str]]:
-    """(paper's claim, our numbers, verdict, the test behind it) for every claim of ``analysis.claims``
-    whose data is present; the claims whose data is absent are appended to ``missing`` with what they
-    need."""
+def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str, str, str]]:
+    """(paper's claim, our numbers, verdict, the test behind it, episodes per cell now and needed to
+    decide it) for every claim of ``analysis.claims`` whose data is present; the claims whose data is
+    absent are appended to ``missing`` with what they need."""
     missing = [] if missing is None else missing
     out = []
     for claim, result in evaluate_claims(df):
         if result is None:
             missing.append(f"{claim.paper}: needs {claim.needs}")
         else:
-            out.append((claim.paper, result.ours, result.verdict, result.detail))
+            n = f"{result.n:,}; to decide: {fmt_n(result.n_needed)}"
+            out.append((claim.paper, result.ours, result.verdict, result.detail, n))
     return out
 
 
@@ -295,6 +296,7 @@ def build_report(dirs: list[Path], out: Path) -> int:
         f"{title}: no data for it in these logs" for name, (title, fig) in figures.items() if fig is None
     ]
     verdicts = claims(paper, missing)
+    write_atomic(out / "claims.md", claims_table(verdicts, len(paper)).encode())
     tabs = tables(paper)
     motions, _ = split_mixed(df, CELL_KEYS)  # its problems are reported above
     if not motion_table(motions).empty:
@@ -303,8 +305,8 @@ def build_report(dirs: list[Path], out: Path) -> int:
     m = md_escape
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
     if verdicts:
-        md += ["| paper | ours | verdict | test |", "|---|---|---|---|"]
-        md += [f"| {m(c)} | {m(n)} | {m(v)} | {m(d)} |" for c, n, v, d in verdicts]
+        md += ["| paper | ours | verdict | test | episodes per cell |", "|---|---|---|---|---|"]
+        md += [f"| {m(c)} | {m(n)} | {m(v)} | {m(d)} | {m(k)} |" for c, n, v, d, k in verdicts]
     else:
         md += ["No claim of the paper has its data in these logs (see Missing)."]
     for name, (title, _fig) in figures.items():
@@ -326,10 +328,12 @@ def build_report(dirs: list[Path], out: Path) -> int:
         "<h2>Claims</h2>",
     ]
     if verdicts:
-        h.append("<table><tr><th>paper</th><th>ours</th><th>verdict</th><th>test</th></tr>")
+        h.append(
+            "<table><tr><th>paper</th><th>ours</th><th>verdict</th><th>test</th><th>episodes per cell</th></tr>"
+        )
         h += [
-            f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(_css(v))}'>{e(v)}</td><td>{e(d)}</td></tr>"
-            for c, n, v, d in verdicts
+            f"<tr><td>{e(c)}</td><td>{e(n)}</td><td class='{e(_css(v))}'>{e(v)}</td><td>{e(d)}</td><td>{e(k)}</td></tr>"
+            for c, n, v, d, k in verdicts
         ]
         h.append("</table>")
     else:
@@ -350,10 +354,35 @@ def build_report(dirs: list[Path], out: Path) -> int:
     return len(df)
 
 
+README_START, README_END = "<!-- claims:start -->", "<!-- claims:end -->"
+"""the README's generated claims table lies between these two lines (``--readme``)"""
+
+
+def claims_table(verdicts: list[tuple[str, str, str, str, str]], episodes: int) -> str:
+    """The claims as a Markdown table: claim, verdict, our numbers, episodes per cell, the test."""
+    m = md_escape
+    lines = [f"{episodes} episodes of the paper's runs; each verdict is a decision on a 95% interval "
+             "(analysis/claims.py).", "", "| claim | verdict | ours | episodes per cell | test |",
+             "|---|---|---|---|---|"]  # fmt: skip
+    lines += [f"| {m(c)} | {m(v)} | {m(n)} | {m(k)} | {m(d)} |" for c, n, v, d, k in verdicts]
+    return "\n".join(lines) + "\n"
+
+
+def update_readme(readme: Path, table: str) -> None:
+    """Replace the README's block between README_START and README_END with ``table``."""
+    text = readme.read_text()
+    if README_START not in text or README_END not in text:
+        raise ValueError(f"{readme} has no {README_START} ... {README_END} block to replace")
+    head, rest = text.split(README_START, 1)
+    tail = rest.split(README_END, 1)[1]
+    write_atomic(readme, f"{head}{README_START}\n{table}{README_END}{tail}".encode())
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Build the paper's figures and report from stored episode logs.")
     ap.add_argument("dirs", nargs="+", type=Path, help="run dirs, sweep dirs or a pipeline folder")
     ap.add_argument("--out", type=Path, required=True, help="folder for the report")
+    ap.add_argument("--readme", type=Path, help="also write the claims table into this file's claims block")
     args = ap.parse_args(argv)
     for d in args.dirs:
         if not d.exists():
@@ -383,6 +412,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 1
     print(f"report of {n} episodes: {args.out / 'report.html'}")
+    if args.readme:
+        try:
+            update_readme(args.readme, (args.out / "claims.md").read_text())
+        except (OSError, ValueError) as err:
+            print(f"analysis.report: --readme {args.readme}: {err}", file=sys.stderr)
+            return 2
+        print(f"claims table written into {args.readme}")
     return 0
 
 

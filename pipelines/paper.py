@@ -6,6 +6,11 @@ configuration are kept and skipped (the sweep dirs are fixed, so the same jobs l
 ``--fresh`` starts over, deleting only what museum wrote there. Extra arguments are Hydra overrides for
 both sweeps, e.g. ``episodes=10 steps=5000`` or ``launcher=joblib``; every job's config is checked before
 anything runs. Ctrl-C or SIGTERM stops cleanly; every finished episode is kept.
+
+``--powered`` then reads the report's claims off the stored logs and, for each job that an undecided
+claim uses, runs more episodes of it -- as many as decide the claim at 95% confidence and 80% power from
+the observed variance (``analysis.claims.powered_plan``), at most ``--cap`` (default 1000) -- then writes
+the report again. The claims the cap leaves undecided are printed. Logs stay at full rate.
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ import sys
 import threading
 import time
 from pathlib import Path
+
+from museum.layout import REPORT_FILES
 
 PRESETS = ("simplest", "extended")
 MARKER = ".museum-paper"
@@ -87,7 +94,7 @@ _OWNED = {
             "files": [r"summary\.csv", r"job\.json", r".+\.log", _TEMP]},
     "hydra": {"dirs": {}, "files": [r"(config|hydra|overrides)\.yaml"]},
     "episodes": {"dirs": {}, "files": [r"ep_\d+\.(mcap|rrd)", r"\.museum_rows\.json", _TEMP]},
-    "report": {"dirs": {}, "files": [r"episodes\.(csv|parquet)", r"fig\w+\.png", r"report\.(md|html)", _TEMP]},
+    "report": {"dirs": {}, "files": [*REPORT_FILES, _TEMP]},
 }  # fmt: skip
 
 
@@ -202,10 +209,44 @@ def _run(cmd: list[str]) -> int:
         raise
 
 
+POWER_CAP = 1000
+"""--powered runs at most this many episodes of a job"""
+
+
+def powered_runs(out: Path, cap: int) -> int:
+    """Extend every job an undecided claim uses to the episodes that decide it (at most ``cap``)."""
+    import yaml
+
+    from analysis.claims import powered_plan
+    from analysis.figures import arm
+    from analysis.load import load_rows
+
+    df, _ = load_rows([out / p for p in PRESETS])
+    if df.empty:
+        return 0
+    df["arm"] = df.apply(arm, axis=1)
+    plan, short = powered_plan(df, cap)
+    for line in short:
+        print(f"[paper] --powered: the cap leaves undecided: {line}", flush=True)
+    for job, episodes in sorted(plan.items()):
+        job_overrides = yaml.safe_load((Path(job) / ".hydra" / "overrides.yaml").read_text()) or []
+        # the job's own overrides (the sweep's and the user's); a later episodes= wins
+        cmd = [sys.executable, "-m", "museum.run", *job_overrides, f"episodes={episodes}",
+               f"hydra.run.dir={hydra_quote(job)}"]  # fmt: skip
+        print(f"[paper] --powered: {Path(job).name} to {episodes} episodes", flush=True)
+        status = _run(cmd)
+        if status != 0:
+            return status
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Reproduce the paper: both sweeps, then the report.")
     ap.add_argument("--out", type=Path, default=Path("outputs/paper"), help="folder for everything")
     ap.add_argument("--fresh", action="store_true", help="delete museum's earlier results in DIR first")
+    ap.add_argument("--powered", action="store_true", help="then run every undecided claim's jobs at the n "
+                    "that decides it (95%% confidence, 80%% power), at most --cap episodes per job")  # fmt: skip
+    ap.add_argument("--cap", type=int, default=POWER_CAP, help="--powered: episodes per job at most")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both sweeps")
     args = ap.parse_args(argv)
     from museum.atomic import os_error_text
@@ -234,6 +275,10 @@ def main(argv: list[str] | None = None) -> int:
             if status != 0:
                 print(f"[paper] the {preset} sweep did not finish whole (exit {status}); see its sweep.json",
                       file=sys.stderr)  # fmt: skip
+                return status
+        if args.powered:
+            status = powered_runs(args.out, args.cap)
+            if status != 0:
                 return status
     except KeyboardInterrupt:
         print(

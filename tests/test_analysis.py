@@ -191,3 +191,17 @@ def test_the_report_groups_by_target_motion_model(tmp_path, small_cfg):
         assert section.count(f"| {motion} ") == 2, motion  # one row per arm
     per_arm = md.split("## Per arm")[1].split("## ")[0]
     assert "n=2," in per_arm and "n=6," not in per_arm  # the paper's tables: random_walk episodes only
+
+
+def test_every_file_the_report_writes_is_declared(tmp_path, small_cfg):
+    """pipelines.paper --fresh deletes only declared report files: an undeclared one would block it."""
+    import re
+
+    from museum.layout import REPORT_FILES
+
+    run_job(small_cfg("learn", steps=300), tmp_path / "job")
+    assert build_report([tmp_path / "job"], tmp_path / "out") == 2
+    written = [p.name for p in (tmp_path / "out").iterdir()]
+    assert "claims.md" in written and "report.html" in written
+    for name in written:
+        assert any(re.fullmatch(pattern, name) for pattern in REPORT_FILES), name

@@ -187,3 +187,58 @@ def test_a_claim_without_its_data_is_missing_not_decided():
 )
 def test_equivalence_claims_differ_on_the_other_side_too(claim_id, frame):
     assert result_of(claim_id, frame).verdict == DIFFERS
+
+
+def test_episodes_needed_by_hand():
+    from analysis.claims import n_for_difference, n_for_mean, n_for_share
+
+    a, b = normal(1.0, 0.9, 10), normal(0.0, 0.9, 10)  # sample variance 0.81 * 10 / 9 = 0.9
+    assert n_for_difference(a, b, 1.0) == np.ceil((1.959964 + 0.841621) ** 2 * (0.9 + 0.9))  # 15
+    assert n_for_mean(a, 0.5) == np.ceil((1.959964 + 0.841621) ** 2 * 0.9 / 0.25)  # 29
+    assert n_for_share(0.6, 0.5) == 194  # (1.96 * 0.5 + 0.8416 * sqrt(0.24)) ** 2 / 0.1 ** 2
+    assert n_for_share(0.5, 0.5) == np.inf and n_for_difference(a, b, 0.0) == np.inf
+
+
+def test_the_powered_plan_raises_only_the_cells_of_undecided_claims_and_caps_them():
+    from analysis.claims import powered_plan
+
+    frame = pd.concat([
+        CASES["fig2_weight_gap"][UNDECIDED],  # learn cells of both teams: undecided
+        waste(apf=normal(90, 2), selective_0_1=normal(10, 2), selective_0_5=normal(30, 2)),  # all decided
+    ])  # fmt: skip
+    frame["job"] = frame["team"] + "/" + frame["arm"]
+    plan, short = powered_plan(frame, cap=400)
+    assert set(plan) == {"homogeneous/learn", "heterogeneous/learn"}  # the decided arms are not rerun
+    assert all(30 < n <= 400 for n in plan.values())
+    assert any("homogeneous teams learn larger" in s for s in short)  # an effect of 0 needs more than any cap
+
+
+def test_the_readme_block_is_replaced_and_nothing_else(tmp_path):
+    from analysis.report import README_END, README_START, update_readme
+
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\nbefore\n{README_START}\nold table\n{README_END}\nafter\n")
+    update_readme(readme, "| new | table |\n")
+    assert readme.read_text() == f"# x\n\nbefore\n{README_START}\n| new | table |\n{README_END}\nafter\n"
+    (tmp_path / "plain.md").write_text("no block\n")
+    with pytest.raises(ValueError, match="claims:start"):
+        update_readme(tmp_path / "plain.md", "| t |\n")
+    assert (tmp_path / "plain.md").read_text() == "no block\n"
+
+
+@pytest.mark.slow
+def test_powered_runs_extend_the_jobs_of_undecided_claims_to_the_cap(tmp_path, capsys):
+    from pipelines.paper import powered_runs
+    from tests.conftest import run_module
+
+    out = tmp_path / "p"
+    proc = run_module("museum.run", "-m", "mode=apf,learn", "episodes=5", "steps=1000", "progress=false",
+                      f"hydra.sweep.dir={out / 'simplest'}", cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert powered_runs(out, cap=9) == 0
+    counts = {job.name: len(list((job / "episodes").glob("ep_*.mcap")))
+              for job in (out / "simplest").iterdir() if job.is_dir()}  # fmt: skip
+    assert counts["1_mode=learn"] == 9  # the tracker claims are undecided at 5: raised to the cap
+    assert set(counts.values()) <= {5, 9}
+    printed = capsys.readouterr().out
+    assert "1_mode=learn to 9 episodes" in printed and "the cap leaves undecided" in printed

@@ -62,7 +62,7 @@ def test_learning_is_about_as_good_as_the_heuristics(simplest):
     waste = simplest.groupby("arm")["waste_pct"].mean()
     heuristics = waste.drop(["apf", "learn"])
     assert waste["learn"] <= heuristics.max() + 3
-    verdicts = {c: v for c, _, v, _ in claims(simplest)}
+    verdicts = {c: v for c, _, v, *_ in claims(simplest)}
     team = simplest["team"].iloc[0]
     assert verdicts[f"Fig. 3 ({team}): pure APF waste is high, heuristics much lower"] == "agrees"
 
