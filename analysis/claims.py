@@ -67,12 +67,17 @@ Z_POWER = 1.959963984540054 + 0.8416212335729143
 """z of a two-sided 95% test plus z of 80% power: the effect must be this many standard errors away"""
 
 
+def _at_least_min(n: float) -> float:
+    """n rounded up, and never below MIN_EPISODES (fewer give no interval at all)."""
+    return float(max(MIN_EPISODES, math.ceil(n))) if not math.isnan(n) else math.nan
+
+
 def n_for_difference(a, b, effect: float) -> float:
     """Episodes per arm for a difference of means ``effect`` away from its threshold (observed variances)."""
     if not effect > 0:
         return math.inf
     var = np.var(a, ddof=1) + np.var(b, ddof=1) if min(len(a), len(b)) > 1 else math.nan
-    return math.ceil(Z_POWER**2 * var / effect**2) if var > 0 else float(max(len(a), len(b), 2))
+    return _at_least_min(Z_POWER**2 * var / effect**2 if var > 0 else 0.0)
 
 
 def n_for_mean(values, effect: float) -> float:
@@ -80,7 +85,7 @@ def n_for_mean(values, effect: float) -> float:
     if not effect > 0:
         return math.inf
     var = np.var(values, ddof=1) if len(values) > 1 else math.nan
-    return math.ceil(Z_POWER**2 * var / effect**2) if var > 0 else float(max(len(values), 2))
+    return _at_least_min(Z_POWER**2 * var / effect**2 if var > 0 else 0.0)
 
 
 def n_for_share(share: float, bound: float) -> float:
@@ -89,7 +94,7 @@ def n_for_share(share: float, bound: float) -> float:
         return math.inf
     z_a, z_b = 1.959963984540054, 0.8416212335729143
     root = z_a * math.sqrt(bound * (1 - bound)) + z_b * math.sqrt(share * (1 - share))
-    return math.ceil((root / (share - bound)) ** 2)
+    return _at_least_min((root / (share - bound)) ** 2)
 
 
 @dataclass(frozen=True)
@@ -217,7 +222,8 @@ def difference_decision(
     gap = ``offset``."""
     gap, lo, hi = difference_interval(a, b)
     verdict = decide(lo, hi, bound)
-    detail = (f"{label}: {_interval(gap, lo, hi, digits)} {unit}, Welch {_p(welch_p(a, b, offset))}"
+    unit = f" {unit}" if unit else ""
+    detail = (f"{label}: {_interval(gap, lo, hi, digits)}{unit}, Welch {_p(welch_p(a, b, offset))}"
               + _allows(verdict, lo, allows(lo, hi)))  # fmt: skip
     effect = bound - abs(gap) if equivalence else abs(gap - bound)
     return Decision(gap, verdict, detail, min(len(a), len(b)), n_for_difference(a, b, effect))
@@ -404,7 +410,7 @@ def tracker_share(team: str):
         else:  # equivalence: the share must be EVEN_MARGIN - |share - 0.5| from the nearer bound
             effect = EVEN_MARGIN - abs(share - 0.5)
             needed = (
-                math.ceil((Z_POWER * math.sqrt(share * (1 - share)) / effect) ** 2)
+                _at_least_min((Z_POWER * math.sqrt(share * (1 - share)) / effect) ** 2)
                 if effect > 0
                 else math.inf
             )

@@ -9,7 +9,7 @@ anything runs. Ctrl-C or SIGTERM stops cleanly; every finished episode is kept.
 
 ``--powered`` then reads the report's claims off the stored logs and, for each job that an undecided
 claim uses, runs more episodes of it -- as many as decide the claim at 95% confidence and 80% power from
-the observed variance (``analysis.claims.powered_plan``), at most ``--cap`` (default 1000) -- then writes
+the observed variance (``analysis.claims.powered_plan``), at most ``--cap`` (default 800) -- then writes
 the report again. The claims the cap leaves undecided are printed. Logs stay at full rate.
 """
 
@@ -209,8 +209,9 @@ def _run(cmd: list[str]) -> int:
         raise
 
 
-POWER_CAP = 1000
-"""--powered runs at most this many episodes of a job"""
+POWER_CAP = 800
+"""--powered runs at most this many episodes of a job: the whole powered protocol then stays within 2 GB of
+full-rate logs (1.99 GB at 1000: the two learning cells of the simplest scenario, at 0.5 MB an episode)"""
 
 
 def powered_runs(out: Path, cap: int) -> int:
@@ -291,7 +292,9 @@ def main(argv: list[str] | None = None) -> int:
     from analysis.report import main as report
 
     status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report")])
-    print(f"[paper] done in {time.perf_counter() - start:.0f} s: {args.out / 'report' / 'report.html'}")
+    size = sum(p.stat().st_size for p in args.out.rglob("*") if p.is_file() and not p.is_symlink())
+    print(f"[paper] done in {time.perf_counter() - start:.0f} s, {size / 1e9:.2f} GB in {args.out} "
+          f"(full-rate logs): {args.out / 'report' / 'report.html'}")  # fmt: skip
     return status
 
 
