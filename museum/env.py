@@ -119,10 +119,15 @@ class MuseumParallelEnv(_pettingzoo_base()):
         from museum.metrics import N_SUMS
 
         options = options or {}
+        episode = options.get("episode", 0 if seed is not None else self._episode + 1)
+        for name, value, high in (("seed", seed, 2**128 - 1), ("options['episode']", episode, 2**63 - 1)):
+            if value is not None and not (isinstance(value, int | np.integer) and not isinstance(value, bool)
+                                          and 0 <= value <= high):  # fmt: skip
+                raise ValueError(f"museum env: reset {name}={value!r} is not allowed; it is an integer in "
+                                 f"[0, {high}].")  # fmt: skip
         if seed is not None:
-            self._seed, self._episode = int(seed), int(options.get("episode", 0))
-        else:
-            self._episode = int(options.get("episode", self._episode + 1))
+            self._seed = int(seed)
+        self._episode = int(episode)
         streams = episode_streams(self._seed, self._episode)
         scene = initial_scene(self.cfg, streams)
         k = self._kernel

@@ -157,6 +157,25 @@ def test_a_bad_action_is_named_and_changes_nothing(action_type, bad):
     assert env.t == 0 and not env.world.velocity.any()
 
 
+@pytest.mark.parametrize("kw", [{"seed": -1}, {"seed": 1.5}, {"seed": "0"}, {"options": {"episode": -2}},
+                                {"options": {"episode": True}}])  # fmt: skip
+def test_a_bad_reset_is_named(kw):
+    env = parallel_env(Config(mode=ApfMode(), steps=10))
+    with pytest.raises(ValueError, match="seed|episode"):
+        env.reset(**kw)
+
+
+def test_a_step_after_the_end_says_to_reset():
+    env = parallel_env(Config(mode=ApfMode(), steps=4), decision_steps=4)
+    env.reset(seed=0)
+    env.step(dict.fromkeys(env.agents, 1))
+    assert env.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({"robot_0": 1})
+    env.reset()  # the next episode
+    assert env._episode == 1 and len(env.agents) == 2
+
+
 def test_an_action_for_an_unknown_agent_is_named():
     env = parallel_env(Config(mode=ApfMode(), steps=10))
     env.reset(seed=0)
