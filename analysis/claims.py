@@ -263,16 +263,15 @@ def every_arm_at_least(column: str, bound: float, digits: int, scenario: str):
         s = _scenario(df, scenario)
         if s.empty:
             return None
-        stats = {a: mean_interval(g[column]) for a, g in s.groupby("arm")}
+        groups = {a: g[column].to_numpy(float) for a, g in s.groupby("arm")}
+        stats = {a: mean_interval(v) for a, v in groups.items()}
         verdicts = [decide_at_least(lo, hi, bound) for _, lo, hi in stats.values()]
         verdict = DIFFERS if DIFFERS in verdicts else UNDECIDED if UNDECIDED in verdicts else AGREES
         worst = min(stats, key=lambda a: stats[a][0])
-        lows = [lo for _, lo, _ in stats.values() if has_interval(lo)]
+        lowest = min((lo for _, lo, _ in stats.values() if has_interval(lo)), default=math.nan)
         detail = (f"worst arm {worst}: {_interval(*stats[worst], digits)}, one-sample t vs {bound:g}: "
-                  f"{_p(one_sample_p(s.loc[s['arm'] == worst, column], bound))}"
-                  + _allows(verdict, min(lows, default=math.nan),
-                            f"the data allow a mean as low as {min(lows, default=math.nan):.{digits}f}"))  # fmt: skip
-        groups = {a: g[column].to_numpy(float) for a, g in s.groupby("arm")}
+                  f"{_p(one_sample_p(groups[worst], bound))}"
+                  + _allows(verdict, lowest, f"the data allow a mean as low as {lowest:.{digits}f}"))  # fmt: skip
         needed = max(n_for_mean(v, abs(v.mean() - bound)) for v in groups.values())
         ours = ", ".join(f"{a} {m:.{digits}f}" for a, (m, _, _) in stats.items())
         return Result(ours, verdict, detail, min(len(v) for v in groups.values()), needed)
@@ -512,11 +511,7 @@ def evaluate_claims(df: pd.DataFrame) -> list[tuple[Claim, Result | None]]:
     """Each claim with its result (None: its data are absent). ``df`` needs an ``arm`` column."""
     out = []
     for claim in CLAIMS:
-        try:
-            result = claim.evaluate(df) if not df.empty else None
-        except KeyError:  # a column the claim needs is absent altogether
-            result = None
-        out.append((claim, result))
+        out.append((claim, claim.evaluate(df) if not df.empty else None))
     return out
 
 
@@ -526,14 +521,17 @@ def powered_plan(df: pd.DataFrame, cap: int) -> tuple[dict[str, int], list[str]]
     effect at its threshold, which no n decides) leaves undecided."""
     need: dict[tuple[str, str, str], float] = {}
     short = []
+    cells_present = [
+        tuple(c) for c in df[["scenario", "team", "arm"]].drop_duplicates().itertuples(index=False)
+    ]
     for claim, result in evaluate_claims(df):
-        if result is None:
+        if result is None or result.verdict != UNDECIDED:
             continue
-        if result.verdict == UNDECIDED and not result.n_needed <= cap:
+        if not result.n_needed <= cap:
             short.append(f"{claim.paper} (needs {fmt_n(result.n_needed)} per cell, cap {cap})")
-        for cell in df[["scenario", "team", "arm"]].drop_duplicates().itertuples(index=False):
-            if claim.uses(*cell) and result.verdict == UNDECIDED:
-                need[tuple(cell)] = max(need.get(tuple(cell), 0), result.n_needed)
+        for cell in cells_present:
+            if claim.uses(*cell):
+                need[cell] = max(need.get(cell, 0), result.n_needed)
     plan = {}
     for (scenario, team, arm, job), g in df.groupby(["scenario", "team", "arm", "job"]):
         wanted = need.get((scenario, team, arm), 0)
@@ -549,4 +547,4 @@ def fmt_n(n: float) -> str:
     )
 
 
-__all__ = ["CLAIMS", "MIN_EPISODES", "Claim", "Result", "evaluate_claims"]
+__all__ = ["CLAIMS", "Claim", "Result", "evaluate_claims", "powered_plan"]

@@ -298,9 +298,9 @@ def build_report(dirs: list[Path], out: Path) -> int:
     verdicts = claims(paper, missing)
     write_atomic(out / "claims.md", claims_table(verdicts, len(paper)).encode())
     tabs = tables(paper)
-    motions, _ = split_mixed(df, CELL_KEYS)  # its problems are reported above
-    if not motion_table(motions).empty:
-        tabs.append(("Beyond the paper: target motion models (untagged runs)", motion_table(motions)))
+    motions = motion_table(split_mixed(df, CELL_KEYS)[0])  # the mixed cells' problems are listed above
+    if not motions.empty:
+        tabs.append(("Beyond the paper: target motion models (untagged runs)", motions))
     jobs = df["job"].nunique()
     m = md_escape
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from museum.config import Config, compose, speed_factors
+from museum.metrics import N_SUMS, metrics_from_sums
 
 ACTION_TYPES = ("discrete", "velocity")
 OBSERVATION_TYPES = ("paper", "local")
@@ -115,8 +116,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
     # --- episode -----------------------------------------------------------------------------------------
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        from museum.episode import episode_streams, initial_scene, new_memory, new_world
-        from museum.metrics import N_SUMS
+        from museum.episode import episode_streams, initial_scene, new_memory, new_trace, new_world, record_of
 
         options = options or {}
         episode = options.get("episode", 0 if seed is not None else self._episode + 1)
@@ -132,16 +132,14 @@ class MuseumParallelEnv(_pettingzoo_base()):
         scene = initial_scene(self.cfg, streams)
         k = self._kernel
         self.world = new_world(scene, streams, self._speed)
-        no_record = np.empty((0, k.N_DECISION_FIELDS + len(self.weights)))
-        self.memory = new_memory(self.n_robots, self.n_states, self.weights, 0.0, no_record, streams.explore)
+        no_trace = new_trace(0, self.n_robots, self.n_targets, len(self.weights), learning=False)
+        self.memory = new_memory(self.n_robots, self.n_states, self.weights, 0.0, no_trace.decisions,
+                                 streams.explore)  # fmt: skip
         self.sensing = k.new_sensing(self.n_robots, self.n_targets)
         self._state = np.zeros(self.n_robots, dtype=np.int64)
+        self._prev_state = np.zeros(self.n_robots, dtype=np.int64)
         self.sums = np.zeros(N_SUMS)
-        self.rec = k.Record(
-            np.empty((0, self.n_robots, 2), np.float32), np.empty((0, self.n_targets, 2), np.float32),
-            np.empty((0, self.n_robots), np.uint32), np.empty((0, self.n_robots), np.float32),
-            np.empty((0, self.n_robots), np.uint8),
-        )  # fmt: skip
+        self.rec = record_of(no_trace)  # nothing is recorded
         self._local = np.zeros((self.n_robots if self.observation_type == "local" else 0, self._obs_dim))
         self._rewards = np.zeros(self.n_robots)
         self.t = 0
@@ -153,32 +151,22 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self._infos = {a: {} for a in self.agents}
         return self._observations(), self._infos
 
+    def _step_args(self, t_start: int, t_end: int) -> tuple:
+        """The arguments of kernel.env_step for steps t_start to t_end - 1."""
+        return (self.p, t_start, t_end, self.world, self.sensing, self.memory, self._state, self._prev_state,
+                self.sums, self.rec, self._rewards, self._local)  # fmt: skip
+
     def _compiled_step(self):
         """kernel.env_step's compiled entry point for these argument types: numba's dispatcher spends
         ~240 us per call working out the types of the NamedTuples; the entry point takes ~17 us."""
-        k = self._kernel
+        step = self._kernel.env_step
         if self._entry is None:
-            k.env_step(
-                self.p,
-                0,
-                0,
-                self.world,
-                self.sensing,
-                self.memory,
-                self._state,
-                self.sums,
-                self.rec,
-                self._rewards,
-                self._local,
-            )  # fmt: skip  -- 0 steps: compiles or loads, changes nothing
-            types = k.env_step.typeof_pyval
-            sig = tuple(types(a) for a in (self.p, 0, 0, self.world, self.sensing, self.memory, self._state,
-                                           self.sums, self.rec, self._rewards, self._local))  # fmt: skip
-            self._entry = k.env_step.overloads[sig].entry_point
+            args = self._step_args(0, 0)
+            step(*args)  # 0 steps: compiles or loads, changes nothing
+            self._entry = step.overloads[tuple(step.typeof_pyval(a) for a in args)].entry_point
         return self._entry
 
     def step(self, actions: dict[str, Any]):
-        p = self.p
         if not self.agents:
             raise RuntimeError("museum env: step() after the episode ended; call reset().")
         unknown = sorted(set(actions) - set(self.agents))
@@ -194,14 +182,11 @@ class MuseumParallelEnv(_pettingzoo_base()):
             else:
                 self.world.velocity[i] = value * self._speed[i]
         end = min(self.t + self.decision_steps, self.cfg.steps)
-        self._step(p, self.t, end, self.world, self.sensing, self.memory, self._state, self.sums, self.rec,
-                   self._rewards, self._local)  # fmt: skip
+        self._step(*self._step_args(self.t, end))
         self.t = end
         rewards = {agent: float(r) for agent, r in zip(self.agents, self._rewards, strict=True)}
         done = self.t >= self.cfg.steps
         obs = self._observations()
-        from museum.metrics import metrics_from_sums
-
         info = {"step": self.t, **metrics_from_sums(self.sums, self.t)}
         infos = dict.fromkeys(self.agents, info)
         terminations = dict.fromkeys(self.agents, False)

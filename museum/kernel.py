@@ -259,6 +259,12 @@ def sense(world: World, sensing: Sensing, p: KernelParams) -> None:
 
 
 @compiled
+def learning_state(i: int, sensing: Sensing, p: KernelParams) -> int:
+    """Robot i's learning state from what it senses (museum.states)."""
+    return state_index(sensing.n_targets[i], sensing.n_robots[i], p.cap_t, p.cap_r)
+
+
+@compiled
 def add_step_metrics(sensing: Sensing, sums: np.ndarray) -> None:
     """Adds this step's tracked fraction, waste, tracked targets and busy robots to the running sums."""
     n_t = sensing.observers.shape[0]
@@ -723,7 +729,7 @@ def observe(world: World, sensing: Sensing, state: np.ndarray, p: KernelParams) 
     """Sense at the current positions and write each robot's learning state (the env's 'paper' view)."""
     sense(world, sensing, p)
     for i in range(world.robot_xy.shape[0]):
-        state[i] = state_index(sensing.n_targets[i], sensing.n_robots[i], p.cap_t, p.cap_r)
+        state[i] = learning_state(i, sensing, p)
 
 
 @compiled
@@ -782,7 +788,7 @@ def run_kernel(
         sense(world, sensing, p)
         add_step_metrics(sensing, sums)
         for i in range(n_r):
-            state[i] = state_index(sensing.n_targets[i], sensing.n_robots[i], p.cap_t, p.cap_r)
+            state[i] = learning_state(i, sensing, p)
             memory.weight[i] = controller_weight(i, t, state[i], sensing, memory, p)
         if recording:
             record_step(t, world, sensing, memory, state, rec)
@@ -798,17 +804,19 @@ def run_kernel(
 @njit(cache=True, _nrt=False)
 def env_step(
     p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
-    state: np.ndarray, sums: np.ndarray, rec: Record, rewards: np.ndarray, local: np.ndarray,
+    state: np.ndarray, prev_state: np.ndarray, sums: np.ndarray, rec: Record, rewards: np.ndarray,
+    local: np.ndarray,
 ) -> None:  # fmt: skip
     """One step of ``museum.env``: the loop over the held steps, then what the agents see and earn --
-    ``rewards`` (n_r,) the reward terms TT + NR + WT summed over the steps plus SC for the change of state,
-    ``state`` the new states, ``local`` (n_r, dim or 0) the local view."""
+    ``rewards`` (n_r,) the reward terms TT + NR + WT summed over the steps plus SC for the change of state
+    from ``state`` before the step (kept in the scratch ``prev_state``) to ``state`` after it, ``local``
+    (n_r, dim or 0) the local view."""
     for i in range(state.shape[0]):
-        rewards[i] = state[i]  # the state before the step, until SC is known
+        prev_state[i] = state[i]
     run_kernel(p, t_start, t_end, world, sensing, memory, state, sums, rec)
     observe(world, sensing, state, p)
     for i in range(state.shape[0]):
-        sc = state_change_reward(int(rewards[i]), state[i], p)
+        sc = state_change_reward(prev_state[i], state[i], p)
         acc = memory.reward_acc[i]
         rewards[i] = acc[R_TT] + acc[R_NR] + acc[R_WT] + sc
         acc[:] = 0.0
