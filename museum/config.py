@@ -183,6 +183,18 @@ class BehaviourConfig:
     """magnitude of the wander force used when no target is detected; in [0, 1e9]"""
     wander_turn_noise: float = num(0.05, ge=0, le=100)
     """standard deviation of the wander heading change per step, rad; in [0, 100]"""
+    max_accel: float = num(0.0, ge=0, le=BIG)
+    """inertia (docs/model.md, mechanism M1): a robot is a unicycle whose forward speed changes by at most
+    this per second, m/s^2; 0 = unbounded (SPEC: the velocity follows the force at once); in [0, 1e9]"""
+    max_turn_rate: float = num(0.0, ge=0, le=BIG)
+    """inertia (M1): the unicycle's heading turns by at most this per second, rad/s; 0 = unbounded;
+    in [0, 1e9]"""
+    contact_push: bool = False
+    """body contact (M2): after each move, overlapping robot discs are pushed apart, each by a share of
+    the overlap that falls with its own speed factor (the faster motor is stronger); off in SPEC"""
+    contact_exponent: float = num(1.0, ge=0, le=100)
+    """body contact (M2): robot i's share of an overlap with robot m is s_m^k / (s_i^k + s_m^k) for speed
+    factors s; 0 = equal shares; in [0, 100]"""
 
 
 @dataclass
@@ -256,6 +268,15 @@ class LearnConfig:
     """SC penalty per robot gained at a state change; in [-1e9, 1e9]"""
     reward_waste: float = num(-0.1, ge=-BIG, le=BIG)
     """WT per step tracking a target that a detected robot also tracks; in [-1e9, 1e9]"""
+    tracking_credit: str = choice("every", ("every", "first"))
+    """first arrival (mechanism M3): 'every' robot tracking a target earns TT (SPEC); 'first': of the robots
+    observing a target, only those that began observing it first earn TT for it"""
+    contest_delay: int = num(-1, ge=-1, le=10**9, integer=True)
+    """first arrival (M3): a later robot that has observed the target for this many steps earns TT too;
+    -1 = never, 0 = at once (the same as 'every'); an integer in [-1, 1e9]"""
+    reselect_speed_exponent: float = num(0.0, ge=-100, le=100)
+    """decision timing (mechanism M4): robot i reselects every max(1, round(N / s_i^k)) steps for its speed
+    factor s_i; 0 = every robot every N steps (SPEC); in [-100, 100]"""
     max_targets_state: int = num(3, ge=1, le=MAX_TARGETS, integer=True)
     """cap on the target count in the state; an integer in [1, 32], with at most 256 states in all"""
     max_robots_state: int = num(3, ge=1, le=MAX_STATES - 1, integer=True)
@@ -405,6 +426,8 @@ def _check_fields(where: str, section: Any) -> None:
         name = f"{where}.{f.name}" if where else f.name
         if "choices" in f.metadata:
             _choice(name, value, f.metadata["choices"])
+        if f.type == "bool" and not isinstance(value, bool):
+            raise ConfigError(f"{name}={value!r} is not allowed; {name} must be true or false.")
         rng = f.metadata.get("range")
         if rng is None or value is None:  # None only where the annotation allows it (checked by OmegaConf)
             continue
@@ -427,9 +450,6 @@ def validate(cfg: Config) -> None:
     _choice("mode", m.name, tuple(name for name, schema in MODE_SCHEMAS.items() if schema is type(m)))
     for where, section in _sections(cfg):
         _check_fields(where, section)
-    for flag in ("progress", "resume"):
-        if not isinstance(getattr(cfg, flag), bool):
-            raise ConfigError(f"{flag}={getattr(cfg, flag)!r} is not allowed; {flag} must be true or false.")
     s = cfg.scenario
     free = (s.arena - s.body_diameter) ** 2
     if s.body_diameter >= s.arena or (s.n_robots + s.n_targets) * 2 * s.body_diameter**2 > free:

@@ -90,7 +90,8 @@ class MuseumParallelEnv(_pettingzoo_base()):
             mode=kernel.EXTERNAL, external_velocity=action_type == "velocity"
         )
         self.n_states = states.n_states(self.p.cap_t, self.p.cap_r)
-        self._speed = np.asarray(speed_factors(cfg)) * s.robot_speed
+        self._speed_factor = np.asarray(speed_factors(cfg), dtype=np.float64)
+        self._speed = self._speed_factor * s.robot_speed
         if action_type == "discrete":
             self._action_space = spaces.Discrete(len(self.weights))
         else:
@@ -134,7 +135,8 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.world = new_world(scene, streams, self._speed)
         no_trace = new_trace(0, self.n_robots, self.n_targets, len(self.weights), learning=False)
         self.memory = new_memory(self.n_robots, self.n_states, self.weights, 0.0, no_trace.decisions,
-                                 streams.explore)  # fmt: skip
+                                 streams.explore, n_targets=self.n_targets,
+                                 speed_factor=self._speed_factor)  # fmt: skip
         self.sensing = k.new_sensing(self.n_robots, self.n_targets)
         self._state = np.zeros(self.n_robots, dtype=np.int64)
         self._prev_state = np.zeros(self.n_robots, dtype=np.int64)

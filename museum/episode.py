@@ -151,6 +151,10 @@ def kernel_params(cfg: Config) -> KernelParams:
         robot_gain=float(b.robot_repulsion_gain),
         wall_range=float(b.wall_range),
         wall_gain=float(b.wall_gain),
+        max_accel=float(b.max_accel),
+        max_turn_rate=float(b.max_turn_rate),
+        contact_push=bool(b.contact_push),
+        contact_exponent=float(b.contact_exponent),
         external_velocity=False,
         mode=MODE_CODES[m.name],
         ratio=float(adjust.ratio),
@@ -169,6 +173,9 @@ def kernel_params(cfg: Config) -> KernelParams:
         freeze_min_updates=int(learn.freeze_min_updates),
         freeze_tolerance=float(learn.freeze_tolerance),
         gamma_steps=int(learn.gamma_steps),
+        credit_first=learn.tracking_credit == "first",
+        contest_delay=int(learn.contest_delay),
+        reselect_exponent=float(learn.reselect_speed_exponent),
         r_tt=float(learn.reward_track) * learn.time_unit,
         r_nr=float(learn.reward_near_robot) * learn.time_unit,
         r_sc_t=float(learn.reward_sc_target),
@@ -244,6 +251,7 @@ def new_world(scene: Scene, streams: Streams, speed: np.ndarray) -> World:
         robot_xy=scene.robot_xy,
         wander_heading=scene.wander_heading,
         velocity=np.zeros_like(scene.robot_xy),
+        body_heading=scene.wander_heading.copy(),  # a unicycle body (M1) starts facing where it wanders
         target_xy=scene.target_xy,
         target_heading=scene.target_heading,
         target_goal=scene.target_goal,
@@ -255,9 +263,11 @@ def new_world(scene: Scene, streams: Streams, speed: np.ndarray) -> World:
 
 
 def new_memory(
-    n_r: int, n_s: int, weights_of_action: np.ndarray, q_init: float, decisions: np.ndarray, rng_explore
-) -> Memory:
-    """Every controller's memory before step 0 (weights 1, Q tables at q_init, nothing frozen)."""
+    n_r: int, n_s: int, weights_of_action: np.ndarray, q_init: float, decisions: np.ndarray, rng_explore, *,
+    n_targets: int, speed_factor: np.ndarray,
+) -> Memory:  # fmt: skip
+    """Every controller's memory before step 0 (weights 1, Q tables at q_init, nothing frozen, no target
+    observed yet); ``speed_factor`` (n_r,) is each robot's own."""
     n_a = weights_of_action.shape[0]
     return Memory(
         weight=np.ones(n_r),
@@ -272,6 +282,8 @@ def new_memory(
         cur_action=np.zeros(n_r, dtype=np.int64),
         last_decision=np.zeros(n_r, dtype=np.int64),
         reward_acc=np.zeros((n_r, 3)),
+        onset=np.full((n_r, n_targets), -1, dtype=np.int64),
+        speed_factor=np.asarray(speed_factor, dtype=np.float64),
         decisions=decisions,
         n_decisions=np.zeros(1, dtype=np.int64),
         rng_explore=rng_explore,
@@ -347,10 +359,11 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     n_s = states.n_states(p.cap_t, p.cap_r)
     learning = isinstance(cfg.mode, LearnMode)
     trace = new_trace(steps if record else 0, n_r, n_t, n_a, learning)
-    speed = np.asarray(speed_factors(cfg)) * s.robot_speed
-    world = new_world(scene, streams, speed)
+    factors = np.asarray(speed_factors(cfg), dtype=np.float64)
+    world = new_world(scene, streams, factors * s.robot_speed)
     q_init = cfg.learn.q_init if learning else 0.0
-    memory = new_memory(n_r, n_s, weights_of_action, q_init, trace.decisions, streams.explore)
+    memory = new_memory(n_r, n_s, weights_of_action, q_init, trace.decisions, streams.explore, n_targets=n_t,
+                        speed_factor=factors)  # fmt: skip
     sums = np.zeros(N_SUMS)
     simulate(p, steps, world, memory, sums, trace)
     trace.decisions = trace.decisions[: memory.n_decisions[0]].copy()

@@ -95,6 +95,10 @@ class KernelParams(NamedTuple):
     robot_gain: float
     wall_range: float
     wall_gain: float
+    max_accel: float
+    max_turn_rate: float
+    contact_push: bool
+    contact_exponent: float
     external_velocity: bool
     mode: int
     ratio: float
@@ -111,6 +115,9 @@ class KernelParams(NamedTuple):
     freeze_min_updates: int
     freeze_tolerance: float
     gamma_steps: int
+    credit_first: bool
+    contest_delay: int
+    reselect_exponent: float
     r_tt: float
     r_nr: float
     r_sc_t: float
@@ -127,6 +134,7 @@ class World(NamedTuple):
     robot_xy: np.ndarray  # (n_r, 2)
     wander_heading: np.ndarray  # (n_r,)
     velocity: np.ndarray  # (n_r, 2) each robot's velocity in the last step (input with external_velocity)
+    body_heading: np.ndarray  # (n_r,) the unicycle body's heading (inertia, M1; unused otherwise)
     target_xy: np.ndarray  # (n_t, 2)
     target_heading: np.ndarray  # (n_t,)
     target_goal: np.ndarray  # (n_t,) int64 exhibit a waypoint target walks to
@@ -165,6 +173,8 @@ class Memory(NamedTuple):
     cur_action: np.ndarray  # (n_r,) int64 action of the current decision
     last_decision: np.ndarray  # (n_r,) int64 step of the current decision
     reward_acc: np.ndarray  # (n_r, 3) reward terms TT, NR, WT accumulated since the current decision
+    onset: np.ndarray  # (n_r, n_t) int64 step robot i began observing target j without a break, -1 = not (M3)
+    speed_factor: np.ndarray  # (n_r,) each robot's speed factor (its decision timing under M4)
     decisions: np.ndarray  # (capacity or 0, N_DECISION_FIELDS + n_a) decision record
     n_decisions: np.ndarray  # (1,) int64 rows of the decision record written
     rng_explore: np.random.Generator
@@ -325,9 +335,42 @@ def selective_adjust_weight(
 
 
 @compiled
-def accumulate_rewards(i: int, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
+def remember_onsets(t: int, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
+    """First arrival (M3): the step each robot began its unbroken observation of each target."""
+    for i in range(memory.onset.shape[0]):
+        for j in range(memory.onset.shape[1]):
+            if sensing.d_rt[i, j] >= p.sense_r:
+                memory.onset[i, j] = -1
+            elif memory.onset[i, j] < 0:
+                memory.onset[i, j] = t
+
+
+@compiled
+def earns_tracking(i: int, t: int, sensing: Sensing, memory: Memory, p: KernelParams) -> bool:
+    """Whether robot i earns TT in step t: it tracks a target ('every'); under 'first' (M3), a target no
+    other observer began observing earlier, or one it has observed for contest_delay steps (>= 0)."""
+    if not p.credit_first:
+        return sensing.n_targets[i] > 0
+    onset = memory.onset
+    for j in range(onset.shape[1]):
+        start = onset[i, j]
+        if start < 0:
+            continue
+        if p.contest_delay >= 0 and t - start >= p.contest_delay:
+            return True
+        first = True
+        for m in range(onset.shape[0]):
+            if 0 <= onset[m, j] < start:
+                first = False
+        if first:
+            return True
+    return False
+
+
+@compiled
+def accumulate_rewards(i: int, t: int, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
     """The time-based reward terms of this step: TT tracking a target, NR near a robot, WT in conflict."""
-    if sensing.n_targets[i] > 0:
+    if earns_tracking(i, t, sensing, memory, p):
         memory.reward_acc[i, R_TT] += p.r_tt
     if sensing.n_robots[i] > 0:
         memory.reward_acc[i, R_NR] += p.r_nr
@@ -472,11 +515,23 @@ def decide(i: int, t: int, state: int, memory: Memory, p: KernelParams) -> None:
 
 
 @compiled
+def reselect_interval(i: int, memory: Memory, p: KernelParams) -> int:
+    """Steps between robot i's decisions in an unchanged state: N, or under M4 max(1, round(N / s_i^k))."""
+    if p.reselect_exponent == 0.0:
+        return p.reselect
+    return max(1, int(math.floor(p.reselect / memory.speed_factor[i] ** p.reselect_exponent + 0.5)))
+
+
+@compiled
 def learn_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams) -> float:
     """learn: the weight of the current decision; a new decision on a state change or every reselect steps."""
     if t > 0:
-        accumulate_rewards(i, sensing, memory, p)
-    if t == 0 or state != memory.cur_state[i] or t - memory.last_decision[i] >= p.reselect:
+        accumulate_rewards(i, t, sensing, memory, p)
+    if (
+        t == 0
+        or state != memory.cur_state[i]
+        or t - memory.last_decision[i] >= reselect_interval(i, memory, p)
+    ):
         decide(i, t, state, memory, p)
     return memory.action_weights[memory.cur_action[i]]
 
@@ -484,7 +539,7 @@ def learn_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p
 @compiled
 def external_weight(i: int, t: int, state: int, sensing: Sensing, memory: Memory, p: KernelParams) -> float:
     """The weight set from outside (``museum.env``): ``memory.weight[i]``; accumulates the reward terms."""
-    accumulate_rewards(i, sensing, memory, p)
+    accumulate_rewards(i, t, sensing, memory, p)
     return memory.weight[i]
 
 
@@ -592,6 +647,45 @@ def velocity(fx: float, fy: float, speed: float, p: KernelParams) -> tuple[float
     return scale * fx, scale * fy
 
 
+@compiled
+def wrap_angle(a: float) -> float:
+    """The angle a in (-pi, pi]."""
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+@compiled
+def inertia(vx: float, vy: float, i: int, world: World, p: KernelParams) -> tuple[float, float]:
+    """Inertia (M1): robot i's unicycle body turns towards the wanted velocity (vx, vy) by at most
+    max_turn_rate dt and changes its forward speed by at most max_accel dt (0: unbounded). It drives along
+    its heading at the wanted speed times the cosine of the turn still left (0 while facing away)."""
+    h = world.body_heading[i]
+    wanted = math.sqrt(vx * vx + vy * vy)
+    if wanted > 1e-12:
+        goal = math.atan2(vy, vx)
+        turn = wrap_angle(goal - h)
+        if p.max_turn_rate > 0.0:
+            turn = min(max(turn, -p.max_turn_rate * p.dt), p.max_turn_rate * p.dt)
+        h += turn
+        wanted *= max(0.0, math.cos(goal - h))
+    now = math.sqrt(world.velocity[i, 0] * world.velocity[i, 0] + world.velocity[i, 1] * world.velocity[i, 1])
+    change = wanted - now
+    if p.max_accel > 0.0:
+        change = min(max(change, -p.max_accel * p.dt), p.max_accel * p.dt)
+    world.body_heading[i] = h
+    return (now + change) * math.cos(h), (now + change) * math.sin(h)
+
+
+@compiled
+def drive(i: int, world: World, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
+    """Robot i's velocity in this step: the behaviour network's, through its body when it has inertia."""
+    fx, fy = force(i, memory.weight[i], world, sensing, p)
+    vx, vy = velocity(fx, fy, world.speed[i], p)
+    if p.max_accel > 0.0 or p.max_turn_rate > 0.0:
+        vx, vy = inertia(vx, vy, i, world, p)
+    world.velocity[i, 0] = vx
+    world.velocity[i, 1] = vy
+
+
 # --- motion ----------------------------------------------------------------------------------------------
 
 
@@ -611,6 +705,37 @@ def move_robot(i: int, vx: float, vy: float, world: World, p: KernelParams) -> N
     world.robot_xy[i, 0] = x
     world.robot_xy[i, 1] = y
     world.wander_heading[i] = h
+
+
+@compiled
+def push_apart(i: int, m: int, world: World, p: KernelParams) -> None:
+    """Body contact (M2): if robots i and m overlap, move them apart along the line between them, each by
+    its share of the overlap, s_m^k / (s_i^k + s_m^k) for robot i (the faster motor yields less)."""
+    dx = world.robot_xy[m, 0] - world.robot_xy[i, 0]
+    dy = world.robot_xy[m, 1] - world.robot_xy[i, 1]
+    d = math.sqrt(dx * dx + dy * dy)
+    overlap = 2.0 * p.radius - d
+    if overlap <= 0.0 or d <= 0.0:
+        return
+    strength_i = world.speed[i] ** p.contact_exponent
+    strength_m = world.speed[m] ** p.contact_exponent
+    share_i = strength_m / (strength_i + strength_m)
+    lo, hi = p.radius, p.arena - p.radius
+    push_i = overlap * share_i / d
+    push_m = overlap * (1.0 - share_i) / d
+    world.robot_xy[i, 0] = min(max(world.robot_xy[i, 0] - push_i * dx, lo), hi)
+    world.robot_xy[i, 1] = min(max(world.robot_xy[i, 1] - push_i * dy, lo), hi)
+    world.robot_xy[m, 0] = min(max(world.robot_xy[m, 0] + push_m * dx, lo), hi)
+    world.robot_xy[m, 1] = min(max(world.robot_xy[m, 1] + push_m * dy, lo), hi)
+
+
+@compiled
+def resolve_contacts(world: World, p: KernelParams) -> None:
+    """Body contact (M2): every overlapping pair pushed apart once, in index order."""
+    n_r = world.robot_xy.shape[0]
+    for i in range(n_r):
+        for m in range(i + 1, n_r):
+            push_apart(i, m, world, p)
 
 
 @compiled
@@ -780,13 +905,15 @@ def run_kernel(
     state: np.ndarray, sums: np.ndarray, rec: Record,
 ) -> None:  # fmt: skip
     """Run steps ``t_start`` to ``t_end - 1``: sense, metrics, each robot's weight from its controller,
-    force and velocity, then move robots and targets. ``state`` (n_r,) int64 receives each robot's learning
+    force and velocity (through the body), then move robots (and resolve contacts) and targets. ``state`` (n_r,) int64 receives each robot's learning
     state, ``sums`` (N_SUMS,) the metric sums; ``rec`` is written when it has rows."""
     n_r = world.robot_xy.shape[0]
     recording = rec.robot_xy.shape[0] > 0
     for t in range(t_start, t_end):
         sense(world, sensing, p)
         add_step_metrics(sensing, sums)
+        if p.credit_first:
+            remember_onsets(t, sensing, memory, p)
         for i in range(n_r):
             state[i] = learning_state(i, sensing, p)
             memory.weight[i] = controller_weight(i, t, state[i], sensing, memory, p)
@@ -794,10 +921,11 @@ def run_kernel(
             record_step(t, world, sensing, memory, state, rec)
         if not p.external_velocity:
             for i in range(n_r):
-                fx, fy = force(i, memory.weight[i], world, sensing, p)
-                world.velocity[i, 0], world.velocity[i, 1] = velocity(fx, fy, world.speed[i], p)
+                drive(i, world, sensing, memory, p)
         for i in range(n_r):
             move_robot(i, world.velocity[i, 0], world.velocity[i, 1], world, p)
+        if p.contact_push:
+            resolve_contacts(world, p)
         move_targets(world, sensing, p)
 
 

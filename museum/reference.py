@@ -49,6 +49,9 @@ class Controller:
     def weight(self, i: int, t: int, state: int, sensed: Sensed) -> float:
         raise NotImplementedError
 
+    def remember_onsets(self, t: int, sensed: list[Sensed]) -> None:
+        """First arrival (M3): only the learner remembers when each robot began observing each target."""
+
 
 class PotentialField(Controller):
     """apf: weight 1 always (kernel: apf_weight)."""
@@ -119,7 +122,10 @@ class Learner(Controller):
     """The learning controller: Q-learning over (targets, robots) states choosing the weight (kernel:
     learn_weight, with accumulate_rewards, decide, q_update, record_decision)."""
 
-    def __init__(self, p: KernelParams, action_weights, q: np.ndarray, frozen, freeze_step, rng):
+    def __init__(
+        self, p: KernelParams, action_weights, q: np.ndarray, frozen, freeze_step, rng, n_targets: int = 1,
+        speed_factor=None,
+    ):  # fmt: skip
         self.p = p
         self.action_weights = list(action_weights)
         self.q, self.frozen, self.freeze_step, self.rng = q, frozen, freeze_step, rng
@@ -130,18 +136,49 @@ class Learner(Controller):
         self.last_decision = [0] * n_r
         self.acc = [[0.0, 0.0, 0.0] for _ in range(n_r)]  # TT, NR, WT since the last decision
         self.decisions: list[list[float]] = []
+        self.onset = [[-1] * n_targets for _ in range(n_r)]  # step i began observing j unbroken; -1: not
+        self.speed_factor = [1.0] * n_r if speed_factor is None else [float(s) for s in speed_factor]
 
     def weight(self, i: int, t: int, state: int, sensed: Sensed) -> float:
         if t > 0:
-            self.accumulate_rewards(i, sensed)
-        if t == 0 or state != self.state[i] or t - self.last_decision[i] >= self.p.reselect:
+            self.accumulate_rewards(i, t, sensed)
+        if t == 0 or state != self.state[i] or t - self.last_decision[i] >= self.reselect_interval(i):
             self.decide(i, t, state)
         return self.action_weights[self.action[i]]
 
-    def accumulate_rewards(self, i: int, sensed: Sensed) -> None:
+    def reselect_interval(self, i: int) -> int:
+        """N steps; under decision timing (M4) N / s_i^k for robot i's speed factor, rounded, at least 1."""
+        p = self.p
+        if p.reselect_exponent == 0.0:
+            return p.reselect
+        return max(1, math.floor(p.reselect / self.speed_factor[i] ** p.reselect_exponent + 0.5))
+
+    def remember_onsets(self, t: int, sensed: list[Sensed]) -> None:
+        for i, s in enumerate(sensed):
+            for j in range(len(self.onset[i])):
+                if j not in s.targets:
+                    self.onset[i][j] = -1
+                elif self.onset[i][j] < 0:
+                    self.onset[i][j] = t
+
+    def earns_tracking(self, i: int, t: int, sensed: Sensed) -> bool:
+        """TT for tracking a target; under first arrival (M3) only for a target no other robot has
+        observed longer, or one this robot has observed for contest_delay steps."""
+        p = self.p
+        if not p.credit_first:
+            return bool(sensed.targets)
+        for j in sensed.targets:
+            start = self.onset[i][j]
+            if p.contest_delay >= 0 and t - start >= p.contest_delay:
+                return True
+            if not any(0 <= other[j] < start for other in self.onset):
+                return True
+        return False
+
+    def accumulate_rewards(self, i: int, t: int, sensed: Sensed) -> None:
         """TT tracking a target, NR near a robot, WT in conflict, per step."""
         acc, p = self.acc[i], self.p
-        if sensed.targets:
+        if self.earns_tracking(i, t, sensed):
             acc[0] += p.r_tt
         if sensed.robots:
             acc[1] += p.r_nr
@@ -243,6 +280,11 @@ def velocity(fx: float, fy: float, speed: float, p: KernelParams) -> tuple[float
     return scale * fx, scale * fy
 
 
+def wrap_angle(a: float) -> float:
+    """The angle a in (-pi, pi]."""
+    return math.atan2(math.sin(a), math.cos(a))
+
+
 def reflect(x: float, y: float, h: float, lo: float, hi: float) -> tuple[float, float, float]:
     """Mirror a point that left [lo, hi]^2 back inside, and its heading with it."""
     if x < lo:
@@ -274,6 +316,8 @@ class World:
             [int(g) for g in target_goal] if target_goal is not None else [0] * len(self.targets)
         )
         self.target_dwell = [0] * len(self.targets)
+        self.velocities = [[0.0, 0.0] for _ in self.robots]  # each robot's velocity in the last step
+        self.body_heading = list(self.wander_heading)  # the unicycle body (M1) starts facing its wander
 
     # sensing
     def measure_distances(self) -> None:
@@ -328,6 +372,35 @@ class World:
     def velocity(self, i: int, fx: float, fy: float) -> tuple[float, float]:
         return velocity(fx, fy, self.speed[i], self.p)
 
+    def inertia(self, i: int, vx: float, vy: float) -> tuple[float, float]:
+        """Inertia (M1): the unicycle turns towards (vx, vy) by at most max_turn_rate dt, changes its
+        forward speed by at most max_accel dt, and drives along its heading at the wanted speed times the
+        cosine of the turn still left."""
+        p, h = self.p, self.body_heading[i]
+        wanted = math.sqrt(vx * vx + vy * vy)
+        if wanted > 1e-12:
+            goal = math.atan2(vy, vx)
+            turn = wrap_angle(goal - h)
+            if p.max_turn_rate > 0.0:
+                turn = min(max(turn, -p.max_turn_rate * p.dt), p.max_turn_rate * p.dt)
+            h += turn
+            wanted *= max(0.0, math.cos(goal - h))
+        v = self.velocities[i]
+        now = math.sqrt(v[0] * v[0] + v[1] * v[1])
+        change = wanted - now
+        if p.max_accel > 0.0:
+            change = min(max(change, -p.max_accel * p.dt), p.max_accel * p.dt)
+        self.body_heading[i] = h
+        return (now + change) * math.cos(h), (now + change) * math.sin(h)
+
+    def drive(self, i: int, sensed: Sensed, w: float) -> tuple[float, float]:
+        """The behaviour network's velocity, through the body when it has inertia."""
+        vx, vy = self.velocity(i, *self.force(i, sensed, w))
+        if self.p.max_accel > 0.0 or self.p.max_turn_rate > 0.0:
+            vx, vy = self.inertia(i, vx, vy)
+        self.velocities[i] = [vx, vy]
+        return vx, vy
+
     # motion
     def move_robot(self, i: int, vx: float, vy: float, rng_wander) -> None:
         """Integrate; a robot stopped by a wall turns its wander heading away from it."""
@@ -342,6 +415,27 @@ class World:
             y, h = min(max(y, lo), hi), -h
         self.robots[i] = [x, y]
         self.wander_heading[i] = h
+
+    def push_apart(self, i: int, m: int) -> None:
+        """Body contact (M2): overlapping robots i and m move apart along the line between them, robot i by
+        s_m^k / (s_i^k + s_m^k) of the overlap (the faster motor yields less), m by the rest."""
+        p, a, b = self.p, self.robots[i], self.robots[m]
+        dx, dy = b[0] - a[0], b[1] - a[1]
+        d = math.sqrt(dx * dx + dy * dy)
+        overlap = 2.0 * p.radius - d
+        if overlap <= 0.0 or d <= 0.0:
+            return
+        strength_i, strength_m = self.speed[i] ** p.contact_exponent, self.speed[m] ** p.contact_exponent
+        share_i = strength_m / (strength_i + strength_m)
+        lo, hi = p.radius, p.arena - p.radius
+        push_i, push_m = overlap * share_i / d, overlap * (1.0 - share_i) / d
+        self.robots[i] = [min(max(a[0] - push_i * dx, lo), hi), min(max(a[1] - push_i * dy, lo), hi)]
+        self.robots[m] = [min(max(b[0] + push_m * dx, lo), hi), min(max(b[1] + push_m * dy, lo), hi)]
+
+    def resolve_contacts(self) -> None:
+        for i in range(len(self.robots)):
+            for m in range(i + 1, len(self.robots)):
+                self.push_apart(i, m)
 
     def advance_target(self, j: int, h: float, speed: float) -> None:
         p = self.p
@@ -415,6 +509,8 @@ class World:
     def move(self, velocities, rng_wander, rng_targets) -> None:
         for i, (vx, vy) in enumerate(velocities):
             self.move_robot(i, vx, vy, rng_wander)
+        if self.p.contact_push:
+            self.resolve_contacts()
         self.move_targets(rng_targets)
 
 
@@ -428,11 +524,13 @@ def run_reference(p: KernelParams, steps: int, world: World, controller: Control
     xy, txy, observed, weights = [], [], [], []
     for t in range(steps):
         sensed = world.sense()
+        if p.credit_first:
+            controller.remember_onsets(t, sensed)
         xy.append([list(r) for r in world.robots])
         txy.append([list(r) for r in world.targets])
         observed.append([sum(1 << j for j in s.targets) for s in sensed])
         w = [controller.weight(i, t, state_of(s, p), s) for i, s in enumerate(sensed)]
         weights.append(w)
-        velocities = [world.velocity(i, *world.force(i, s, w[i])) for i, s in enumerate(sensed)]
+        velocities = [world.drive(i, s, w[i]) for i, s in enumerate(sensed)]
         world.move(velocities, rng_wander, rng_targets)
     return np.array(xy), np.array(txy), np.array(observed, dtype=np.uint32), np.array(weights)

@@ -38,13 +38,15 @@ def fixed_policy_episode(
     n_s = states.n_states(p.cap_t, p.cap_r)
     s11 = ep.state_index(cfg, 1, 1)
     trace = ep.new_trace(steps, n_r, cfg.scenario.n_targets, 3, learning=True)
-    memory = ep.new_memory(n_r, n_s, ep.action_weights(cfg), 0.0, trace.decisions, streams.explore)
+    factors = np.asarray(ep.speed_factors(cfg), dtype=np.float64)
+    memory = ep.new_memory(n_r, n_s, ep.action_weights(cfg), 0.0, trace.decisions, streams.explore,
+                           n_targets=cfg.scenario.n_targets, speed_factor=factors)  # fmt: skip
     memory.q[:, :, 2] = 1.0  # large everywhere: the greedy action, and alpha 0 keeps it so
     for i, a in enumerate(pair):
         memory.q[i, s11] = 0.0
         memory.q[i, s11, a] = 1.0
     sums = np.zeros(N_SUMS)
-    world = ep.new_world(scene, streams, np.asarray(ep.speed_factors(cfg)) * cfg.scenario.robot_speed)
+    world = ep.new_world(scene, streams, factors * cfg.scenario.robot_speed)
     ep.simulate(p, steps, world, memory, sums, trace)
     d = trace.decisions[: memory.n_decisions[0]]
     robot, reward = DECISION_COLUMN["robot"], DECISION_COLUMN["reward"]

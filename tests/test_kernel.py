@@ -31,6 +31,7 @@ def reference_run(cfg, k):
     tables = dict(
         action_weights=action_weights(cfg), q=np.full((n_r, n_s, len(cfg.learn.weights)), cfg.learn.q_init),
         frozen=np.zeros((n_r, n_s), bool), freeze_step=np.full((n_r, n_s), -1), rng=streams.explore,
+        n_targets=cfg.scenario.n_targets, speed_factor=speed_factors(cfg),
     )  # fmt: skip
     controller = make_controller(cfg.mode.name, p, n_r, tables)
     learner = controller if p.mode == LEARN else None

@@ -177,7 +177,14 @@ def test_controllers_on_a_random_sequence_of_sensings(mode):
     n_r, n_s = 3, n_states(p.cap_t, p.cap_r)
     weights = np.array([0.1, 1.0, 3.0])
     memory = new_memory(
-        n_r, n_s, weights, 10.0, np.empty((4000, K.N_DECISION_FIELDS + 3)), np.random.default_rng(9)
+        n_r,
+        n_s,
+        weights,
+        10.0,
+        np.empty((4000, K.N_DECISION_FIELDS + 3)),
+        np.random.default_rng(9),
+        n_targets=1,
+        speed_factor=np.ones(n_r),
     )
     tables = dict(action_weights=weights, q=np.full((n_r, n_s, 3), 10.0), frozen=np.zeros((n_r, n_s), bool),
                   freeze_step=np.full((n_r, n_s), -1), rng=np.random.default_rng(9))  # fmt: skip
@@ -203,11 +210,13 @@ def test_controllers_on_a_random_sequence_of_sensings(mode):
 def test_the_twins_share_the_names_of_their_functions():
     """Every behaviour function of the kernel has a namesake in the reference (module or World/Learner)."""
     names = ["attraction_profile", "repulsion_profile", "adjust_weight", "should_freeze", "select_action",
-             "state_change_reward", "add_walls", "add_wander", "velocity", "reflect"]  # fmt: skip
+             "state_change_reward", "add_walls", "add_wander", "velocity", "reflect", "wrap_angle"]  # fmt: skip
     methods = ["measure_distances", "sense_robot", "sense", "add_attraction", "add_repulsion", "force",
                "move_robot", "advance_target", "random_walk_target", "straight_target", "evasion",
-               "evasive_target", "waypoint_target", "move_targets"]  # fmt: skip
-    learner = ["accumulate_rewards", "q_update", "decide", "record_decision"]
+               "evasive_target", "waypoint_target", "move_targets", "inertia", "drive", "push_apart",
+               "resolve_contacts"]  # fmt: skip
+    learner = ["accumulate_rewards", "q_update", "decide", "record_decision", "remember_onsets", "earns_tracking",
+               "reselect_interval"]  # fmt: skip
     for name in names + methods + learner:
         assert hasattr(K, name), name
     for name in names:
