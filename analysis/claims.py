@@ -340,14 +340,20 @@ def learning_as_good(t, heur, worst, learn, worst_v) -> Result:
     return Result(ours, d.verdict, d.detail, d.n, d.n_needed)
 
 
+def equal_weight_flags(df: pd.DataFrame, coordination: bool) -> np.ndarray:
+    """One flag per learning trial of the simplest scenario, with or without coordination: it ended with
+    equal weights in (1,1)."""
+    s = _scenario(df, "simplest")
+    learn = s[(s["mode"] == "learn") & s["weight_diff_level"].notna()]
+    part = learn[learn["coordination"].astype(bool) == coordination]
+    return (part["weight_diff_level"] == 0).to_numpy()
+
+
 def equal_weights(coordination: bool):
     def evaluate(df: pd.DataFrame) -> Result | None:
-        s = _scenario(df, "simplest")
-        learn = s[(s["mode"] == "learn") & s["weight_diff_level"].notna()]
-        part = learn[learn["coordination"].astype(bool) == coordination]
-        if part.empty:
+        flags = equal_weight_flags(df, coordination)
+        if flags.size == 0:
             return None
-        flags = (part["weight_diff_level"] == 0).to_numpy()
         share, lo, hi = share_interval(flags)
         k, n = int(flags.sum()), flags.size
         if coordination:

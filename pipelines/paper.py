@@ -216,8 +216,6 @@ full-rate logs (1.99 GB at 1000: the two learning cells of the simplest scenario
 
 def powered_runs(out: Path, cap: int) -> int:
     """Extend every job an undecided claim uses to the episodes that decide it (at most ``cap``)."""
-    import yaml
-
     from analysis.claims import powered_plan
     from analysis.figures import arm
     from analysis.load import load_rows
@@ -230,15 +228,33 @@ def powered_runs(out: Path, cap: int) -> int:
     for line in short:
         print(f"[paper] --powered: the cap leaves undecided: {line}", flush=True)
     for job, episodes in sorted(plan.items()):
-        job_overrides = yaml.safe_load((Path(job) / ".hydra" / "overrides.yaml").read_text()) or []
-        # the job's own overrides (the sweep's and the user's); a later episodes= wins
-        cmd = [sys.executable, "-m", "museum.run", *job_overrides, f"episodes={episodes}",
-               f"hydra.run.dir={hydra_quote(job)}"]  # fmt: skip
         print(f"[paper] --powered: {Path(job).name} to {episodes} episodes", flush=True)
-        status = _run(cmd)
+        status = extend_job(Path(job), episodes)
         if status != 0:
             return status
     return 0
+
+
+def job_overrides(job: Path) -> list[str]:
+    """The overrides a sweep job ran with (the sweep's and the user's), from its ``.hydra`` folder."""
+    import yaml
+
+    return yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text()) or []
+
+
+def extend_job(job: Path, episodes: int) -> int:
+    """Run job ``job`` again at ``episodes`` episodes, in its own dir: the finished episodes are kept (resume)
+    and the new ones added. Returns the exit status."""
+    # the job's own overrides; a later episodes= wins
+    cmd = [sys.executable, "-m", "museum.run", *job_overrides(job), f"episodes={episodes}",
+           f"hydra.run.dir={hydra_quote(str(job))}"]  # fmt: skip
+    return _run(cmd)
+
+
+def sweep_command(preset: str, out: Path, overrides: list[str]) -> list[str]:
+    """The ``museum.run`` multirun of one paper preset into ``out / preset``."""
+    return [sys.executable, "-m", "museum.run", "-m", f"experiment=paper_{preset}",
+            f"hydra.sweep.dir={hydra_quote(str(out / preset))}", *overrides]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -269,8 +285,7 @@ def main(argv: list[str] | None = None) -> int:
     watcher.start()
     try:
         for preset in PRESETS:
-            cmd = [sys.executable, "-m", "museum.run", "-m", f"experiment=paper_{preset}",
-                   f"hydra.sweep.dir={hydra_quote(str(args.out / preset))}", *args.overrides]  # fmt: skip
+            cmd = sweep_command(preset, args.out, args.overrides)
             print(f"[paper] {' '.join(cmd[2:])}", flush=True)
             status = _run(cmd)
             if status != 0:
