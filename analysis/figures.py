@@ -202,9 +202,12 @@ def sensitivity_rows(simplest: pd.DataFrame, param: str) -> pd.DataFrame:
 
 def fig_sensitivity(simplest: pd.DataFrame):
     """Beyond the paper: waste and equal-weight share vs each parameter varied alone, per arm."""
-    params = [
-        p for p in varying_parameters(simplest) if sensitivity_rows(simplest, p)[p].dropna().nunique() > 1
-    ]
+
+    def varies_within_an_arm(param: str) -> bool:  # a parameter that only differs between arms has no curve
+        data = sensitivity_rows(simplest, param)
+        return bool((data.dropna(subset=[param]).groupby("arm")[param].nunique() > 1).any())
+
+    params = [p for p in varying_parameters(simplest) if varies_within_an_arm(p)]
     if not params:
         return None
     plt = _plt()

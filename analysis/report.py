@@ -30,6 +30,7 @@ from analysis.figures import (
     varying_parameters,
 )
 from analysis.load import load_rows
+from analysis.models import models_line
 from analysis.stats import fmt_interval, mean_interval, share_interval
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
@@ -296,7 +297,8 @@ def build_report(dirs: list[Path], out: Path) -> int:
         f"{title}: no data for it in these logs" for name, (title, fig) in figures.items() if fig is None
     ]
     verdicts = claims(paper, missing)
-    write_atomic(out / "claims.md", claims_table(verdicts, len(paper)).encode())
+    model = models_line(paper)
+    write_atomic(out / "claims.md", claims_table(verdicts, len(paper), model).encode())
     tabs = tables(paper)
     motions = motion_table(split_mixed(df, CELL_KEYS)[0])  # the mixed cells' problems are listed above
     if not motions.empty:
@@ -305,6 +307,7 @@ def build_report(dirs: list[Path], out: Path) -> int:
     m = md_escape
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
     if verdicts:
+        md += [m(model), ""]
         md += ["| paper | ours | verdict | test | episodes per cell |", "|---|---|---|---|---|"]
         md += [f"| {m(c)} | {m(n)} | {m(v)} | {m(d)} | {m(k)} |" for c, n, v, d, k in verdicts]
     else:
@@ -328,6 +331,7 @@ def build_report(dirs: list[Path], out: Path) -> int:
         "<h2>Claims</h2>",
     ]
     if verdicts:
+        h.append(f"<p>{e(model)}</p>")
         h.append(
             "<table><tr><th>paper</th><th>ours</th><th>verdict</th><th>test</th><th>episodes per cell</th></tr>"
         )
@@ -358,11 +362,12 @@ README_START, README_END = "<!-- claims:start -->", "<!-- claims:end -->"
 """the README's generated claims table lies between these two lines (``--readme``)"""
 
 
-def claims_table(verdicts: list[tuple[str, str, str, str, str]], episodes: int) -> str:
-    """The claims as a Markdown table: claim, verdict, our numbers, episodes per cell, the test."""
+def claims_table(verdicts: list[tuple[str, str, str, str, str]], episodes: int, model: str = "") -> str:
+    """The claims as a Markdown table: claim, verdict, our numbers, episodes per cell, the test; after the
+    model the verdicts come from (``analysis.models.models_line``)."""
     m = md_escape
     lines = [f"{episodes} episodes of the paper's runs; each verdict is a decision on a 95% interval "
-             "(analysis/claims.py).", "", "| claim | verdict | ours | episodes per cell | test |",
+             f"(analysis/claims.py). {m(model)}".rstrip(), "", "| claim | verdict | ours | episodes per cell | test |",
              "|---|---|---|---|---|"]  # fmt: skip
     lines += [f"| {m(c)} | {m(v)} | {m(n)} | {m(k)} | {m(d)} |" for c, n, v, d, k in verdicts]
     return "\n".join(lines) + "\n"

@@ -42,11 +42,12 @@ OPEN_CLAIMS = ("fig2_weight_gap", "tracker_heterogeneous")
 """the claims the study is about, beside the coordination contrast (the two Fig. 2 equal-weight claims)"""
 
 
-def run_row(out: Path, row: str, learn_episodes: int) -> int:
-    """The paper's sweeps with the row's overrides, then its learning jobs raised. Returns the exit status."""
+def run_row(out: Path, row: str, learn_episodes: int, extra: list[str]) -> int:
+    """The paper's sweeps with the row's overrides (then ``extra``), then its learning jobs raised. Returns
+    the exit status."""
     from pipelines.paper import PRESETS, _run, extend_job, job_overrides, sweep_command
 
-    overrides = ROWS[row][1]
+    overrides = [*ROWS[row][1], *extra]
     for preset in PRESETS:
         status = _run(sweep_command(preset, out, overrides))
         if status != 0:
@@ -93,6 +94,7 @@ HEADER = (
 def table_row(row: str, folder: Path, base: dict | None) -> tuple[str, dict]:
     """One row of the study's table (and its verdicts); writes the row's claims.md."""
     from analysis.claims import AGREES, evaluate_claims
+    from analysis.models import models_line
     from analysis.report import claims, claims_table
     from museum.atomic import write_atomic
 
@@ -107,7 +109,10 @@ def table_row(row: str, folder: Path, base: dict | None) -> tuple[str, dict]:
         r = results[cid]
         return f"{r.ours}: **{r.verdict}**" if r else "no data"
 
-    write_atomic(folder / "claims.md", claims_table(claims(df), int(df.groupby("job").size().min())).encode())
+    write_atomic(
+        folder / "claims.md",
+        claims_table(claims(df), int(df.groupby("job").size().min()), models_line(df)).encode(),
+    )
     line = (f"| {row} | {ROWS[row][0]} | {cell('fig2_weight_gap')} | {cell('tracker_heterogeneous')} | "
             f"{contrast(df)} | {agreeing} of {len(others)} | {'; '.join(changed) or '-'} |\n")  # fmt: skip
     return line, verdicts
@@ -137,6 +142,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="episodes of each learning job of the simplest scenario")  # fmt: skip
     ap.add_argument("--list", action="store_true", help="print the rows and their overrides, run nothing")
     ap.add_argument("--table-only", action="store_true", help="only tabulate the rows already run")
+    ap.add_argument("overrides", nargs="*", help="Hydra overrides for every row, after the row's own "
+                    "(e.g. episodes=10 steps=5000 for a quick look)")  # fmt: skip
     args = ap.parse_args(argv)
     unknown = [r for r in args.rows if r not in ROWS]
     if unknown:
@@ -148,12 +155,20 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{row:14} {what:42} {' '.join(overrides)}")
         return 0
     if not args.table_only:
+        from pipelines.paper import PipelineError, check_overrides
+
+        try:
+            for row in args.rows:  # every job of every row composes and validates before anything runs
+                check_overrides([*ROWS[row][1], *args.overrides])
+        except PipelineError as err:
+            print(f"pipelines.mechanisms: {err}", file=sys.stderr)
+            return 2
         for row in args.rows:
             start = time.perf_counter()
             print(
                 f"[mechanisms] {row}: {ROWS[row][0]} ({' '.join(ROWS[row][1]) or 'no overrides'})", flush=True
             )
-            status = run_row(args.out / row, row, args.learn_episodes)
+            status = run_row(args.out / row, row, args.learn_episodes, args.overrides)
             if status != 0:
                 return status
             print(f"[mechanisms] {row} done in {time.perf_counter() - start:.0f} s", flush=True)

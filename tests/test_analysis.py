@@ -205,3 +205,27 @@ def test_every_file_the_report_writes_is_declared(tmp_path, small_cfg):
     assert "claims.md" in written and "report.html" in written
     for name in written:
         assert any(re.fullmatch(pattern, name) for pattern in REPORT_FILES), name
+
+
+def test_the_report_names_the_model_each_verdict_comes_from(tmp_path, small_cfg):
+    """Runs of the calibrated model say so; runs with a mechanism on say which preset and what differs; runs
+    of two models name each with its cells (literal's learner beside a calibrated apf)."""
+    from analysis.models import label, models_line, presets
+    from museum.config import LearnConfig, compose
+
+    assert label(presets()["literal"]) == "literal" and label(presets()["calibrated"]) == "calibrated"
+    for name, learn in (("plain", LearnConfig()), ("timed", LearnConfig(reselect_speed_exponent=1.0))):
+        cfg = small_cfg("learn", steps=200)
+        cfg.learn = learn
+        run_job(cfg, tmp_path / name / "learn")
+        run_job(small_cfg("apf", steps=200), tmp_path / name / "apf")
+    for name, expected in (("plain", "Model: calibrated."),
+                           ("timed", "Models: calibrated for simplest homogeneous apf; calibrated with "
+                                     "reselect_speed_exponent=1.0 for simplest homogeneous learn.")):  # fmt: skip
+        build_report([tmp_path / name], tmp_path / f"report-{name}")
+        assert expected in (tmp_path / f"report-{name}" / "claims.md").read_text()
+    literal = compose(["model=literal", "mode=learn", "steps=200", "episodes=1"])
+    run_job(literal, tmp_path / "literal")
+    frame, _ = load_rows([tmp_path / "literal"])
+    frame["arm"] = "learn"
+    assert models_line(frame) == "Model: literal."
