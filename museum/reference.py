@@ -285,6 +285,11 @@ def wrap_angle(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
 
+def clamp(x: float, bound: float) -> float:
+    """x limited to [-bound, bound]."""
+    return min(max(x, -bound), bound)
+
+
 def reflect(x: float, y: float, h: float, lo: float, hi: float) -> tuple[float, float, float]:
     """Mirror a point that left [lo, hi]^2 back inside, and its heading with it."""
     if x < lo:
@@ -373,25 +378,20 @@ class World:
         return velocity(fx, fy, self.speed[i], self.p)
 
     def inertia(self, i: int, vx: float, vy: float) -> tuple[float, float]:
-        """Inertia (M1): the unicycle turns towards (vx, vy) by at most max_turn_rate dt, changes its
-        forward speed by at most max_accel dt, and drives along its heading at the wanted speed times the
-        cosine of the turn still left."""
-        p, h = self.p, self.body_heading[i]
-        wanted = math.sqrt(vx * vx + vy * vy)
-        if wanted > 1e-12:
+        """Inertia (M1): the unicycle turns towards (vx, vy), drives along its heading at the wanted speed
+        times the cosine of the turn still left, and reaches that speed as fast as its motor allows."""
+        p, heading = self.p, self.body_heading[i]
+        wanted_speed = math.sqrt(vx * vx + vy * vy)
+        if wanted_speed > 1e-12:
             goal = math.atan2(vy, vx)
-            turn = wrap_angle(goal - h)
-            if p.max_turn_rate > 0.0:
-                turn = min(max(turn, -p.max_turn_rate * p.dt), p.max_turn_rate * p.dt)
-            h += turn
-            wanted *= max(0.0, math.cos(goal - h))
-        v = self.velocities[i]
-        now = math.sqrt(v[0] * v[0] + v[1] * v[1])
-        change = wanted - now
-        if p.max_accel > 0.0:
-            change = min(max(change, -p.max_accel * p.dt), p.max_accel * p.dt)
-        self.body_heading[i] = h
-        return (now + change) * math.cos(h), (now + change) * math.sin(h)
+            heading += clamp(
+                wrap_angle(goal - heading), p.max_turn_rate * p.dt if p.max_turn_rate > 0 else math.inf
+            )
+            wanted_speed *= max(0.0, math.cos(goal - heading))
+        speed = math.sqrt(sum(c * c for c in self.velocities[i]))
+        speed += clamp(wanted_speed - speed, p.max_accel * p.dt if p.max_accel > 0 else math.inf)
+        self.body_heading[i] = heading
+        return speed * math.cos(heading), speed * math.sin(heading)
 
     def drive(self, i: int, sensed: Sensed, w: float) -> tuple[float, float]:
         """The behaviour network's velocity, through the body when it has inertia."""
