@@ -3,6 +3,10 @@
 Runs whole jobs through ``museum.job.run_job`` (the worker pool a sweep uses), so the numbers are what
 a researcher gets. Usage: ``python -m museum.bench [--episodes N] [--steps S] [--workers W] [--no-logging]``.
 
+After the table, the same model's plain-Python step (the readable twin ``museum.reference``, learn at
+12 robots / 3 targets, one core) is timed in the same run, and the kernel's learn 12/3 rate is printed as
+a multiple of it.
+
 ``--env`` instead times the PettingZoo environment (``museum.env``) at 12 robots, random discrete actions,
 for ``decision_steps`` 1 and 100, in agent-steps/s (one agent acting once); with ``--mpe-python PY`` it
 also times PettingZoo's MPE2 ``simple_spread_v3`` (N=12, random actions) with interpreter PY (a venv with
@@ -98,6 +102,39 @@ def time_mpe(python: str, seconds: float = ENV_SECONDS) -> float | None:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+PYTHON_SECONDS = 3.0
+"""the plain-Python step is timed for about this long"""
+
+
+def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) -> float:
+    """Robot-steps/s of the readable twin (museum.reference) in learn mode on one core: a plain-Python step
+    of the same model, for the kernel's rate to be read against."""
+    import numpy as np
+
+    from museum import reference as R
+    from museum.config import speed_factors
+    from museum.episode import action_weights, episode_streams, initial_scene, kernel_params
+    from museum.states import n_states
+
+    cfg = Config(mode=LearnMode(), scenario=scenario)
+    streams = episode_streams(cfg.seed, 0)
+    scene = initial_scene(cfg, streams)
+    p = kernel_params(cfg)
+    speed = np.asarray(speed_factors(cfg)) * scenario.robot_speed
+    world = R.World(p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading)
+    n_r, n_s = scenario.n_robots, n_states(p.cap_t, p.cap_r)
+    learner = R.make_controller("learn", p, n_r, dict(
+        action_weights=action_weights(cfg), q=np.full((n_r, n_s, 3), cfg.learn.q_init),
+        frozen=np.zeros((n_r, n_s), bool), freeze_step=np.full((n_r, n_s), -1), rng=streams.explore,
+        n_targets=scenario.n_targets))  # fmt: skip
+    steps, chunk = 0, 200
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        R.run_reference(p, chunk, world, learner, streams.wander, streams.targets)
+        steps += chunk
+    return steps * n_r / (time.perf_counter() - start)
+
+
 def bench_env(mpe_python: str | None) -> None:
     """The --env table."""
     print(f"museum.env, {ENV_ROBOTS} robots, random discrete actions")
@@ -138,11 +175,13 @@ def main(argv: list[str] | None = None) -> None:
     run_job(Config(mode=LearnMode(), record=RecordConfig(format="none"), **{**base, "episodes": 2}), None)
     print(f"{'size':<6}{'mode':<11}{'robot-steps/s':>15}{'logged':>15}{'overhead':>10}")
     totals = [0.0, 0.0]
+    rates = {}
     for size, scenario in SIZES.items():
         for name, mode in MODES.items():
             cfg = Config(mode=mode, scenario=scenario, record=RecordConfig(format="none"), **base)
             robot_steps = args.episodes * args.steps * scenario.n_robots
             bare = measure(cfg, None)
+            rates[size, name] = robot_steps / bare
             line = f"{size:<6}{name:<11}{robot_steps / bare / 1e6:>13.2f} M"
             if not args.no_logging:
                 with tempfile.TemporaryDirectory() as tmp:
@@ -155,6 +194,9 @@ def main(argv: list[str] | None = None) -> None:
         print(
             f"all jobs: {totals[0]:.2f} s without logs, {totals[1]:.2f} s with MCAP logs (+{100 * (totals[1] / totals[0] - 1):.0f}%)"
         )
+    python = time_python_step(SIZES["12/3"])
+    print(f"plain-Python step (museum.reference, learn 12/3, one core): {python / 1e3:.1f} k robot-steps/s; "
+          f"the kernel's learn 12/3 is {rates['12/3', 'learn'] / python:.0f}x that")  # fmt: skip
     shutdown_pool()
 
 
