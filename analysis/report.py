@@ -12,6 +12,7 @@ import html
 import io
 import json
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -239,9 +240,29 @@ def _md_table(t: pd.DataFrame) -> str:
     return t.rename(columns=md_escape).map(md_escape).to_markdown(index=False)
 
 
-def build_report(dirs: list[Path], out: Path) -> int:
-    """Write every output into ``out``; returns the number of episodes used (0: nothing readable)."""
+class Stages:
+    """Wall seconds of each stage of the report, in order (``--timings``)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self._last = time.perf_counter()
+
+    def done(self, stage: str) -> None:
+        now = time.perf_counter()
+        self.seconds[stage] = self.seconds.get(stage, 0.0) + now - self._last
+        self._last = now
+
+    def line(self) -> str:
+        parts = ", ".join(f"{stage} {s:.2f} s" for stage, s in self.seconds.items())
+        return f"timings: {parts}; total {sum(self.seconds.values()):.2f} s"
+
+
+def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> int:
+    """Write every output into ``out``; returns the number of episodes used (0: nothing readable).
+    ``stages`` receives the wall time of each stage."""
+    stages = stages or Stages()
     df, problems = load_rows(dirs)
+    stages.done("read logs")
     for p in problems:
         print(f"analysis.report: skipped {p}", file=sys.stderr)
     if df.empty:
@@ -255,11 +276,13 @@ def build_report(dirs: list[Path], out: Path) -> int:
     buf = io.BytesIO()
     table.to_parquet(buf, index=False)
     write_atomic(out / "episodes.parquet", buf.getvalue())
+    stages.done("episode table")
     paper, mixed = split_mixed(paper_rows(df), CELL_KEYS)
     all_simplest, mixed_variants = split_mixed(
         df[df["scenario"] == "simplest"], CELL_KEYS + tuple(varying_parameters(df))
     )
     problems += mixed + [p for p in mixed_variants if p not in mixed]
+    stages.done("cells")
     simplest, extended = paper[paper["scenario"] == "simplest"], paper[paper["scenario"] == "extended"]
     figures = {
         "fig2_weight_difference": (
@@ -288,21 +311,25 @@ def build_report(dirs: list[Path], out: Path) -> int:
             fig_sensitivity(all_simplest),
         ),
     }
+    stages.done("figures")
     images = {}
     for name, (_title, fig) in figures.items():
         if fig is not None:
             images[name] = _png(fig)
             write_atomic(out / f"{name}.png", images[name])
+    stages.done("PNGs")
     missing = [
         f"{title}: no data for it in these logs" for name, (title, fig) in figures.items() if fig is None
     ]
     verdicts = claims(paper, missing)
     model = models_line(paper)
     write_atomic(out / "claims.md", claims_table(verdicts, len(paper), model).encode())
+    stages.done("claims")
     tabs = tables(paper)
     motions = motion_table(split_mixed(df, CELL_KEYS)[0])  # the mixed cells' problems are listed above
     if not motions.empty:
         tabs.append(("Beyond the paper: target motion models (untagged runs)", motions))
+    stages.done("tables")
     jobs = df["job"].nunique()
     m = md_escape
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
@@ -355,6 +382,7 @@ def build_report(dirs: list[Path], out: Path) -> int:
     )
     h.append("</body></html>")
     write_atomic(out / "report.html", "\n".join(h).encode())
+    stages.done("report files")
     return len(df)
 
 
@@ -388,6 +416,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("dirs", nargs="+", type=Path, help="run dirs, sweep dirs or a pipeline folder")
     ap.add_argument("--out", type=Path, required=True, help="folder for the report")
     ap.add_argument("--readme", type=Path, help="also write the claims table into this file's claims block")
+    ap.add_argument("--timings", action="store_true", help="print the wall time of each stage")
     args = ap.parse_args(argv)
     for d in args.dirs:
         if not d.exists():
@@ -402,8 +431,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    stages = Stages()
     try:
-        n = build_report(args.dirs, args.out)
+        n = build_report(args.dirs, args.out, stages)
     except OSError as err:
         from museum.atomic import os_error_text
 
@@ -417,6 +447,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 1
     print(f"report of {n} episodes: {args.out / 'report.html'}")
+    if args.timings:
+        print(stages.line())
     if args.readme:
         try:
             update_readme(args.readme, (args.out / "claims.md").read_text())

@@ -229,3 +229,18 @@ def test_the_report_names_the_model_each_verdict_comes_from(tmp_path, small_cfg)
     frame, _ = load_rows([tmp_path / "literal"])
     frame["arm"] = "learn"
     assert models_line(frame) == "Model: literal."
+
+
+def test_timings_name_every_stage_of_the_report(tmp_path, small_cfg):
+    import re
+
+    run_job(small_cfg("apf", steps=200), tmp_path / "apf")
+    r = run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "out", "--timings")
+    assert r.returncode == 0, r.stderr
+    line = r.stdout.strip().splitlines()[-1]
+    stages = re.findall(r"([a-zA-Z ]+) (\d+\.\d\d) s", line.split(": ", 1)[1].split(";")[0])
+    assert [name.strip(", ") for name, _ in stages] == ["read logs", "episode table", "cells", "figures", "PNGs",
+                                                        "claims", "tables", "report files"]  # fmt: skip
+    total = float(line.rsplit("total ", 1)[1].split(" s")[0])
+    assert abs(sum(float(s) for _, s in stages) - total) < 0.02
+    assert "timings:" not in run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "o2").stdout
