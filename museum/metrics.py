@@ -20,18 +20,33 @@ def observers_per_target(observed: np.ndarray, n_targets: int) -> np.ndarray:
     return bits.sum(axis=1).astype(np.int64)
 
 
+def popcount(masks: np.ndarray) -> np.ndarray:
+    """Set bits of each uint32 mask (the SWAR bit count: no per-bit expansion, works on any numpy)."""
+    x = masks.astype(np.uint32)
+    x = x - ((x >> np.uint32(1)) & np.uint32(0x55555555))
+    x = (x & np.uint32(0x33333333)) + ((x >> np.uint32(2)) & np.uint32(0x33333333))
+    x = (x + (x >> np.uint32(4))) & np.uint32(0x0F0F0F0F)
+    return ((x * np.uint32(0x01010101)) >> np.uint32(24)).astype(np.int64)
+
+
 def episode_metrics(observed: np.ndarray, n_targets: int) -> dict[str, float]:
     """The four metrics of one episode from its (steps, n_robots) observation bit masks.
 
     track_pct: mean % of targets observed by >= 1 robot; waste_pct: % of steps in which some target is
     observed by >= 2 robots; tracked_targets: mean number of targets observed; busy_robots: mean number of
-    robots observing >= 1 target.
+    robots observing >= 1 target. Computed on the masks themselves, one pass per robot (the same numbers
+    as counting ``observers_per_target``, which expands every bit and is 10x slower).
     """
-    counts = observers_per_target(observed, n_targets)
-    seen = (counts > 0).sum(axis=1)
+    observed = np.asarray(observed, dtype=np.uint32)
+    once = np.zeros(observed.shape[0], dtype=np.uint32)  # targets seen by at least one robot so far
+    twice = np.zeros(observed.shape[0], dtype=np.uint32)  # ... by at least two
+    for i in range(observed.shape[1]):
+        twice |= once & observed[:, i]
+        once |= observed[:, i]
+    seen = popcount(once)
     return {
         "track_pct": 100.0 * float(np.mean(seen / n_targets)),
-        "waste_pct": 100.0 * float(np.mean((counts > 1).any(axis=1))),
+        "waste_pct": 100.0 * float(np.mean(twice != 0)),
         "tracked_targets": float(np.mean(seen)),
         "busy_robots": float(np.mean((observed != 0).sum(axis=1))),
     }

@@ -188,3 +188,27 @@ def test_readme_topic_table_matches_a_fresh_log(tmp_path, small_cfg):
             readme,
             re.M,
         )
+
+
+def test_metrics_from_masks_equal_counting_every_observer():
+    """episode_metrics works on the bit masks directly; it equals counting each target's observers bit by
+    bit (observers_per_target), exactly, on random masks of 1 to 32 targets."""
+    from museum.metrics import observers_per_target, popcount
+
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        n_t, n_r, steps = int(rng.integers(1, 33)), int(rng.integers(1, 13)), int(rng.integers(1, 400))
+        sparse = rng.random((steps, n_r, n_t)) < rng.uniform(0.01, 0.5)
+        masks = (sparse * (np.uint64(1) << np.arange(n_t, dtype=np.uint64))).sum(axis=2).astype(np.uint32)
+        counts = observers_per_target(masks, n_t)
+        seen = (counts > 0).sum(axis=1)
+        assert episode_metrics(masks, n_t) == {
+            "track_pct": 100.0 * float(np.mean(seen / n_t)),
+            "waste_pct": 100.0 * float(np.mean((counts > 1).any(axis=1))),
+            "tracked_targets": float(np.mean(seen)),
+            "busy_robots": float(np.mean((masks != 0).sum(axis=1))),
+        }
+        np.testing.assert_array_equal(
+            popcount(masks),
+            [[bin(int(m)).count("1") for m in row] for row in masks],
+        )
