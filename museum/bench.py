@@ -7,6 +7,11 @@ After the table, the same model's plain-Python step (the readable twin ``museum.
 12 robots / 3 targets, one core) is timed in the same run, and the kernel's learn 12/3 rate is printed as
 a multiple of it.
 
+``--scale`` instead times learn mode on one core without logs at 12, 48, 192, 768 and 3072 robots at the
+extended scenario's density (12 robots on 6 m x 6 m: the arena side scaled with sqrt(n / 12)) and n / 4
+targets, and prints the cost per robot-step against 12 robots (the episode's placement and allocation, timed
+by a one-step episode, are not counted).
+
 ``--env`` instead times the PettingZoo environment (``museum.env``) at 12 robots, random discrete actions,
 for ``decision_steps`` 1 and 100, in agent-steps/s (one agent acting once); with ``--mpe-python PY`` it
 also times PettingZoo's MPE2 ``simple_spread_v3`` (N=12, random actions) with interpreter PY (a venv with
@@ -135,6 +140,40 @@ def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) 
     return steps * n_r / (time.perf_counter() - start)
 
 
+SCALE_ROBOTS = (12, 48, 192, 768, 3072)
+SCALE_PAIR_STEPS = 4e7
+"""work per size in (robot, body) pairs x steps: each size runs about as long under all-pairs sensing"""
+
+
+def scale_scenario(n_robots: int) -> ScenarioConfig:
+    """The extended scenario's density at ``n_robots``: arena 6 sqrt(n / 12) m, n / 4 targets."""
+    return ScenarioConfig(name=f"scale{n_robots}", arena=6.0 * (n_robots / 12) ** 0.5, n_robots=n_robots,
+                          n_targets=max(1, n_robots // 4))  # fmt: skip
+
+
+def bench_scale() -> None:
+    """The --scale table: robot-steps/s and ns per robot-step of learn mode, one core, no logs."""
+    from museum.episode import run_episode
+
+    run_episode(Config(mode=LearnMode(), steps=10), 0)  # compile or load the kernel outside the timings
+    print(f"{'robots':>7}{'targets':>9}{'arena m':>9}{'steps':>8}{'robot-steps/s':>16}{'ns/robot-step':>15}"
+          f"{'vs 12':>7}")  # fmt: skip
+    first = None
+    for n in SCALE_ROBOTS:
+        scenario = scale_scenario(n)
+        steps = max(20, int(SCALE_PAIR_STEPS / (n * (n + scenario.n_targets))))
+        cfg = Config(mode=LearnMode(), scenario=scenario, steps=steps)
+        start = time.perf_counter()
+        run_episode(Config(mode=LearnMode(), scenario=scenario, steps=1), 0)
+        setup = time.perf_counter() - start  # placement and allocation, not the steps
+        start = time.perf_counter()
+        run_episode(cfg, 0)
+        rate = (steps - 1) * n / (time.perf_counter() - start - setup)
+        first = first or rate
+        print(f"{n:>7}{scenario.n_targets:>9}{scenario.arena:>9.1f}{steps:>8}{rate / 1e6:>14.2f} M"
+              f"{1e9 / rate:>15.0f}{first / rate:>6.1f}x", flush=True)  # fmt: skip
+
+
 def bench_env(mpe_python: str | None) -> None:
     """The --env table."""
     print(f"museum.env, {ENV_ROBOTS} robots, random discrete actions")
@@ -154,6 +193,7 @@ def bench_env(mpe_python: str | None) -> None:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", action="store_true", help="time the PettingZoo environment instead")
+    ap.add_argument("--scale", action="store_true", help="time team sizes 12 to 3072 instead")
     ap.add_argument(
         "--mpe-python", help="with --env: an interpreter with mpe2 installed, to time MPE2 beside it"
     )
@@ -164,6 +204,9 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     if args.env:
         bench_env(args.mpe_python)
+        return
+    if args.scale:
+        bench_scale()
         return
     try:
         Config(mode=LearnMode(), episodes=args.episodes, steps=args.steps, workers=args.workers)

@@ -38,8 +38,6 @@ BIG = 1e9
 log timestamps (steps x dt in ns) or the float32 positions of the logs"""
 MAX_STATES = 256
 """the logs store the learning state index of each robot as uint8"""
-MAX_TARGETS = 32
-"""observation masks are uint32: one bit per target"""
 
 
 class ConfigError(ValueError):
@@ -119,8 +117,8 @@ class ScenarioConfig:
     """side of the square walled arena, m; in (0, 1e5]"""
     n_robots: int = num(2, ge=1, le=10**6, integer=True)
     """team size; an integer in [1, 1e6] (memory is checked before a run)"""
-    n_targets: int = num(1, ge=1, le=MAX_TARGETS, integer=True)
-    """number of moving targets; an integer in [1, 32]"""
+    n_targets: int = num(1, ge=1, le=10**6, integer=True)
+    """number of moving targets; an integer in [1, 1e6] (memory is checked before a run)"""
     sense_radius: float = num(1.0, gt=0, le=1e5)
     """a robot detects (observes, i.e. tracks) targets closer than this, m; in (0, 1e5]"""
     robot_sense_radius: float | None = num(1.5, gt=0, le=1e5)
@@ -277,8 +275,8 @@ class LearnConfig:
     reselect_speed_exponent: float = num(0.0, ge=-100, le=100)
     """decision timing (mechanism M4): robot i reselects every max(1, round(N / s_i^k)) steps for its speed
     factor s_i; 0 = every robot every N steps (SPEC); in [-100, 100]"""
-    max_targets_state: int = num(3, ge=1, le=MAX_TARGETS, integer=True)
-    """cap on the target count in the state; an integer in [1, 32], with at most 256 states in all"""
+    max_targets_state: int = num(3, ge=1, le=MAX_STATES - 1, integer=True)
+    """cap on the target count in the state; an integer in [1, 255], with at most 256 states in all"""
     max_robots_state: int = num(3, ge=1, le=MAX_STATES - 1, integer=True)
     """cap on the robot count in the state; an integer in [1, 255], with at most 256 states in all"""
 

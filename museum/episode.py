@@ -29,7 +29,7 @@ from museum.kernel import (
     new_sensing,
     run_kernel,
 )
-from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, metrics_from_sums
+from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, mask_words, metrics_from_sums
 
 
 @dataclass
@@ -204,7 +204,7 @@ class Trace:
 
     robot_xy: np.ndarray  # (steps, n_r, 2) float32, m, at the start of each step
     target_xy: np.ndarray  # (steps, n_t, 2) float32
-    observed: np.ndarray  # (steps, n_r) uint32, bit j set = robot observes target j
+    observed: np.ndarray  # (steps, n_r, words) uint32, bit j % 32 of word j // 32 = robot observes target j
     weight: np.ndarray  # (steps, n_r) float32, attraction weight used in each step
     state: np.ndarray  # (steps, n_r) uint8, learning state index
     decisions: np.ndarray  # (n_decisions, N_DECISION_FIELDS + n_a) float64, see kernel.DECISION_FIELDS
@@ -216,7 +216,7 @@ def trace_layout(steps: int, n_r: int, n_t: int, n_a: int, learning: bool) -> di
     return {
         "robot_xy": ((steps, n_r, 2), np.float32),
         "target_xy": ((steps, n_t, 2), np.float32),
-        "observed": ((steps, n_r), np.uint32),
+        "observed": ((steps, n_r, mask_words(n_t)), np.uint32),
         "weight": ((steps, n_r), np.float32),
         "state": ((steps, n_r), np.uint8),
         "decisions": ((steps * n_r if learning else 0, N_DECISION_FIELDS + n_a), np.float64),

@@ -25,7 +25,7 @@ from numba import njit
 
 from museum import states
 from museum.config import MODES, TARGET_MOTIONS
-from museum.metrics import SUM_BUSY, SUM_TRACK_FRACTION, SUM_TRACKED, SUM_WASTE_STEPS
+from museum.metrics import MASK_BITS, SUM_BUSY, SUM_TRACK_FRACTION, SUM_TRACKED, SUM_WASTE_STEPS, mask_words
 
 MODE_CODES = {name: code for code, name in enumerate(MODES)}
 APF, ALL, SELECTIVE, LEARN = (MODE_CODES[m] for m in ("apf", "all", "selective", "learn"))
@@ -153,7 +153,7 @@ class Sensing(NamedTuple):
     n_robots: np.ndarray  # (n_r,) int64 robots detected
     conflict: np.ndarray  # (n_r,) bool a detected robot observes a target this robot observes
     conflict_far: np.ndarray  # (n_r,) bool ... and this robot is the farther of the two from it
-    observed: np.ndarray  # (n_r,) uint32 bit j = robot observes target j
+    observed: np.ndarray  # (n_r, words) uint32: bit j % 32 of word j // 32 = robot observes target j
     observers: np.ndarray  # (n_t,) int64 robots observing each target
 
 
@@ -185,7 +185,7 @@ class Record(NamedTuple):
 
     robot_xy: np.ndarray  # (steps, n_r, 2) float32
     target_xy: np.ndarray  # (steps, n_t, 2) float32
-    observed: np.ndarray  # (steps, n_r) uint32
+    observed: np.ndarray  # (steps, n_r, words) uint32
     weight: np.ndarray  # (steps, n_r) float32
     state: np.ndarray  # (steps, n_r) uint8
 
@@ -199,7 +199,7 @@ def new_sensing(n_r: int, n_t: int) -> Sensing:
         n_robots=np.zeros(n_r, dtype=np.int64),
         conflict=np.zeros(n_r, dtype=np.bool_),
         conflict_far=np.zeros(n_r, dtype=np.bool_),
-        observed=np.zeros(n_r, dtype=np.uint32),
+        observed=np.zeros((n_r, mask_words(n_t)), dtype=np.uint32),
         observers=np.zeros(n_t, dtype=np.int64),
     )
 
@@ -231,13 +231,14 @@ def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
     """Robot i's detections and conflicts; adds it to the observer count of every target it observes."""
     d_rt, d_rr = sensing.d_rt, sensing.d_rr
     n_r, n_t = d_rr.shape[0], d_rt.shape[1]
+    for w in range(sensing.observed.shape[1]):
+        sensing.observed[i, w] = 0
     nt = 0
-    mask = 0
     for j in range(n_t):
         if d_rt[i, j] < p.sense_r:
             nt += 1
             sensing.observers[j] += 1
-            mask |= 1 << j
+            sensing.observed[i, j // MASK_BITS] |= np.uint32(1 << (j % MASK_BITS))
     nr = 0
     for m in range(n_r):
         if d_rr[i, m] < p.robot_r:
@@ -254,7 +255,6 @@ def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
                         far = True
     sensing.n_targets[i] = nt
     sensing.n_robots[i] = nr
-    sensing.observed[i] = mask
     sensing.conflict[i] = conflict
     sensing.conflict_far[i] = far
 
@@ -889,7 +889,8 @@ def record_step(
 ) -> None:
     """The full-rate record of step t (positions at its start)."""
     for i in range(world.robot_xy.shape[0]):
-        rec.observed[t, i] = sensing.observed[i]
+        for w in range(sensing.observed.shape[1]):
+            rec.observed[t, i, w] = sensing.observed[i, w]
         rec.weight[t, i] = memory.weight[i]
         rec.state[t, i] = state[i]
         rec.robot_xy[t, i, 0] = world.robot_xy[i, 0]

@@ -14,10 +14,31 @@ SUM_TRACK_FRACTION, SUM_WASTE_STEPS, SUM_TRACKED, SUM_BUSY = range(4)
 N_SUMS = 4
 
 
+MASK_BITS = 32
+"""targets per observation-mask word: robot i observes target j when bit j % 32 of word j // 32 is set"""
+
+
+def mask_words(n_targets: int) -> int:
+    """uint32 words of one robot's observation mask."""
+    return max(1, -(-n_targets // MASK_BITS))
+
+
+def as_words(observed: np.ndarray) -> np.ndarray:
+    """Masks as (steps, n_robots, words) uint32; a (steps, n_robots) array is one word per robot."""
+    observed = np.asarray(observed, dtype=np.uint32)
+    return observed[:, :, None] if observed.ndim == 2 else observed
+
+
+def observation_bits(observed: np.ndarray, n_targets: int) -> np.ndarray:
+    """(steps, n_robots, n_targets) bool: robot i observes target j in each step, from the bit masks."""
+    words = as_words(observed)
+    j = np.arange(n_targets)
+    return ((words[:, :, j // MASK_BITS] >> (j % MASK_BITS).astype(np.uint32)) & np.uint32(1)).astype(bool)
+
+
 def observers_per_target(observed: np.ndarray, n_targets: int) -> np.ndarray:
-    """(steps, n_targets) count of robots observing each target, from (steps, n_robots) bit masks."""
-    bits = (observed[:, :, None].astype(np.uint64) >> np.arange(n_targets, dtype=np.uint64)) & np.uint64(1)
-    return bits.sum(axis=1).astype(np.int64)
+    """(steps, n_targets) count of robots observing each target, from the bit masks (bit by bit)."""
+    return observation_bits(observed, n_targets).sum(axis=1).astype(np.int64)
 
 
 def popcount(masks: np.ndarray) -> np.ndarray:
@@ -30,25 +51,26 @@ def popcount(masks: np.ndarray) -> np.ndarray:
 
 
 def episode_metrics(observed: np.ndarray, n_targets: int) -> dict[str, float]:
-    """The four metrics of one episode from its (steps, n_robots) observation bit masks.
+    """The four metrics of one episode from its observation bit masks ((steps, n_robots, words), or
+    (steps, n_robots) for one word).
 
     track_pct: mean % of targets observed by >= 1 robot; waste_pct: % of steps in which some target is
     observed by >= 2 robots; tracked_targets: mean number of targets observed; busy_robots: mean number of
     robots observing >= 1 target. Computed on the masks themselves, one pass per robot (the same numbers
     as counting ``observers_per_target``, which expands every bit and is 10x slower).
     """
-    observed = np.asarray(observed, dtype=np.uint32)
-    once = np.zeros(observed.shape[0], dtype=np.uint32)  # targets seen by at least one robot so far
-    twice = np.zeros(observed.shape[0], dtype=np.uint32)  # ... by at least two
-    for i in range(observed.shape[1]):
-        twice |= once & observed[:, i]
-        once |= observed[:, i]
-    seen = popcount(once)
+    words = as_words(observed)
+    once = np.zeros((words.shape[0], words.shape[2]), dtype=np.uint32)  # targets seen by >= 1 robot so far
+    twice = np.zeros_like(once)  # ... by >= 2
+    for i in range(words.shape[1]):
+        twice |= once & words[:, i]
+        once |= words[:, i]
+    seen = popcount(once).sum(axis=1)
     return {
         "track_pct": 100.0 * float(np.mean(seen / n_targets)),
-        "waste_pct": 100.0 * float(np.mean(twice != 0)),
+        "waste_pct": 100.0 * float(np.mean((twice != 0).any(axis=1))),
         "tracked_targets": float(np.mean(seen)),
-        "busy_robots": float(np.mean((observed != 0).sum(axis=1))),
+        "busy_robots": float(np.mean((words != 0).any(axis=2).sum(axis=1))),
     }
 
 

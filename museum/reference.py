@@ -27,6 +27,7 @@ from museum.kernel import (
     WAYPOINTS,
     KernelParams,
 )
+from museum.metrics import MASK_BITS, mask_words
 from museum.states import state_counts, state_index
 
 
@@ -514,21 +515,28 @@ class World:
         self.move_targets(rng_targets)
 
 
+def observation_mask(targets: list[int], n_words: int) -> list[int]:
+    """The words of a robot's observation mask: bit j % 32 of word j // 32 set for each target j it detects."""
+    return [sum(1 << (j - MASK_BITS * w) for j in targets if j // MASK_BITS == w) for w in range(n_words)]
+
+
 def state_of(sensed: Sensed, p: KernelParams) -> int:
     """Learning state index of (min(targets, cap_t), min(robots, cap_r))."""
     return state_index(len(sensed.targets), len(sensed.robots), p.cap_t, p.cap_r)
 
 
 def run_reference(p: KernelParams, steps: int, world: World, controller: Controller, rng_wander, rng_targets):
-    """Run ``steps`` steps; returns per-step robot positions, target positions, observation masks, weights."""
+    """Run ``steps`` steps; returns per-step robot positions, target positions, observation masks
+    ((steps, n_r, words) uint32), weights."""
     xy, txy, observed, weights = [], [], [], []
+    n_words = mask_words(len(world.targets))
     for t in range(steps):
         sensed = world.sense()
         if p.credit_first:
             controller.remember_onsets(t, sensed)
         xy.append([list(r) for r in world.robots])
         txy.append([list(r) for r in world.targets])
-        observed.append([sum(1 << j for j in s.targets) for s in sensed])
+        observed.append([observation_mask(s.targets, n_words) for s in sensed])
         w = [controller.weight(i, t, state_of(s, p), s) for i, s in enumerate(sensed)]
         weights.append(w)
         velocities = [world.drive(i, s, w[i]) for i, s in enumerate(sensed)]

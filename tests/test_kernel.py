@@ -225,3 +225,18 @@ def test_decision_column_constants_name_their_fields():
 
     for name, column in kernel.DECISION_COLUMN.items():
         assert getattr(kernel, f"D_{name.upper()}") == column, name
+
+
+def test_more_than_32_targets_equal_the_reference_and_recompute_from_the_masks(small_cfg):
+    """40 targets: two mask words per robot; the kernel equals its twin and its metric sums equal the
+    metrics recomputed from the masks."""
+    from museum.config import ScenarioConfig
+
+    cfg = small_cfg(
+        "apf", steps=SHORT, scenario=ScenarioConfig(name="crowd", arena=6.0, n_robots=6, n_targets=40)
+    )
+    fast = run_episode(cfg, 0, record=True)
+    _, _, observed, _, _ = reference_run(cfg, 0)
+    assert fast.trace.observed.shape == (SHORT, 6, 2) and (fast.trace.observed[:, :, 1] != 0).any()
+    np.testing.assert_array_equal(fast.trace.observed, observed)
+    assert fast.metrics == pytest.approx(episode_metrics(fast.trace.observed, 40), abs=1e-12)

@@ -212,3 +212,18 @@ def test_metrics_from_masks_equal_counting_every_observer():
             popcount(masks),
             [[bin(int(m)).count("1") for m in row] for row in masks],
         )
+
+
+def test_a_log_of_many_targets_round_trips_its_mask_words(tmp_path, small_cfg):
+    from museum.config import ScenarioConfig
+
+    cfg = small_cfg(
+        "learn", steps=300, scenario=ScenarioConfig(name="crowd", arena=6.0, n_robots=4, n_targets=70)
+    )
+    result = run_episode(cfg, 0, record=True)
+    path = tmp_path / "ep.mcap"
+    write_episode(path, cfg, result)
+    log = read_episode(path)
+    assert log.observed.shape == (300, 4, 3)
+    np.testing.assert_array_equal(log.observed, result.trace.observed)
+    assert episode_metrics(log.observed, 70) == pytest.approx(result.metrics, abs=1e-12)

@@ -133,7 +133,7 @@ def test_sense_and_force_on_random_scenes(seed):
     for i, s in enumerate(sensed):
         assert sensing.n_targets[i] == len(s.targets) and sensing.n_robots[i] == len(s.robots)
         assert sensing.conflict[i] == s.conflict and sensing.conflict_far[i] == s.conflict_far
-        assert sensing.observed[i] == sum(1 << j for j in s.targets)
+        assert sensing.observed[i].tolist() == R.observation_mask(s.targets, sensing.observed.shape[1])
         w = rng.uniform(0.1, 3)
         fx, fy = K.force(i, w, fast, sensing, p)
         rx, ry = ref.force(i, s, w)
@@ -225,3 +225,23 @@ def test_the_twins_share_the_names_of_their_functions():
         assert callable(getattr(R.World, name)), name
     for name in learner:
         assert callable(getattr(R.Learner, name)), name
+
+
+def test_observation_masks_of_many_targets_take_several_words():
+    """Past 32 targets a robot's mask takes more uint32 words: bit j % 32 of word j // 32 (both twins)."""
+    rng = np.random.default_rng(8)
+    for n_t in (31, 32, 33, 64, 65, 100):
+        p = params()._replace(arena=3.0, sense_r=1.0)
+        fast, ref, _ = twins(p, random_scene(rng, 4, n_t, p.arena), 0)
+        sensing = K.new_sensing(4, n_t)
+        K.sense(fast, sensing, p)
+        sensed = ref.sense()
+        assert sensing.observed.shape == (4, -(-n_t // 32))
+        for i, s in enumerate(sensed):
+            expected = [
+                sum(1 << (j % 32) for j in s.targets if j // 32 == w)
+                for w in range(sensing.observed.shape[1])
+            ]
+            assert sensing.observed[i].tolist() == R.observation_mask(s.targets, len(expected)) == expected
+            assert s.targets and max(s.targets) >= 0  # every robot senses something in this crowded arena
+        assert any(j >= 32 for s in sensed for j in s.targets) == (n_t > 32)

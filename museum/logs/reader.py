@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from museum.logs.schemas import EVENT_TOPICS, TOPICS, WORLD_STATE, message_class, world_state_class
+from museum.metrics import mask_words
 
 
 class LogError(ValueError):
@@ -26,7 +27,7 @@ class EpisodeLog:
     path: Path
     robot_xy: np.ndarray  # (steps, n_r, 2) float32
     target_xy: np.ndarray  # (steps, n_t, 2) float32
-    observed: np.ndarray  # (steps, n_r) uint32 bit masks
+    observed: np.ndarray  # (steps, n_r, words) uint32 bit masks (museum.metrics.mask_words)
     weight: np.ndarray  # (steps, n_r) float32
     state: np.ndarray  # (steps, n_r) uint8
     dt: float
@@ -163,7 +164,7 @@ def read_episode(path: str | Path) -> EpisodeLog:
             path=path,
             robot_xy=cat("robot_xy_f32", "<f4", (n_r, 2)),
             target_xy=cat("target_xy_f32", "<f4", (n_t, 2)),
-            observed=cat("observed_u32", "<u4", (n_r,)),
+            observed=cat("observed_u32", "<u4", (n_r, mask_words(n_t))),
             weight=cat("weight_f32", "<f4", (n_r,)),
             state=cat("state_u8", "u1", (n_r,)),
             dt=blocks[0].dt,

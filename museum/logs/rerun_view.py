@@ -113,10 +113,10 @@ def _send_observing(rec, log: EpisodeLog, times, colors: np.ndarray) -> None:
     """One segment robot -> target for every observation of every step."""
     import rerun as rr
 
-    steps, n_r = log.observed.shape
-    n_t = log.target_xy.shape[1]
-    bits = (log.observed[:, :, None] >> np.arange(n_t, dtype=np.uint32)) & 1  # (steps, n_r, n_t)
-    t_idx, r_idx, j_idx = np.nonzero(bits)
+    from museum.metrics import observation_bits
+
+    steps = log.observed.shape[0]
+    t_idx, r_idx, j_idx = np.nonzero(observation_bits(log.observed, log.target_xy.shape[1]))
     segments = np.stack([log.robot_xy[t_idx, r_idx], log.target_xy[t_idx, j_idx]], axis=1)
     counts = np.bincount(t_idx, minlength=steps)
     rec.send_columns(
