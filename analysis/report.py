@@ -284,6 +284,8 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
     problems += mixed + [p for p in mixed_variants if p not in mixed]
     stages.done("cells")
     simplest, extended = paper[paper["scenario"] == "simplest"], paper[paper["scenario"] == "extended"]
+    large = paper[paper["scenario"] == "extended_large"]
+    large = large.assign(busy_pct=100.0 * large["busy_robots"] / large["n_robots"].astype(float))
     figures = {
         "fig2_weight_difference": (
             "Fig. 2: learned weight difference in state (1,1)",
@@ -297,6 +299,15 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
         "fig5_busy_robots": (
             "Fig. 5: busy robots vs team size",
             fig_vs_team_size(extended, "busy_robots", "busy robots"),
+        ),
+        "fig4_large_tracked": (
+            "Beyond the paper: Fig. 4 at scale, the share of targets tracked at 12-96 robots with n / 4 targets "
+            "(experiment=extended_large)",
+            fig_vs_team_size(large, "track_pct", "targets tracked %"),
+        ),
+        "fig5_large_busy": (
+            "Beyond the paper: Fig. 5 at scale, the share of robots busy (experiment=extended_large)",
+            fig_vs_team_size(large, "busy_pct", "robots busy %"),
         ),
         "fig6_learning_curves": (
             "Beyond the paper: weights and Q(1,1) over the episode",

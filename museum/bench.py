@@ -26,7 +26,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from museum.config import AdjustMode, ApfMode, Config, ConfigError, LearnMode, RecordConfig, ScenarioConfig
+from museum.config import (
+    AdjustMode,
+    ApfMode,
+    Config,
+    ConfigError,
+    LearnMode,
+    RecordConfig,
+    ScenarioConfig,
+    density_scenario,
+)
 from museum.job import run_job, shutdown_pool
 
 SIZES = {
@@ -145,12 +154,6 @@ SCALE_PAIR_STEPS = 4e7
 """work per size in (robot, body) pairs x steps: each size runs about as long under all-pairs sensing"""
 
 
-def scale_scenario(n_robots: int) -> ScenarioConfig:
-    """The extended scenario's density at ``n_robots``: arena 6 sqrt(n / 12) m, n / 4 targets."""
-    return ScenarioConfig(name=f"scale{n_robots}", arena=6.0 * (n_robots / 12) ** 0.5, n_robots=n_robots,
-                          n_targets=max(1, n_robots // 4))  # fmt: skip
-
-
 def bench_scale() -> None:
     """The --scale table: robot-steps/s and ns per robot-step of learn mode, one core, no logs."""
     from museum.episode import run_episode
@@ -160,7 +163,7 @@ def bench_scale() -> None:
           f"{'vs 12':>7}")  # fmt: skip
     first = None
     for n in SCALE_ROBOTS:
-        scenario = scale_scenario(n)
+        scenario = density_scenario(n)
         steps = max(20, int(SCALE_PAIR_STEPS / (n * (n + scenario.n_targets))))
         cfg = Config(mode=LearnMode(), scenario=scenario, steps=steps)
         start = time.perf_counter()

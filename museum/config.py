@@ -132,6 +132,13 @@ class ScenarioConfig:
     """simulation time step, s; in (0, 10]"""
 
 
+def density_scenario(n_robots: int) -> ScenarioConfig:
+    """The extended scenario's density at ``n_robots`` robots (12 on 6 m x 6 m): arena 6 sqrt(n / 12) m and
+    n / 4 targets (``conf/scenario/large*.yaml``, ``museum.bench --scale``)."""
+    return ScenarioConfig(name="extended_large", arena=6.0 * math.sqrt(n_robots / 12), n_robots=n_robots,
+                          n_targets=max(1, n_robots // 4))  # fmt: skip
+
+
 @dataclass
 class TargetsConfig:
     motion: str = choice("random_walk", TARGET_MOTIONS)

@@ -196,3 +196,29 @@ def test_a_sweep_over_target_motion_models_and_modes(tmp_path):
     assert len(logs) == 8
     motions = {read_summary(p)["row"]["target_motion"] for p in logs}
     assert motions == {"random_walk", "evasive", "waypoints", "straight"}
+
+
+def test_extended_large_sweeps_the_density_scenario_and_the_report_draws_it(tmp_path):
+    """experiment=extended_large: four team sizes at the extended scenario's density with n / 4 targets (its
+    scenario files hold museum.config.density_scenario's numbers), drawn as Fig. 4 and Fig. 5 at scale."""
+    from analysis.load import load_rows
+    from analysis.report import build_report
+    from museum.config import compose, density_scenario
+
+    for n in (12, 24, 48, 96):
+        cfg = compose([f"scenario=large{n}", "mode=apf"])
+        assert cfg.scenario == density_scenario(n)
+    r = run_module("museum.run", "-m", "experiment=extended_large", "mode=apf,learn", "episodes=1", "steps=200",
+                   f"hydra.sweep.dir={tmp_path / 'large'}", timeout=600)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    frame, problems = load_rows([tmp_path / "large"])
+    assert not problems
+    assert sorted(zip(frame["n_robots"], frame["n_targets"], frame["mode"])) == sorted(
+        (n, n // 4, m) for n in (12, 24, 48, 96) for m in ("apf", "learn")
+    )
+    build_report([tmp_path / "large"], tmp_path / "report")
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert "(fig4_large_tracked.png)" in md and "(fig5_large_busy.png)" in md
+    assert (
+        "Fig. 4: with 3-12 robots" not in (tmp_path / "report" / "claims.md").read_text()
+    )  # not the paper's runs

@@ -1,0 +1,6 @@
+# Beyond the paper: the extended scenario's density at 48 robots (museum.config.density_scenario:
+# arena 6 sqrt(n / 12) m, n / 4 targets). Swept by experiment=extended_large.
+name: extended_large
+arena: 12.0
+n_robots: 48
+n_targets: 12
