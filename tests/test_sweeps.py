@@ -213,7 +213,7 @@ def test_extended_large_sweeps_the_density_scenario_and_the_report_draws_it(tmp_
     assert r.returncode == 0, r.stderr[-2000:]
     frame, problems = load_rows([tmp_path / "large"])
     assert not problems
-    assert sorted(zip(frame["n_robots"], frame["n_targets"], frame["mode"])) == sorted(
+    assert sorted(zip(frame["n_robots"], frame["n_targets"], frame["mode"], strict=True)) == sorted(
         (n, n // 4, m) for n in (12, 24, 48, 96) for m in ("apf", "learn")
     )
     build_report([tmp_path / "large"], tmp_path / "report")
