@@ -159,7 +159,9 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     keys = [k for k in PAIR_KEYS if k in s]
 
     def by_pair(frame: pd.DataFrame) -> pd.Series:
-        indexed = frame.set_index(keys)["waste_pct"]
+        indexed = frame[[*keys, "waste_pct"]].set_index(keys)[
+            "waste_pct"
+        ]  # only what it needs: the frame is wide
         return indexed[~indexed.index.duplicated()]
 
     for team, t in s.groupby("team"):
