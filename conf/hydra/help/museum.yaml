@@ -25,13 +25,15 @@ template: |
                 learn        the learning controller with coordination (default)
                 learn_nc     the learning controller without coordination
     team        homogeneous (default), heterogeneous (robot 0 is 30% faster)
-    scenario    simplest (4 m, 1 target, 2 robots; default), extended (6 m, 3 targets, 12 robots)
+    scenario    simplest (4 m, 1 target, 2 robots; default), extended (6 m, 3 targets, 12 robots),
+                large12, large24, large48, large96 (the extended density at 12-96 robots, n / 4 targets)
     targets     random_walk (default), evasive (flee robots), waypoints (visit exhibits), straight
     record      mcap (default), mcap_rerun (also a native .rrd), none (no logs)
     model       calibrated (default), literal (the base model of docs/spec.md)
     launcher    local (default), joblib (parallel processes), submitit_local (SLURM's code path here),
                 slurm (submitit), ray (RAY_ADDRESS or a local Ray)
-    experiment  paper_simplest, paper_extended (the paper's sweeps), sensitivity (one parameter at a time)
+    experiment  paper_simplest, paper_extended (the paper's sweeps), sensitivity (one parameter at a time),
+                extended_large (12-96 robots, beyond the paper)
 
   Most useful fields (every number of the model is one; ranges in museum/config.py):
     episodes=30 steps=20000 seed=0     episodes per job, steps per episode; episode k depends on (seed, k)
@@ -41,6 +43,8 @@ template: |
     mode.ratio, mode.decay, mode.coordination
     learn.alpha, learn.gamma, learn.weights=[0.1,1,3], learn.reselect_steps, learn.freeze_margin
     targets.speed, targets.evade_radius, targets.exhibits, team.lead_speed_factor, team.speed_factors=[1.3,1]
+    mechanisms (docs/model.md, off by default): behaviour.max_accel, behaviour.max_turn_rate,
+    behaviour.contact_push, learn.tracking_credit=first, learn.reselect_speed_exponent
     record.pose_every, tag=NAME
     hydra.run.dir=DIR, hydra.sweep.dir=DIR  where a run or sweep writes
 
