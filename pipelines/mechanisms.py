@@ -147,8 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     unknown = [r for r in args.rows if r not in ROWS]
     if unknown:
-        print(f"pipelines.mechanisms: no row {', '.join(map(repr, unknown))}; the rows are: {', '.join(ROWS)}.",
-              file=sys.stderr)  # fmt: skip
+        hint = " (Hydra overrides go before --rows)" if any("=" in r for r in unknown) else ""
+        print(f"pipelines.mechanisms: no row {', '.join(map(repr, unknown))}{hint}; the rows are: "
+              f"{', '.join(ROWS)}.", file=sys.stderr)  # fmt: skip
         return 2
     if args.list:
         for row, (what, overrides) in ROWS.items():

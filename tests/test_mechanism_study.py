@@ -19,7 +19,9 @@ def test_every_row_is_a_valid_set_of_overrides_of_a_known_mechanism():
 def test_an_unknown_row_or_a_bad_override_is_named_before_anything_runs(tmp_path):
     r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "M9")
     assert r.returncode == 2 and "no row 'M9'" in r.stderr and "M4_k2" in r.stderr
-    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "learn.alpha=7")
+    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "episodes=3")
+    assert r.returncode == 2 and "no row 'episodes=3' (Hydra overrides go before --rows)" in r.stderr
+    r = run_module("pipelines.mechanisms", "--out", tmp_path, "learn.alpha=7", "--rows", "M4")
     assert r.returncode == 2 and "learn.alpha=7" in r.stderr and "Traceback" not in r.stderr
     assert not any(tmp_path.iterdir())
 
