@@ -118,9 +118,8 @@ def fig_vs_team_size(extended: pd.DataFrame, metric: str, ylabel: str):
 def _curve(frame: pd.DataFrame, column_of_row) -> np.ndarray:
     """Stack one curve per episode; column_of_row(row) names the curve column to take from each row."""
     curves = []
-    for row in frame.to_dict(
-        "records"
-    ):  # records, not iterrows: the frame is wide and iterrows builds Series
+    # records, not iterrows: the frame is wide and iterrows builds a Series per row
+    for row in frame.to_dict("records"):
         value = row.get(column_of_row(row))
         if isinstance(value, list):
             curves.append(value)

@@ -26,16 +26,14 @@ def presets() -> dict[str, dict[str, Any]]:
 
     from museum.config import CONF_DIR, column_name, compose, config_columns, identity, section_columns
 
-    set_by_presets = set()
-    for name in _preset_names():
+    names = sorted(_preset_names(), key=lambda n: (n != "calibrated", n))
+    columns = list(section_columns(MODEL_SECTIONS))
+    for name in names:  # and every field a preset file sets outside those sections
         text = yaml.safe_load((CONF_DIR / "model" / f"{name}.yaml").read_text()) or {}
-        set_by_presets |= {column_name(f"{s}.{f}") for s, fields in text.items() for f in (fields or {})}
-    columns = [
-        *section_columns(MODEL_SECTIONS),
-        *sorted(set_by_presets - set(section_columns(MODEL_SECTIONS))),
-    ]
+        set_here = [column_name(f"{s}.{f}") for s, fields in text.items() for f in (fields or {})]
+        columns += sorted(c for c in set_here if c not in columns)
     out = {}
-    for name in sorted(_preset_names(), key=lambda n: (n != "calibrated", n)):
+    for name in names:
         values = config_columns(identity(compose([f"model={name}", "mode=learn"])))
         out[name] = {c: values[c] for c in columns}
     return out

@@ -232,6 +232,23 @@ def split_mixed(frame: pd.DataFrame, keys: tuple[str, ...]) -> tuple[pd.DataFram
     return frame[~bad], problems
 
 
+def paper_frame(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """The episodes the paper's claims and figures are decided on: the paper's runs (``paper_rows``) less
+    every cell that mixes configurations (``split_mixed``); and one problem line per such cell."""
+    return split_mixed(paper_rows(df), CELL_KEYS)
+
+
+def claim_rows(dirs: list[Path]) -> tuple[pd.DataFrame, list[str]]:
+    """The episodes under ``dirs`` that the claims are decided on, exactly as the report decides them (each
+    with its arm); and the problems (unreadable logs, cells not pooled)."""
+    df, problems = load_rows(dirs)
+    if df.empty:
+        return df, problems
+    df["arm"] = df.apply(arm, axis=1)
+    paper, mixed = paper_frame(df)
+    return paper, problems + mixed
+
+
 def md_escape(text: object) -> str:
     """Text from logs, safe in markdown: HTML entities, and markdown's own punctuation backslashed."""
     out = html.escape(str(text), quote=False)
@@ -279,7 +296,7 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
     table.to_parquet(buf, index=False)
     write_atomic(out / "episodes.parquet", buf.getvalue())
     stages.done("episode table")
-    paper, mixed = split_mixed(paper_rows(df), CELL_KEYS)
+    paper, mixed = paper_frame(df)
     all_simplest, mixed_variants = split_mixed(
         df[df["scenario"] == "simplest"], CELL_KEYS + tuple(varying_parameters(df))
     )

@@ -123,30 +123,15 @@ PYTHON_SECONDS = 3.0
 def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) -> float:
     """Robot-steps/s of the readable twin (museum.reference) in learn mode on one core: a plain-Python step
     of the same model, for the kernel's rate to be read against."""
-    import numpy as np
+    from museum.reference import episode_twin, run_reference
 
-    from museum import reference as R
-    from museum.config import speed_factors
-    from museum.episode import action_weights, episode_streams, initial_scene, kernel_params
-    from museum.states import n_states
-
-    cfg = Config(mode=LearnMode(), scenario=scenario)
-    streams = episode_streams(cfg.seed, 0)
-    scene = initial_scene(cfg, streams)
-    p = kernel_params(cfg)
-    speed = np.asarray(speed_factors(cfg)) * scenario.robot_speed
-    world = R.World(p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading)
-    n_r, n_s = scenario.n_robots, n_states(p.cap_t, p.cap_r)
-    learner = R.make_controller("learn", p, n_r, dict(
-        action_weights=action_weights(cfg), q=np.full((n_r, n_s, 3), cfg.learn.q_init),
-        frozen=np.zeros((n_r, n_s), bool), freeze_step=np.full((n_r, n_s), -1), rng=streams.explore,
-        n_targets=scenario.n_targets))  # fmt: skip
+    p, world, learner, streams = episode_twin(Config(mode=LearnMode(), scenario=scenario), 0)
     steps, chunk = 0, 200
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
-        R.run_reference(p, chunk, world, learner, streams.wander, streams.targets)
+        run_reference(p, chunk, world, learner, streams.wander, streams.targets)
         steps += chunk
-    return steps * n_r / (time.perf_counter() - start)
+    return steps * scenario.n_robots / (time.perf_counter() - start)
 
 
 SCALE_ROBOTS = (12, 48, 192, 768, 3072)

@@ -906,8 +906,9 @@ def run_kernel(
     state: np.ndarray, sums: np.ndarray, rec: Record,
 ) -> None:  # fmt: skip
     """Run steps ``t_start`` to ``t_end - 1``: sense, metrics, each robot's weight from its controller,
-    force and velocity (through the body), then move robots (and resolve contacts) and targets. ``state`` (n_r,) int64 receives each robot's learning
-    state, ``sums`` (N_SUMS,) the metric sums; ``rec`` is written when it has rows."""
+    force and velocity (through the body), then move robots (and resolve contacts) and targets. ``state``
+    (n_r,) int64 receives each robot's learning state, ``sums`` (N_SUMS,) the metric sums; ``rec`` is
+    written when it has rows."""
     n_r = world.robot_xy.shape[0]
     recording = rec.robot_xy.shape[0] > 0
     for t in range(t_start, t_end):

@@ -28,7 +28,7 @@ from museum.kernel import (
     KernelParams,
 )
 from museum.metrics import MASK_BITS, mask_words
-from museum.states import state_counts, state_index
+from museum.states import n_states, state_counts, state_index
 
 
 @dataclass
@@ -523,6 +523,27 @@ def observation_mask(targets: list[int], n_words: int) -> list[int]:
 def state_of(sensed: Sensed, p: KernelParams) -> int:
     """Learning state index of (min(targets, cap_t), min(robots, cap_r))."""
     return state_index(len(sensed.targets), len(sensed.robots), p.cap_t, p.cap_r)
+
+
+def episode_twin(cfg, episode: int):
+    """The readable twin of episode ``episode`` of ``cfg`` before step 0, from the same scene and streams as
+    ``museum.episode.run_episode``: (params, world, controller, streams); run it with ``run_reference``."""
+    from museum.config import speed_factors
+    from museum.episode import action_weights, episode_streams, initial_scene, kernel_params
+
+    streams = episode_streams(cfg.seed, episode)
+    scene = initial_scene(cfg, streams)
+    p = kernel_params(cfg)
+    factors = speed_factors(cfg)
+    world = World(p, np.asarray(factors) * cfg.scenario.robot_speed, scene.robot_xy, scene.target_xy,
+                  scene.target_heading, scene.wander_heading, scene.exhibits, scene.target_goal)  # fmt: skip
+    n_r, n_s = cfg.scenario.n_robots, n_states(p.cap_t, p.cap_r)
+    tables = dict(
+        action_weights=action_weights(cfg), q=np.full((n_r, n_s, len(cfg.learn.weights)), cfg.learn.q_init),
+        frozen=np.zeros((n_r, n_s), bool), freeze_step=np.full((n_r, n_s), -1), rng=streams.explore,
+        n_targets=cfg.scenario.n_targets, speed_factor=factors,
+    )  # fmt: skip
+    return p, world, make_controller(cfg.mode.name, p, n_r, tables), streams
 
 
 def run_reference(p: KernelParams, steps: int, world: World, controller: Controller, rng_wander, rng_targets):

@@ -61,16 +61,12 @@ def run_row(out: Path, row: str, learn_episodes: int, extra: list[str]) -> int:
 
 
 def paper_table(folder: Path):
-    """A row's episodes as the report reads them (the paper's runs, each with its arm)."""
-    from analysis.figures import arm
-    from analysis.load import load_rows
-    from analysis.report import paper_rows
+    """A row's episodes as the report decides its claims on them (``analysis.report.claim_rows``)."""
+    from analysis.report import claim_rows
 
-    df, problems = load_rows([folder / "simplest", folder / "extended"])
+    df, problems = claim_rows([folder / "simplest", folder / "extended"])
     if problems:
-        print(f"[mechanisms] {folder}: {len(problems)} unreadable logs, e.g. {problems[0]}", file=sys.stderr)
-    df = paper_rows(df)
-    df["arm"] = df.apply(arm, axis=1)
+        print(f"[mechanisms] {folder}: {len(problems)} problems, e.g. {problems[0]}", file=sys.stderr)
     return df
 
 

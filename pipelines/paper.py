@@ -217,13 +217,11 @@ full-rate logs (1.99 GB at 1000: the two learning cells of the simplest scenario
 def powered_runs(out: Path, cap: int) -> int:
     """Extend every job an undecided claim uses to the episodes that decide it (at most ``cap``)."""
     from analysis.claims import powered_plan
-    from analysis.figures import arm
-    from analysis.load import load_rows
+    from analysis.report import claim_rows
 
-    df, _ = load_rows([out / p for p in PRESETS])
+    df, _ = claim_rows([out / p for p in PRESETS])  # the episodes the report decides its claims on
     if df.empty:
         return 0
-    df["arm"] = df.apply(arm, axis=1)
     plan, short = powered_plan(df, cap)
     for line in short:
         print(f"[paper] --powered: the cap leaves undecided: {line}", flush=True)

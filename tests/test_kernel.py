@@ -3,12 +3,11 @@
 import numpy as np
 import pytest
 
-from museum.config import LearnConfig, TargetsConfig, speed_factors
-from museum.episode import action_weights, episode_streams, initial_scene, kernel_params, run_episode
+from museum.config import LearnConfig, TargetsConfig
+from museum.episode import run_episode
 from museum.kernel import LEARN
 from museum.metrics import episode_metrics
-from museum.reference import World, make_controller, run_reference
-from museum.states import n_states
+from museum.reference import episode_twin, run_reference
 from tests.conftest import EXTENDED
 
 MOTIONS = ("random_walk", "evasive", "waypoints", "straight")
@@ -19,21 +18,7 @@ difference in one cos) cannot grow into a different observation; long runs are c
 
 def reference_run(cfg, k):
     """The readable twin over a whole episode of cfg: (robot xy, target xy, observed, weights, learner)."""
-    streams = episode_streams(cfg.seed, k)
-    scene = initial_scene(cfg, streams)
-    p = kernel_params(cfg)
-    speed = np.asarray(speed_factors(cfg)) * cfg.scenario.robot_speed
-    world = World(
-        p, speed, scene.robot_xy, scene.target_xy, scene.target_heading, scene.wander_heading,
-        scene.exhibits, scene.target_goal,
-    )  # fmt: skip
-    n_r, n_s = cfg.scenario.n_robots, n_states(p.cap_t, p.cap_r)
-    tables = dict(
-        action_weights=action_weights(cfg), q=np.full((n_r, n_s, len(cfg.learn.weights)), cfg.learn.q_init),
-        frozen=np.zeros((n_r, n_s), bool), freeze_step=np.full((n_r, n_s), -1), rng=streams.explore,
-        n_targets=cfg.scenario.n_targets, speed_factor=speed_factors(cfg),
-    )  # fmt: skip
-    controller = make_controller(cfg.mode.name, p, n_r, tables)
+    p, world, controller, streams = episode_twin(cfg, k)
     learner = controller if p.mode == LEARN else None
     xy, txy, observed, weights = run_reference(
         p, cfg.steps, world, controller, streams.wander, streams.targets

@@ -30,11 +30,9 @@ MESSAGES: dict[str, tuple[tuple[str, str], ...]] = {
         ("dt", "double"),  # s per step
         ("robot_xy_f32", "bytes"),  # float32 (n_steps, n_robots, 2), m, at the start of each step
         ("target_xy_f32", "bytes"),  # float32 (n_steps, n_targets, 2), m
-        (
-            "observed_u32",
-            "bytes",
-        ),  # uint32 (n_steps, n_robots, ceil(n_targets / 32)): bit j % 32 of word j // 32
-        # set = robot observes target j (one word up to 32 targets: the layout of logs written before words)
+        # uint32 (n_steps, n_robots, ceil(n_targets / 32)): bit j % 32 of word j // 32 set = robot observes
+        # target j (one word up to 32 targets: the layout of the logs written before there were words)
+        ("observed_u32", "bytes"),
         ("weight_f32", "bytes"),  # float32 (n_steps, n_robots): attraction weight used in the step
         ("state_u8", "bytes"),  # uint8 (n_steps, n_robots): learning state index
     ),
