@@ -135,8 +135,10 @@ def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) 
 
 
 SCALE_ROBOTS = (12, 48, 192, 768, 3072)
-SCALE_PAIR_STEPS = 4e7
-"""work per size in (robot, body) pairs x steps: each size runs about as long under all-pairs sensing"""
+SCALE_ROBOT_STEPS = 2.7e6
+"""work per size in robot-steps (each size runs about as long where the cost per robot-step is flat)"""
+SCALE_REPEATS = 3
+"""each size is timed this often and the fastest kept (this machine's timings swing by a third)"""
 
 
 def bench_scale() -> None:
@@ -149,14 +151,16 @@ def bench_scale() -> None:
     first = None
     for n in SCALE_ROBOTS:
         scenario = density_scenario(n)
-        steps = max(20, int(SCALE_PAIR_STEPS / (n * (n + scenario.n_targets))))
+        steps = max(20, int(SCALE_ROBOT_STEPS / n))
         cfg = Config(mode=LearnMode(), scenario=scenario, steps=steps)
-        start = time.perf_counter()
-        run_episode(Config(mode=LearnMode(), scenario=scenario, steps=1), 0)
-        setup = time.perf_counter() - start  # placement and allocation, not the steps
-        start = time.perf_counter()
-        run_episode(cfg, 0)
-        rate = (steps - 1) * n / (time.perf_counter() - start - setup)
+        rate = 0.0
+        for _ in range(SCALE_REPEATS):
+            start = time.perf_counter()
+            run_episode(Config(mode=LearnMode(), scenario=scenario, steps=1), 0)
+            setup = time.perf_counter() - start  # placement and allocation, not the steps
+            start = time.perf_counter()
+            run_episode(cfg, 0)
+            rate = max(rate, (steps - 1) * n / (time.perf_counter() - start - setup))
         first = first or rate
         print(f"{n:>7}{scenario.n_targets:>9}{scenario.arena:>9.1f}{steps:>8}{rate / 1e6:>14.2f} M"
               f"{1e9 / rate:>15.0f}{first / rate:>6.1f}x", flush=True)  # fmt: skip

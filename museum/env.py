@@ -135,7 +135,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.world = new_world(scene, streams, self._speed)
         no_trace = new_trace(0, self.n_robots, self.n_targets, len(self.weights), learning=False)
         self.memory = new_memory(self.n_robots, self.n_states, self.weights, 0.0, no_trace.decisions,
-                                 streams.explore, n_targets=self.n_targets,
+                                 streams.explore, n_targets=self.n_targets if self.p.credit_first else 0,
                                  speed_factor=self._speed_factor)  # fmt: skip
         self.sensing = k.new_sensing(self.n_robots, self.n_targets)
         self._state = np.zeros(self.n_robots, dtype=np.int64)
@@ -146,17 +146,17 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self._rewards = np.zeros(self.n_robots)
         self.t = 0
         self.agents = list(self.possible_agents)
-        k.observe(self.world, self.sensing, self._state, self.p)
+        self.sensing = k.observe_grown(self.world, self.sensing, self._state, self.p)
         if self._local.shape[0]:
             k.local_observation(self.world, self.sensing, self.p, self._local)
         self._step = self._compiled_step()
         self._infos = {a: {} for a in self.agents}
         return self._observations(), self._infos
 
-    def _step_args(self, t_start: int, t_end: int) -> tuple:
+    def _step_args(self, t_start: int, t_end: int, resumed: bool = False) -> tuple:
         """The arguments of kernel.env_step for steps t_start to t_end - 1."""
         return (self.p, t_start, t_end, self.world, self.sensing, self.memory, self._state, self._prev_state,
-                self.sums, self.rec, self._rewards, self._local)  # fmt: skip
+                self.sums, self.rec, self._rewards, self._local, resumed)  # fmt: skip
 
     def _compiled_step(self):
         """kernel.env_step's compiled entry point for these argument types: numba's dispatcher spends
@@ -184,7 +184,9 @@ class MuseumParallelEnv(_pettingzoo_base()):
             else:
                 self.world.velocity[i] = value * self._speed[i]
         end = min(self.t + self.decision_steps, self.cfg.steps)
-        self._step(*self._step_args(self.t, end))
+        t, resumed = self.t, False
+        while (t := self._step(*self._step_args(t, end, resumed))) >= 0:  # a sensing list outgrew its room
+            self.sensing, resumed = self._kernel.grown(self.sensing), True
         self.t = end
         rewards = {agent: float(r) for agent, r in zip(self.agents, self._rewards, strict=True)}
         done = self.t >= self.cfg.steps

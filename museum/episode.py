@@ -27,7 +27,7 @@ from museum.kernel import (
     Record,
     World,
     new_sensing,
-    run_kernel,
+    run_steps,
 )
 from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, mask_words, metrics_from_sums
 
@@ -234,14 +234,14 @@ def new_trace(steps: int, n_r: int, n_t: int, n_a: int, learning: bool) -> Trace
     )
 
 
-CHUNK_PAIR_STEPS = 2_000_000
-"""work per kernel call, in (robot, body) pairs x steps: about 10 ms, so that Ctrl-C and SIGTERM, which
+CHUNK_BODY_STEPS = 150_000
+"""work per kernel call, in bodies x steps (sensing is linear in the bodies): about 10 ms, so that Ctrl-C and SIGTERM, which
 Python handles only between calls into compiled code, stop an episode within a fraction of a second"""
 
 
 def chunk_steps(n_robots: int, n_targets: int) -> int:
     """Steps per kernel call (the result does not depend on it: the loop carries its state across)."""
-    return max(1, CHUNK_PAIR_STEPS // (n_robots * (n_robots + n_targets)))
+    return max(1, CHUNK_BODY_STEPS // (n_robots + n_targets))
 
 
 def new_world(scene: Scene, streams: Streams, speed: np.ndarray) -> World:
@@ -267,7 +267,8 @@ def new_memory(
     n_targets: int, speed_factor: np.ndarray,
 ) -> Memory:  # fmt: skip
     """Every controller's memory before step 0 (weights 1, Q tables at q_init, nothing frozen, no target
-    observed yet); ``speed_factor`` (n_r,) is each robot's own."""
+    observed yet); ``n_targets`` is the width of the onset table (the targets under first-arrival credit,
+    M3; 0 otherwise: it is n_r x n_t), ``speed_factor`` (n_r,) each robot's own."""
     n_a = weights_of_action.shape[0]
     return Memory(
         weight=np.ones(n_r),
@@ -305,7 +306,7 @@ def simulate(
     rec = record_of(trace)
     chunk = chunk_steps(n_r, n_t)
     for t_start in range(0, steps, chunk):
-        run_kernel(p, t_start, min(t_start + chunk, steps), world, sensing, memory, state, sums, rec)
+        sensing = run_steps(p, t_start, min(t_start + chunk, steps), world, sensing, memory, state, sums, rec)
 
 
 @dataclass
@@ -326,13 +327,14 @@ class EpisodeResult:
 
 
 def memory_estimate(cfg: Config, record: bool) -> int:
-    """Bytes one episode of ``cfg`` holds at its peak: the kernel's distance tables, the learning tables,
+    """Bytes one episode of ``cfg`` holds at its peak: the kernel's sensing lists, the learning tables,
     and when recording the full-rate trace, its worst-case decision record and the writer's copy."""
     s = cfg.scenario
     n_r, n_t, steps = s.n_robots, s.n_targets, cfg.steps
     n_a = len(cfg.learn.weights) if isinstance(cfg.mode, LearnMode) else 1
     n_s = states.n_states(cfg.learn.max_targets_state, cfg.learn.max_robots_state)
-    kernel = 8 * (n_r * n_r + n_r * n_t) + 200 * n_r
+    onsets = 8 * n_r * n_t if cfg.learn.tracking_credit == "first" else 0
+    kernel = sum(a.nbytes for a in new_sensing(n_r, n_t)) + onsets + 200 * n_r  # np.zeros: no pages touched
     tables = n_r * n_s * (17 + 16 * n_a)  # q and updates per action; frozen, freeze_step, visits per state
     if not record:
         return kernel + tables
@@ -362,7 +364,8 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     factors = np.asarray(speed_factors(cfg), dtype=np.float64)
     world = new_world(scene, streams, factors * s.robot_speed)
     q_init = cfg.learn.q_init if learning else 0.0
-    memory = new_memory(n_r, n_s, weights_of_action, q_init, trace.decisions, streams.explore, n_targets=n_t,
+    memory = new_memory(n_r, n_s, weights_of_action, q_init, trace.decisions, streams.explore,
+                        n_targets=n_t if p.credit_first else 0,
                         speed_factor=factors)  # fmt: skip
     sums = np.zeros(N_SUMS)
     simulate(p, steps, world, memory, sums, trace)

@@ -144,19 +144,6 @@ class World(NamedTuple):
     rng_wander: np.random.Generator
 
 
-class Sensing(NamedTuple):
-    """What every robot senses in one step, from the positions at its start (scratch, rewritten each step)."""
-
-    d_rt: np.ndarray  # (n_r, n_t) robot-target distances
-    d_rr: np.ndarray  # (n_r, n_r) robot-robot distances, inf on the diagonal
-    n_targets: np.ndarray  # (n_r,) int64 targets detected
-    n_robots: np.ndarray  # (n_r,) int64 robots detected
-    conflict: np.ndarray  # (n_r,) bool a detected robot observes a target this robot observes
-    conflict_far: np.ndarray  # (n_r,) bool ... and this robot is the farther of the two from it
-    observed: np.ndarray  # (n_r, words) uint32: bit j % 32 of word j // 32 = robot observes target j
-    observers: np.ndarray  # (n_t,) int64 robots observing each target
-
-
 class Memory(NamedTuple):
     """Every controller's memory from one step to the next (so an episode can run in chunks and return to
     Python in between, where signals are handled, with exactly the result of one call over every step)."""
@@ -190,11 +177,67 @@ class Record(NamedTuple):
     state: np.ndarray  # (steps, n_r) uint8
 
 
-def new_sensing(n_r: int, n_t: int) -> Sensing:
-    """Scratch arrays of the sensing step."""
+class Sensing(NamedTuple):
+    """What every robot senses in one step, from the positions at its start (scratch, rewritten each step).
+
+    Distances are found through a uniform grid of cells at least as wide as the largest sensing radius
+    (a cell list), so a step costs O(n) rather than O(n^2). What each body senses is a list sorted by index,
+    so that every force sums its terms in the order of the all-pairs loop of ``museum.reference`` and gives
+    the same floats, bit for bit. A list that outgrows its capacity stops the step before anything moves
+    (``sense`` returns False) and ``grown`` makes room: see ``run_steps``."""
+
+    robot_cell: np.ndarray  # (n_r,) int64 grid cell of each robot
+    robot_first: np.ndarray  # (n_r + n_t + 1,) int64 cell c's robots are robots_by_cell[first[c]:first[c+1]]
+    robots_by_cell: np.ndarray  # (n_r,) int64 robot indices, by cell, ascending within a cell
+    target_cell: np.ndarray  # (n_t,) int64 grid cell of each target
+    target_first: np.ndarray  # (n_r + n_t + 1,) int64 the same for targets
+    targets_by_cell: np.ndarray  # (n_t,) int64
+    seen: np.ndarray  # (n_r, capacity) int64 targets each robot observes (d < sense_r), ascending
+    seen_d: np.ndarray  # (n_r, capacity) their distances
+    near: np.ndarray  # (n_r, capacity) int64 robots each robot detects (d < robot_r), ascending
+    near_d: np.ndarray  # (n_r, capacity) their distances
+    pursuers: np.ndarray  # (n_t, capacity) int64 robots within evade_radius of each target (evasive only)
+    pursuer_d: np.ndarray  # (n_t, capacity) their distances
+    n_pursuers: np.ndarray  # (n_t,) int64
+    need: np.ndarray  # (3,) int64 the longest seen, near and pursuers list of the step (for ``grown``)
+    n_targets: np.ndarray  # (n_r,) int64 targets detected (the length of each seen list)
+    n_robots: np.ndarray  # (n_r,) int64 robots detected (the length of each near list)
+    conflict: np.ndarray  # (n_r,) bool a detected robot observes a target this robot observes
+    conflict_far: np.ndarray  # (n_r,) bool ... and this robot is the farther of the two from it
+    observed: np.ndarray  # (n_r, words) uint32: bit j % 32 of word j // 32 = robot observes target j
+    observers: np.ndarray  # (n_t,) int64 robots observing each target
+
+
+SEEN, NEAR, PURSUERS = 0, 1, 2
+"""the lists of ``Sensing.need``"""
+INITIAL_CAPACITY = 32
+"""each list's room at first (a team of up to 33 never outgrows it)"""
+BODIES_PER_CELL = 4
+"""the grid is no finer than this many bodies per cell on average: a finer one costs more cells to visit
+than the pairs it saves (and a team of up to 7 bodies is one cell: the all-pairs loop)"""
+
+
+def new_sensing(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = None) -> Sensing:
+    """Scratch arrays of the sensing step; ``capacity`` is the room of the seen, near and pursuers lists."""
+    if capacity is None:
+        capacity = (min(n_t, INITIAL_CAPACITY), min(n_r - 1, INITIAL_CAPACITY), min(n_r, INITIAL_CAPACITY))
+    c_seen, c_near, c_pursuers = (max(1, c) for c in capacity)
+    n_first = n_r + n_t + 1  # grid_side keeps side^2 <= (n_r + n_t) / BODIES_PER_CELL
     return Sensing(
-        d_rt=np.empty((n_r, n_t)),
-        d_rr=np.empty((n_r, n_r)),
+        robot_cell=np.zeros(n_r, dtype=np.int64),
+        robot_first=np.zeros(n_first, dtype=np.int64),
+        robots_by_cell=np.zeros(n_r, dtype=np.int64),
+        target_cell=np.zeros(n_t, dtype=np.int64),
+        target_first=np.zeros(n_first, dtype=np.int64),
+        targets_by_cell=np.zeros(n_t, dtype=np.int64),
+        seen=np.zeros((n_r, c_seen), dtype=np.int64),
+        seen_d=np.zeros((n_r, c_seen)),
+        near=np.zeros((n_r, c_near), dtype=np.int64),
+        near_d=np.zeros((n_r, c_near)),
+        pursuers=np.zeros((n_t, c_pursuers), dtype=np.int64),
+        pursuer_d=np.zeros((n_t, c_pursuers)),
+        n_pursuers=np.zeros(n_t, dtype=np.int64),
+        need=np.zeros(3, dtype=np.int64),
         n_targets=np.zeros(n_r, dtype=np.int64),
         n_robots=np.zeros(n_r, dtype=np.int64),
         conflict=np.zeros(n_r, dtype=np.bool_),
@@ -204,68 +247,222 @@ def new_sensing(n_r: int, n_t: int) -> Sensing:
     )
 
 
+def grown(sensing: Sensing) -> Sensing:
+    """New scratch with twice the room of every list the last step outgrew (``sense`` returned False)."""
+    n_r, n_t = sensing.n_targets.shape[0], sensing.observers.shape[0]
+    rooms = (sensing.seen.shape[1], sensing.near.shape[1], sensing.pursuers.shape[1])
+    capacity = tuple(
+        2 * int(need) if need > room else room for need, room in zip(sensing.need, rooms, strict=True)
+    )
+    return new_sensing(n_r, n_t, capacity)
+
+
 # --- sensing -------------------------------------------------------------------------------------------
 
 
 @compiled
-def measure_distances(world: World, sensing: Sensing) -> None:
-    """Every robot-target and robot-robot distance once, from the positions at the start of the step."""
-    robot_xy, target_xy, d_rt, d_rr = world.robot_xy, world.target_xy, sensing.d_rt, sensing.d_rr
+def grid_side(n_bodies: int, p: KernelParams) -> int:
+    """Cells per side of the sensing grid: each cell at least as wide as the largest sensing radius, and no
+    more cells than n_bodies / BODIES_PER_CELL."""
+    reach = max(p.sense_r, p.robot_r)
+    if p.target_motion == EVASIVE:
+        reach = max(reach, p.evade_radius)
+    side = 1
+    while (side + 1) * reach <= p.arena and (side + 1) * (side + 1) * BODIES_PER_CELL <= n_bodies:
+        side += 1
+    return side
+
+
+@compiled
+def cell_of(x: float, y: float, side: int, p: KernelParams) -> int:
+    """The grid cell of a point (a point outside the arena goes to the nearest border cell)."""
+    cx = min(max(int(x * side / p.arena), 0), side - 1)
+    cy = min(max(int(y * side / p.arena), 0), side - 1)
+    return cy * side + cx
+
+
+@compiled
+def bin_bodies(
+    xy: np.ndarray, side: int, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray, p: KernelParams
+) -> None:
+    """Counting sort of bodies by grid cell: cell c's bodies, ascending, are by_cell[first[c]:first[c + 1]]."""
+    if side == 1:  # one cell: every body, in index order
+        first[0], first[1] = 0, xy.shape[0]
+        for b in range(xy.shape[0]):
+            cell[b] = 0
+            by_cell[b] = b
+        return
+    n_cells = side * side
+    for c in range(n_cells + 1):
+        first[c] = 0
+    for b in range(xy.shape[0]):
+        cell[b] = cell_of(xy[b, 0], xy[b, 1], side, p)
+        first[cell[b]] += 1
+    end = 0
+    for c in range(n_cells):  # first[c] := the end of cell c
+        end += first[c]
+        first[c] = end
+    first[n_cells] = xy.shape[0]
+    for b in range(xy.shape[0] - 1, -1, -1):  # filled from each end backwards: first[c] ends at its start
+        first[cell[b]] -= 1
+        by_cell[first[cell[b]]] = b
+
+
+@compiled
+def gather(
+    x: float, y: float, reach: float, xy: np.ndarray, c: int, side: int, first: np.ndarray,
+    by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int,
+) -> int:  # fmt: skip
+    """The bodies of ``xy`` within ``reach`` of (x, y), from the 3 x 3 cells around cell c, into row
+    ``row`` of out (index, ascending) and out_d (distance) as far as it has room. Returns how many there
+    are. The distance is sqrt((b - (x, y))^2), as the all-pairs loop computes it. Every candidate is written
+    and kept only if within reach (no branch on the distance: it would be mispredicted)."""
+    cx, cy = c % side, c // side
+    room = out.shape[1]
+    n = 0
+    for gy in range(max(cy - 1, 0), min(cy + 2, side)):
+        for gx in range(max(cx - 1, 0), min(cx + 2, side)):
+            g = gy * side + gx
+            for k in range(first[g], first[g + 1]):
+                b = by_cell[k]
+                dx = xy[b, 0] - x
+                dy = xy[b, 1] - y
+                d = math.sqrt(dx * dx + dy * dy)
+                if n < room:
+                    out[row, n] = b
+                    out_d[row, n] = d
+                n += 1 if d < reach else 0
+    if side > 1:  # one cell: already in index order
+        sort_by_index(out, out_d, row, 0, min(n, room))
+    return n
+
+
+@compiled
+def pair_robots(i: int, world: World, side: int, sensing: Sensing, p: KernelParams) -> None:
+    """Robot i and every robot m > i within robot_r of it, each pair once: m joins i's near list and i
+    joins m's (which so receives its smaller neighbours in ascending order). i's list gets its larger
+    neighbours after the smaller ones, sorted among themselves."""
+    xy, near, near_d, count = world.robot_xy, sensing.near, sensing.near_d, sensing.n_robots
+    first, by_cell = sensing.robot_first, sensing.robots_by_cell
+    room = near.shape[1]
+    x, y, c = xy[i, 0], xy[i, 1], sensing.robot_cell[i]
+    cx, cy = c % side, c // side
+    start = count[i]
+    n = start
+    for gy in range(max(cy - 1, 0), min(cy + 2, side)):
+        for gx in range(max(cx - 1, 0), min(cx + 2, side)):
+            g = gy * side + gx
+            for k in range(first[g], first[g + 1]):
+                m = by_cell[k]
+                if m <= i:  # ascending within a cell: one misprediction per cell at most
+                    continue
+                dx = xy[m, 0] - x
+                dy = xy[m, 1] - y
+                d = math.sqrt(dx * dx + dy * dy)
+                within = 1 if d < p.robot_r else 0
+                if n < room:
+                    near[i, n] = m
+                    near_d[i, n] = d
+                n += within
+                if count[m] < room:  # written always, kept only if within (no branch on the distance)
+                    near[m, count[m]] = i
+                    near_d[m, count[m]] = d
+                count[m] += within
+    count[i] = n
+    if side > 1:
+        sort_by_index(near, near_d, i, start, min(n, room))
+
+
+@compiled
+def sort_by_index(out: np.ndarray, out_d: np.ndarray, row: int, lo: int, hi: int) -> None:
+    """Insertion sort of entries lo to hi - 1 of a row by index (the lists are short)."""
+    for a in range(lo + 1, hi):
+        b, d = out[row, a], out_d[row, a]
+        k = a - 1
+        while k >= lo and out[row, k] > b:
+            out[row, k + 1] = out[row, k]
+            out_d[row, k + 1] = out_d[row, k]
+            k -= 1
+        out[row, k + 1] = b
+        out_d[row, k + 1] = d
+
+
+@compiled
+def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
+    """Each robot's seen targets and near robots (and with evasive targets each target's pursuers) with
+    their distances, from the positions at the start of the step. False if a list outgrew its room."""
+    robot_xy, target_xy = world.robot_xy, world.target_xy
     n_r, n_t = robot_xy.shape[0], target_xy.shape[0]
+    side = grid_side(n_r + n_t, p)
+    bin_bodies(robot_xy, side, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell, p)
+    bin_bodies(target_xy, side, sensing.target_cell, sensing.target_first, sensing.targets_by_cell, p)
     for i in range(n_r):
+        sensing.n_robots[i] = 0
+    need = sensing.need
+    need[SEEN] = 0
+    for i in range(n_r):
+        n = gather(robot_xy[i, 0], robot_xy[i, 1], p.sense_r, target_xy, sensing.robot_cell[i], side,
+                   sensing.target_first, sensing.targets_by_cell, sensing.seen, sensing.seen_d, i)  # fmt: skip
+        sensing.n_targets[i] = n
+        need[SEEN] = max(need[SEEN], n)
+        pair_robots(i, world, side, sensing, p)
+    need[NEAR] = 0
+    for i in range(n_r):
+        need[NEAR] = max(need[NEAR], sensing.n_robots[i])
+    need[PURSUERS] = 0
+    if p.target_motion == EVASIVE:
         for j in range(n_t):
-            dx = target_xy[j, 0] - robot_xy[i, 0]
-            dy = target_xy[j, 1] - robot_xy[i, 1]
-            d_rt[i, j] = math.sqrt(dx * dx + dy * dy)
-        d_rr[i, i] = np.inf
-        for m in range(i + 1, n_r):
-            dx = robot_xy[m, 0] - robot_xy[i, 0]
-            dy = robot_xy[m, 1] - robot_xy[i, 1]
-            d = math.sqrt(dx * dx + dy * dy)
-            d_rr[i, m] = d
-            d_rr[m, i] = d
+            n = gather(target_xy[j, 0], target_xy[j, 1], p.evade_radius, robot_xy, sensing.target_cell[j],
+                       side, sensing.robot_first, sensing.robots_by_cell, sensing.pursuers, sensing.pursuer_d,
+                       j)  # fmt: skip
+            sensing.n_pursuers[j] = n
+            need[PURSUERS] = max(need[PURSUERS], n)
+    return (need[SEEN] <= sensing.seen.shape[1] and need[NEAR] <= sensing.near.shape[1]
+            and need[PURSUERS] <= sensing.pursuers.shape[1])  # fmt: skip
+
+
+@compiled
+def distance_seen(m: int, j: int, sensing: Sensing) -> float:
+    """Robot m's distance to target j if it observes j, else inf."""
+    for k in range(sensing.n_targets[m]):
+        if sensing.seen[m, k] == j:
+            return sensing.seen_d[m, k]
+    return np.inf
 
 
 @compiled
 def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
-    """Robot i's detections and conflicts; adds it to the observer count of every target it observes."""
-    d_rt, d_rr = sensing.d_rt, sensing.d_rr
-    n_r, n_t = d_rr.shape[0], d_rt.shape[1]
+    """Robot i's observation mask and conflicts; adds it to the observer count of every target it observes."""
     for w in range(sensing.observed.shape[1]):
         sensing.observed[i, w] = 0
-    nt = 0
-    for j in range(n_t):
-        if d_rt[i, j] < p.sense_r:
-            nt += 1
-            sensing.observers[j] += 1
-            sensing.observed[i, j // MASK_BITS] |= np.uint32(1 << (j % MASK_BITS))
-    nr = 0
-    for m in range(n_r):
-        if d_rr[i, m] < p.robot_r:
-            nr += 1
+    for k in range(sensing.n_targets[i]):
+        j = sensing.seen[i, k]
+        sensing.observers[j] += 1
+        sensing.observed[i, j // MASK_BITS] |= np.uint32(1 << (j % MASK_BITS))
     # conflict: a detected robot is within the sensing radius of a target this robot tracks
     conflict = False
     far = False
-    for j in range(n_t):
-        if d_rt[i, j] < p.sense_r:
-            for m in range(n_r):
-                if d_rr[i, m] < p.robot_r and d_rt[m, j] < p.sense_r:
-                    conflict = True
-                    if d_rt[i, j] > d_rt[m, j]:
-                        far = True
-    sensing.n_targets[i] = nt
-    sensing.n_robots[i] = nr
+    for k in range(sensing.n_targets[i]):
+        j = sensing.seen[i, k]
+        for q in range(sensing.n_robots[i]):
+            d_mj = distance_seen(sensing.near[i, q], j, sensing)
+            if d_mj < p.sense_r:
+                conflict = True
+                if sensing.seen_d[i, k] > d_mj:
+                    far = True
     sensing.conflict[i] = conflict
     sensing.conflict_far[i] = far
 
 
 @compiled
-def sense(world: World, sensing: Sensing, p: KernelParams) -> None:
-    """What every robot senses in this step."""
-    measure_distances(world, sensing)
+def sense(world: World, sensing: Sensing, p: KernelParams) -> bool:
+    """What every robot senses in this step; False (and nothing sensed) if a list outgrew its room."""
+    if not measure_distances(world, sensing, p):
+        return False
     sensing.observers[:] = 0
     for i in range(world.robot_xy.shape[0]):
         sense_robot(i, sensing, p)
+    return True
 
 
 @compiled
@@ -338,11 +535,14 @@ def selective_adjust_weight(
 def remember_onsets(t: int, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
     """First arrival (M3): the step each robot began its unbroken observation of each target."""
     for i in range(memory.onset.shape[0]):
+        k = 0  # walks robot i's seen list (ascending) beside j
         for j in range(memory.onset.shape[1]):
-            if sensing.d_rt[i, j] >= p.sense_r:
+            if k < sensing.n_targets[i] and sensing.seen[i, k] == j:
+                k += 1
+                if memory.onset[i, j] < 0:
+                    memory.onset[i, j] = t
+            else:
                 memory.onset[i, j] = -1
-            elif memory.onset[i, j] < 0:
-                memory.onset[i, j] = t
 
 
 @compiled
@@ -584,9 +784,9 @@ def add_attraction(
 ) -> tuple[float, float]:
     """Adds the pull of every detected target, scaled by the weight w."""
     contact = 2.0 * p.radius
-    for j in range(world.target_xy.shape[0]):
-        d = sensing.d_rt[i, j]
-        if d < p.sense_r and d > 0.0:
+    for k in range(sensing.n_targets[i]):
+        j, d = sensing.seen[i, k], sensing.seen_d[i, k]
+        if d > 0.0:
             g = w * attraction_profile(d, contact, p.repel_below, p.full_at) / d
             fx += g * (world.target_xy[j, 0] - world.robot_xy[i, 0])
             fy += g * (world.target_xy[j, 1] - world.robot_xy[i, 1])
@@ -599,9 +799,9 @@ def add_repulsion(
 ) -> tuple[float, float]:
     """Adds the push of every detected robot."""
     contact = 2.0 * p.radius
-    for m in range(world.robot_xy.shape[0]):
-        d = sensing.d_rr[i, m]
-        if d < p.robot_r and d > 0.0:
+    for k in range(sensing.n_robots[i]):
+        m, d = sensing.near[i, k], sensing.near_d[i, k]
+        if d > 0.0:
             g = repulsion_profile(d, contact, p.robot_r, p.robot_gain) / d
             fx += g * (world.robot_xy[i, 0] - world.robot_xy[m, 0])
             fy += g * (world.robot_xy[i, 1] - world.robot_xy[m, 1])
@@ -783,12 +983,12 @@ def straight_target(j: int, world: World, p: KernelParams) -> None:
 @compiled
 def evasion(j: int, world: World, sensing: Sensing, p: KernelParams) -> tuple[float, float]:
     """Sum of repulsions from the robots within evade_radius of target j: each along robot -> target,
-    falling linearly from 1 at contact to 0 at evade_radius."""
+    falling linearly from 1 at contact to 0 at evade_radius (distances from the start of the step)."""
     fx = 0.0
     fy = 0.0
-    for i in range(world.robot_xy.shape[0]):
-        d = sensing.d_rt[i, j]
-        if d < p.evade_radius and d > 0.0:
+    for k in range(sensing.n_pursuers[j]):
+        i, d = sensing.pursuers[j, k], sensing.pursuer_d[j, k]
+        if d > 0.0:
             g = (p.evade_radius - d) / p.evade_radius / d
             fx += g * (world.target_xy[j, 0] - world.robot_xy[i, 0])
             fy += g * (world.target_xy[j, 1] - world.robot_xy[i, 1])
@@ -850,11 +1050,14 @@ def move_targets(world: World, sensing: Sensing, p: KernelParams) -> None:
 
 
 @compiled
-def observe(world: World, sensing: Sensing, state: np.ndarray, p: KernelParams) -> None:
-    """Sense at the current positions and write each robot's learning state (the env's 'paper' view)."""
-    sense(world, sensing, p)
+def observe(world: World, sensing: Sensing, state: np.ndarray, p: KernelParams) -> bool:
+    """Sense at the current positions and write each robot's learning state (the env's 'paper' view);
+    False if a sensing list outgrew its room (see ``grown``)."""
+    if not sense(world, sensing, p):
+        return False
     for i in range(world.robot_xy.shape[0]):
         state[i] = learning_state(i, sensing, p)
+    return True
 
 
 @compiled
@@ -863,21 +1066,19 @@ def local_observation(world: World, sensing: Sensing, p: KernelParams, out: np.n
     robot in robot order, zero where not sensed, then the robot's own velocity (after ``observe``)."""
     n_r, n_t = world.robot_xy.shape[0], world.target_xy.shape[0]
     for i in range(n_r):
-        k = 0
-        for j in range(n_t):
-            sensed = sensing.d_rt[i, j] < p.sense_r
-            out[i, k] = world.target_xy[j, 0] - world.robot_xy[i, 0] if sensed else 0.0
-            out[i, k + 1] = world.target_xy[j, 1] - world.robot_xy[i, 1] if sensed else 0.0
-            k += 2
-        for m in range(n_r):
-            if m == i:
-                continue
-            sensed = sensing.d_rr[i, m] < p.robot_r
-            out[i, k] = world.robot_xy[m, 0] - world.robot_xy[i, 0] if sensed else 0.0
-            out[i, k + 1] = world.robot_xy[m, 1] - world.robot_xy[i, 1] if sensed else 0.0
-            k += 2
-        out[i, k] = world.velocity[i, 0]
-        out[i, k + 1] = world.velocity[i, 1]
+        for k in range(out.shape[1]):
+            out[i, k] = 0.0
+        for k in range(sensing.n_targets[i]):
+            j = sensing.seen[i, k]
+            out[i, 2 * j] = world.target_xy[j, 0] - world.robot_xy[i, 0]
+            out[i, 2 * j + 1] = world.target_xy[j, 1] - world.robot_xy[i, 1]
+        for k in range(sensing.n_robots[i]):
+            m = sensing.near[i, k]
+            col = 2 * n_t + 2 * (m if m < i else m - 1)  # the other robots in robot order
+            out[i, col] = world.robot_xy[m, 0] - world.robot_xy[i, 0]
+            out[i, col + 1] = world.robot_xy[m, 1] - world.robot_xy[i, 1]
+        out[i, 2 * (n_t + n_r - 1)] = world.velocity[i, 0]
+        out[i, 2 * (n_t + n_r - 1) + 1] = world.velocity[i, 1]
 
 
 # --- the loop --------------------------------------------------------------------------------------------
@@ -904,15 +1105,17 @@ def record_step(
 def run_kernel(
     p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
     state: np.ndarray, sums: np.ndarray, rec: Record,
-) -> None:  # fmt: skip
+) -> int:  # fmt: skip
     """Run steps ``t_start`` to ``t_end - 1``: sense, metrics, each robot's weight from its controller,
     force and velocity (through the body), then move robots (and resolve contacts) and targets. ``state``
     (n_r,) int64 receives each robot's learning state, ``sums`` (N_SUMS,) the metric sums; ``rec`` is
-    written when it has rows."""
+    written when it has rows. Returns the first step not run: t_end, or the step whose sensing outgrew a
+    list (nothing of it done; ``run_steps`` grows the lists and goes on)."""
     n_r = world.robot_xy.shape[0]
     recording = rec.robot_xy.shape[0] > 0
     for t in range(t_start, t_end):
-        sense(world, sensing, p)
+        if not sense(world, sensing, p):
+            return t
         add_step_metrics(sensing, sums)
         if p.credit_first:
             remember_onsets(t, sensing, memory, p)
@@ -929,22 +1132,26 @@ def run_kernel(
         if p.contact_push:
             resolve_contacts(world, p)
         move_targets(world, sensing, p)
+    return t_end
 
 
 @njit(cache=True, _nrt=False)
 def env_step(
     p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
     state: np.ndarray, prev_state: np.ndarray, sums: np.ndarray, rec: Record, rewards: np.ndarray,
-    local: np.ndarray,
-) -> None:  # fmt: skip
+    local: np.ndarray, resumed: bool,
+) -> int:  # fmt: skip
     """One step of ``museum.env``: the loop over the held steps, then what the agents see and earn --
     ``rewards`` (n_r,) the reward terms TT + NR + WT summed over the steps plus SC for the change of state
     from ``state`` before the step (kept in the scratch ``prev_state``) to ``state`` after it, ``local``
-    (n_r, dim or 0) the local view."""
-    for i in range(state.shape[0]):
-        prev_state[i] = state[i]
-    run_kernel(p, t_start, t_end, world, sensing, memory, state, sums, rec)
-    observe(world, sensing, state, p)
+    (n_r, dim or 0) the local view. Returns -1, or the step to resume from (``resumed=True``) once
+    ``grown`` has made room for a sensing list that outgrew it."""
+    if not resumed:
+        for i in range(state.shape[0]):
+            prev_state[i] = state[i]
+    reached = run_kernel(p, t_start, t_end, world, sensing, memory, state, sums, rec)
+    if reached < t_end or not observe(world, sensing, state, p):
+        return reached
     for i in range(state.shape[0]):
         sc = state_change_reward(prev_state[i], state[i], p)
         acc = memory.reward_acc[i]
@@ -952,3 +1159,26 @@ def env_step(
         acc[:] = 0.0
     if local.shape[0] > 0:
         local_observation(world, sensing, p, local)
+    return -1
+
+
+# --- from Python: the loops above, with room made whenever a sensing list outgrows it ---------------------
+
+
+def run_steps(
+    p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
+    state: np.ndarray, sums: np.ndarray, rec: Record,
+) -> Sensing:  # fmt: skip
+    """``run_kernel`` over steps t_start to t_end - 1, growing the sensing lists as often as a step needs
+    (the result is the same as with room enough from the start). Returns the sensing it ended with."""
+    t = t_start
+    while (t := run_kernel(p, t, t_end, world, sensing, memory, state, sums, rec)) < t_end:
+        sensing = grown(sensing)
+    return sensing
+
+
+def observe_grown(world: World, sensing: Sensing, state: np.ndarray, p: KernelParams) -> Sensing:
+    """``observe``, growing the sensing lists until they have room. Returns the sensing it ended with."""
+    while not observe(world, sensing, state, p):
+        sensing = grown(sensing)
+    return sensing

@@ -304,6 +304,13 @@ def reflect(x: float, y: float, h: float, lo: float, hi: float) -> tuple[float, 
     return x, y, h
 
 
+def distance(a: list[float], b: list[float]) -> float:
+    """|b - a| with the kernel's operations: squares as products (``x ** 2`` is libm's pow, which can round
+    the last bit differently)."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    return math.sqrt(dx * dx + dy * dy)
+
+
 class World:
     """Bodies and their motion; ``sense``, ``force`` and ``move`` advance the world by one step."""
 
@@ -328,11 +335,8 @@ class World:
     # sensing
     def measure_distances(self) -> None:
         R, T = self.robots, self.targets
-        self.d_rt = [[math.sqrt((t[0] - r[0]) ** 2 + (t[1] - r[1]) ** 2) for t in T] for r in R]
-        self.d_rr = [
-            [math.sqrt((o[0] - r[0]) ** 2 + (o[1] - r[1]) ** 2) if o is not r else math.inf for o in R]
-            for r in R
-        ]
+        self.d_rt = [[distance(r, t) for t in T] for r in R]
+        self.d_rr = [[distance(r, o) if o is not r else math.inf for o in R] for r in R]
 
     def sense_robot(self, i: int) -> Sensed:
         p, d_rt, d_rr = self.p, self.d_rt, self.d_rr

@@ -139,7 +139,7 @@ def test_chunked_episode_equals_one_call(small_cfg, monkeypatch, mode):
 
     cfg = small_cfg(mode, steps=1500)
     whole = run_episode(cfg, 0, record=True)
-    monkeypatch.setattr(ep, "CHUNK_PAIR_STEPS", 7 * 2 * 3)  # 7 steps per call at 2 robots, 1 target
+    monkeypatch.setattr(ep, "CHUNK_BODY_STEPS", 7 * 3)  # 7 steps per call at 2 robots, 1 target
     assert ep.chunk_steps(2, 1) == 7
     chunked = run_episode(cfg, 0, record=True)
     for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
@@ -182,7 +182,13 @@ def test_memory_estimate_by_hand(small_cfg):
 
     cfg = small_cfg("learn", steps=1000)
     n_s = 16
-    kernel = 8 * (4 + 2) + 200 * 2
+    # the sensing scratch of 2 robots and 1 target: cells and cell starts (4 = 2 + 1 + 1 entries), the seen
+    # and near lists (room 1 each: 1 target, 1 other robot) and pursuers (room 2), need (3), the counts,
+    # the conflict flags, one mask word per robot and the observer count; then 200 bytes a robot
+    sensing = (
+        (16 + 32 + 16) + (8 + 32 + 8) + 2 * 16 + 2 * 16 + (2 * 8 + 2 * 8 + 8) + 24 + 2 * 16 + 2 * 2 + 8 + 8
+    )
+    kernel = sensing + 200 * 2
     tables = 2 * n_s * (17 + 16 * 3)
     assert memory_estimate(cfg, record=False) == kernel + tables
     per_step = 2 * 17 + 8
@@ -225,3 +231,86 @@ def test_more_than_32_targets_equal_the_reference_and_recompute_from_the_masks(s
     assert fast.trace.observed.shape == (SHORT, 6, 2) and (fast.trace.observed[:, :, 1] != 0).any()
     np.testing.assert_array_equal(fast.trace.observed, observed)
     assert fast.metrics == pytest.approx(episode_metrics(fast.trace.observed, 40), abs=1e-12)
+
+
+# --- the cell list -----------------------------------------------------------------------------------------
+
+
+def crowd(n_robots, n_targets, arena):
+    from museum.config import ScenarioConfig
+
+    return ScenarioConfig(name="crowd", arena=arena, n_robots=n_robots, n_targets=n_targets)
+
+
+@pytest.mark.parametrize("motion", ["random_walk", "evasive"])
+@pytest.mark.parametrize("n_robots", [48, 96])
+def test_cell_list_episodes_equal_the_all_pairs_reference(small_cfg, motion, n_robots):
+    """At 48 and 96 robots (a 3 x 3 and a 5 x 5 grid of cells) the kernel equals its all-pairs twin: the
+    sensing lists are complete and their sums run in index order."""
+    from museum import kernel
+    from museum.config import density_scenario
+
+    cfg = small_cfg("learn", steps=150, scenario=density_scenario(n_robots))
+    cfg.targets = TargetsConfig(motion=motion)
+    from museum.episode import kernel_params
+
+    p = kernel_params(cfg)
+    assert kernel.grid_side(n_robots + n_robots // 4, p) == {48: 3, 96: 5}[n_robots]
+    fast = run_episode(cfg, 0, record=True)
+    xy, txy, observed, weights, learner = reference_run(cfg, 0)
+    np.testing.assert_array_equal(fast.trace.observed, observed)
+    np.testing.assert_array_equal(fast.trace.weight, weights.astype(np.float32))
+    np.testing.assert_allclose(fast.trace.robot_xy, xy.astype(np.float32), rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
+
+
+@pytest.mark.parametrize("motion", ["random_walk", "evasive"])
+def test_lists_that_outgrow_their_room_grow_mid_episode_and_change_nothing(small_cfg, monkeypatch, motion):
+    """40 robots and 40 targets in a 2 m arena: every list holds more than the 32 it starts with. The
+    episode grows them as it goes and equals the all-pairs twin; starting from room 1 changes nothing."""
+    from museum import kernel
+
+    cfg = small_cfg("learn", steps=150, scenario=crowd(40, 40, 2.0))
+    cfg.targets = TargetsConfig(motion=motion)
+    needs = []
+    monkeypatch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
+    fast = run_episode(cfg, 0, record=True)
+    assert needs and max(n[kernel.NEAR] for n in needs) > 32  # outgrew the first room of 32
+    _, _, observed, weights, learner = reference_run(cfg, 0)
+    np.testing.assert_array_equal(fast.trace.observed, observed)
+    np.testing.assert_array_equal(fast.trace.weight, weights.astype(np.float32))
+    np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
+    needs.clear()
+    monkeypatch.setattr(kernel, "INITIAL_CAPACITY", 1)
+    tight = run_episode(cfg, 0, record=True)
+    grew = np.array(needs).max(axis=0)
+    assert (
+        grew[kernel.SEEN] > 1
+        and grew[kernel.NEAR] > 1
+        and (grew[kernel.PURSUERS] > 1) == (motion == "evasive")
+    )
+    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
+        np.testing.assert_array_equal(getattr(fast.trace, name), getattr(tight.trace, name))
+
+
+def test_the_grid_by_hand():
+    """Cells at least as wide as the largest radius, no more than a cell per 4 bodies; a body's cell
+    (outside the arena: the nearest border cell); the counting sort's cell starts and members."""
+    from museum import kernel as K
+    from museum.config import Config, LearnMode
+    from museum.episode import kernel_params
+
+    p = kernel_params(Config(mode=LearnMode()))._replace(arena=48.0, sense_r=1.0, robot_r=1.5)
+    assert K.grid_side(960, p) == 15  # 15^2 * 4 <= 960 < 16^2 * 4; 48 / 1.5 = 32 would allow more
+    assert K.grid_side(15, p) == 1 and K.grid_side(16, p) == 2
+    assert K.grid_side(10**6, p) == 32  # 32 cells of 1.5 m
+    assert K.grid_side(10**6, p._replace(target_motion=K.EVASIVE, evade_radius=4.0)) == 12
+    q = p._replace(arena=3.0)
+    inside = [(0.1, 0.1), (2.9, 0.1), (0.1, 2.9), (1.5, 1.5)]
+    outside = [(-1.0, -1.0), (9.0, 0.1), (0.1, 9.0)]
+    assert [K.cell_of(x, y, 2, q) for x, y in inside + outside] == [0, 1, 2, 3, 0, 1, 2]
+    xy = np.array([[2.9, 2.9], [0.1, 0.1], [2.0, 0.5], [0.2, 0.2], [2.5, 0.4]])
+    cell, first, members = np.zeros(5, np.int64), np.zeros(6, np.int64), np.zeros(5, np.int64)
+    K.bin_bodies(xy, 2, cell, first, members, q)
+    assert cell.tolist() == [3, 0, 1, 0, 1]
+    assert first[:5].tolist() == [0, 2, 4, 4, 5] and members.tolist() == [1, 3, 2, 4, 0]

@@ -157,7 +157,7 @@ def credit_run(p, observing):
     fast, ref = [], []
     for t, who in enumerate(observing):
         for i in range(n_r):
-            sensing.d_rt[i, 0] = 0.5 if i in who else 2.0
+            sensing.seen[i, 0], sensing.seen_d[i, 0] = 0, 0.5  # read only while n_targets[i] says so
             sensing.n_targets[i] = int(i in who)
         sensed = [R.Sensed([0] if i in who else [], [], False, False) for i in range(n_r)]
         K.remember_onsets(t, sensing, memory, p)

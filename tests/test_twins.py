@@ -119,6 +119,27 @@ def test_select_action_and_state_change_reward_on_random_inputs():
         assert K.state_change_reward(s0, s1, p) == R.state_change_reward(s0, s1, p)
 
 
+def assert_lists_match(sensing, ref, p, atol=0.0):
+    """The kernel's sensing lists hold, in index order, exactly the bodies within each radius of the
+    reference's all-pairs distance tables, with the same distances (bit for bit, unless the scenes differ
+    by atol: after a step whose trigonometry rounds differently)."""
+    n_r, n_t = len(ref.robots), len(ref.targets)
+
+    def check(indices, distances, n, expected):
+        assert indices[:n].tolist() == [b for b, _ in expected]
+        np.testing.assert_allclose(distances[:n], [d for _, d in expected], rtol=0, atol=atol)
+
+    for i in range(n_r):
+        seen = [(j, ref.d_rt[i][j]) for j in range(n_t) if ref.d_rt[i][j] < p.sense_r]
+        near = [(m, ref.d_rr[i][m]) for m in range(n_r) if ref.d_rr[i][m] < p.robot_r]
+        check(sensing.seen[i], sensing.seen_d[i], sensing.n_targets[i], seen)
+        check(sensing.near[i], sensing.near_d[i], sensing.n_robots[i], near)
+    if p.target_motion == K.EVASIVE:
+        for j in range(n_t):
+            pursuers = [(i, ref.d_rt[i][j]) for i in range(n_r) if ref.d_rt[i][j] < p.evade_radius]
+            check(sensing.pursuers[j], sensing.pursuer_d[j], sensing.n_pursuers[j], pursuers)
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_sense_and_force_on_random_scenes(seed):
     rng = np.random.default_rng(seed)
@@ -126,10 +147,9 @@ def test_sense_and_force_on_random_scenes(seed):
     n_r, n_t = int(rng.integers(1, 9)), int(rng.integers(1, 5))
     fast, ref, _ = twins(p, random_scene(rng, n_r, n_t, p.arena), seed)
     sensing = K.new_sensing(n_r, n_t)
-    K.sense(fast, sensing, p)
+    assert K.sense(fast, sensing, p)
     sensed = ref.sense()
-    np.testing.assert_array_equal(sensing.d_rt, np.array(ref.d_rt))
-    np.testing.assert_array_equal(sensing.d_rr, np.array(ref.d_rr))
+    assert_lists_match(sensing, ref, p)
     for i, s in enumerate(sensed):
         assert sensing.n_targets[i] == len(s.targets) and sensing.n_robots[i] == len(s.robots)
         assert sensing.conflict[i] == s.conflict and sensing.conflict_far[i] == s.conflict_far
@@ -142,6 +162,29 @@ def test_sense_and_force_on_random_scenes(seed):
             assert (fx, fy) == (rx, ry)
 
 
+@pytest.mark.parametrize("motion", ["random_walk", "evasive"])
+def test_sense_and_force_through_a_grid_of_cells(motion):
+    """150 robots and 40 targets in a 12 m arena: the kernel senses through a 6 x 6 grid of cells, and
+    still lists exactly what the reference's all pairs find, in index order, so every force is the
+    reference's, bit for bit (its terms summed in the same order)."""
+    p = params(motion)._replace(arena=12.0, evade_radius=1.2)
+    assert K.grid_side(190, p) == 6
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        fast, ref, _ = twins(p, random_scene(rng, 150, 40, p.arena), seed)
+        sensing = K.new_sensing(150, 40)
+        assert K.sense(fast, sensing, p)
+        sensed = ref.sense()
+        assert_lists_match(sensing, ref, p)
+        assert max(sensing.n_robots) >= 4 and max(sensing.n_targets) >= 2  # sums of several terms
+        for i, s in enumerate(sensed):
+            assert (sensing.conflict[i], sensing.conflict_far[i]) == (s.conflict, s.conflict_far)
+            if s.targets:
+                assert K.force(i, 1.3, fast, sensing, p) == ref.force(i, s, 1.3)
+        for j in range(40 if motion == "evasive" else 0):  # pursuers are listed for evasive targets only
+            assert K.evasion(j, fast, sensing, p) == ref.evasion(j)
+
+
 @pytest.mark.parametrize("motion", ["random_walk", "evasive", "waypoints", "straight"])
 def test_one_step_of_motion_on_random_scenes(motion):
     for seed in range(10):
@@ -151,8 +194,9 @@ def test_one_step_of_motion_on_random_scenes(motion):
         fast, ref, streams = twins(p, random_scene(rng, n_r, n_t, p.arena, n_e=4), seed)
         sensing = K.new_sensing(n_r, n_t)
         for _ in range(30):  # a few steps, so that waypoint targets arrive, dwell and leave
-            K.sense(fast, sensing, p)
+            assert K.sense(fast, sensing, p)
             ref.sense()
+            assert_lists_match(sensing, ref, p, atol=TRIG)
             v = rng.normal(0, 0.3, (n_r, 2))
             for i in range(n_r):
                 K.move_robot(i, v[i, 0], v[i, 1], fast, p)
@@ -234,7 +278,8 @@ def test_observation_masks_of_many_targets_take_several_words():
         p = params()._replace(arena=3.0, sense_r=1.0)
         fast, ref, _ = twins(p, random_scene(rng, 4, n_t, p.arena), 0)
         sensing = K.new_sensing(4, n_t)
-        K.sense(fast, sensing, p)
+        while not K.sense(fast, sensing, p):  # past 32 targets in view the seen lists need more room
+            sensing = K.grown(sensing)
         sensed = ref.sense()
         assert sensing.observed.shape == (4, -(-n_t // 32))
         for i, s in enumerate(sensed):
