@@ -212,9 +212,9 @@ SEEN, NEAR, PURSUERS = 0, 1, 2
 """the lists of ``Sensing.need``"""
 INITIAL_CAPACITY = 32
 """each list's room at first (a team of up to 33 never outgrows it)"""
-BODIES_PER_CELL = 4
-"""the grid is no finer than this many bodies per cell on average: a finer one costs more cells to visit
-than the pairs it saves (and a team of up to 7 bodies is one cell: the all-pairs loop)"""
+BODIES_PER_CELL = 1
+"""the grid is no finer than this many bodies per cell on average (measured: 1 beat 2 and 4 at 768 robots
+by a quarter, docs/performance.md); a team of up to 3 bodies is one cell, the all-pairs loop"""
 
 
 def new_sensing(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = None) -> Sensing:
@@ -262,23 +262,30 @@ def grown(sensing: Sensing) -> Sensing:
 
 @compiled
 def grid_side(n_bodies: int, p: KernelParams) -> int:
-    """Cells per side of the sensing grid: each cell at least as wide as the largest sensing radius, and no
+    """Cells per side of the sensing grid: each cell wider than the largest sensing radius (by a margin far
+    above the rounding of ``cell_column``, so two bodies within reach are never two columns apart), and no
     more cells than n_bodies / BODIES_PER_CELL."""
     reach = max(p.sense_r, p.robot_r)
     if p.target_motion == EVASIVE:
         reach = max(reach, p.evade_radius)
     side = 1
-    while (side + 1) * reach <= p.arena and (side + 1) * (side + 1) * BODIES_PER_CELL <= n_bodies:
+    while (side + 1) * reach * (1.0 + 1e-9) <= p.arena and (side + 1) * (
+        side + 1
+    ) * BODIES_PER_CELL <= n_bodies:
         side += 1
     return side
 
 
 @compiled
+def cell_column(x: float, side: int, p: KernelParams) -> int:
+    """The grid column (or row, for y) of a coordinate; outside the arena, the nearest border one."""
+    return min(max(int(x * side / p.arena), 0), side - 1)
+
+
+@compiled
 def cell_of(x: float, y: float, side: int, p: KernelParams) -> int:
-    """The grid cell of a point (a point outside the arena goes to the nearest border cell)."""
-    cx = min(max(int(x * side / p.arena), 0), side - 1)
-    cy = min(max(int(y * side / p.arena), 0), side - 1)
-    return cy * side + cx
+    """The grid cell of a point, row by row."""
+    return cell_column(y, side, p) * side + cell_column(x, side, p)
 
 
 @compiled
@@ -309,17 +316,32 @@ def bin_bodies(
 
 
 @compiled
+def add_to_list(b: int, d: float, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
+    """Body b at distance d as entry n of a list (if it has room); returns the list's new length."""
+    if n < out.shape[1]:
+        out[row, n] = b
+        out_d[row, n] = d
+    return n + 1
+
+
+@compiled
 def gather(
-    x: float, y: float, reach: float, xy: np.ndarray, c: int, side: int, first: np.ndarray,
-    by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int,
+    x: float, y: float, reach: float, xy: np.ndarray, side: int, first: np.ndarray, by_cell: np.ndarray,
+    out: np.ndarray, out_d: np.ndarray, row: int, p: KernelParams,
 ) -> int:  # fmt: skip
-    """The bodies of ``xy`` within ``reach`` of (x, y), from the 3 x 3 cells around cell c, into row
+    """The bodies of ``xy`` within ``reach`` of (x, y), from the 3 x 3 cells around its own, into row
     ``row`` of out (index, ascending) and out_d (distance) as far as it has room. Returns how many there
-    are. The distance is sqrt((b - (x, y))^2), as the all-pairs loop computes it. Every candidate is written
-    and kept only if within reach (no branch on the distance: it would be mispredicted)."""
-    cx, cy = c % side, c // side
-    room = out.shape[1]
+    are. The distance is sqrt((b - (x, y))^2), as the all-pairs loop computes it."""
     n = 0
+    if side == 1:  # one cell: every body, already in index order
+        for b in range(xy.shape[0]):
+            dx = xy[b, 0] - x
+            dy = xy[b, 1] - y
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < reach:
+                n = add_to_list(b, d, out, out_d, row, n)
+        return n
+    cx, cy = cell_column(x, side, p), cell_column(y, side, p)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
         for gx in range(max(cx - 1, 0), min(cx + 2, side)):
             g = gy * side + gx
@@ -328,49 +350,43 @@ def gather(
                 dx = xy[b, 0] - x
                 dy = xy[b, 1] - y
                 d = math.sqrt(dx * dx + dy * dy)
-                if n < room:
-                    out[row, n] = b
-                    out_d[row, n] = d
-                n += 1 if d < reach else 0
-    if side > 1:  # one cell: already in index order
-        sort_by_index(out, out_d, row, 0, min(n, room))
+                if d < reach:
+                    n = add_to_list(b, d, out, out_d, row, n)
+    sort_by_index(out, out_d, row, 0, min(n, out.shape[1]))
     return n
 
 
 @compiled
+def pair_with(i: int, m: int, xy: np.ndarray, sensing: Sensing, p: KernelParams) -> None:
+    """Robots i < m: if within robot_r, each joins the other's near list."""
+    dx = xy[m, 0] - xy[i, 0]
+    dy = xy[m, 1] - xy[i, 1]
+    d = math.sqrt(dx * dx + dy * dy)
+    if d < p.robot_r:
+        count = sensing.n_robots
+        count[i] = add_to_list(m, d, sensing.near, sensing.near_d, i, count[i])
+        count[m] = add_to_list(i, d, sensing.near, sensing.near_d, m, count[m])
+
+
+@compiled
 def pair_robots(i: int, world: World, side: int, sensing: Sensing, p: KernelParams) -> None:
-    """Robot i and every robot m > i within robot_r of it, each pair once: m joins i's near list and i
-    joins m's (which so receives its smaller neighbours in ascending order). i's list gets its larger
-    neighbours after the smaller ones, sorted among themselves."""
-    xy, near, near_d, count = world.robot_xy, sensing.near, sensing.near_d, sensing.n_robots
+    """Robot i and every robot m > i within robot_r of it, each pair once. m's list so receives its
+    smaller neighbours in ascending order; i's gets its larger ones after them, sorted among themselves."""
+    xy = world.robot_xy
+    if side == 1:  # one cell: the all-pairs loop, in index order
+        for m in range(i + 1, xy.shape[0]):
+            pair_with(i, m, xy, sensing, p)
+        return
     first, by_cell = sensing.robot_first, sensing.robots_by_cell
-    room = near.shape[1]
-    x, y, c = xy[i, 0], xy[i, 1], sensing.robot_cell[i]
-    cx, cy = c % side, c // side
-    start = count[i]
-    n = start
+    start = sensing.n_robots[i]
+    cx, cy = cell_column(xy[i, 0], side, p), cell_column(xy[i, 1], side, p)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
         for gx in range(max(cx - 1, 0), min(cx + 2, side)):
             g = gy * side + gx
             for k in range(first[g], first[g + 1]):
-                m = by_cell[k]
-                if m <= i:  # ascending within a cell: one misprediction per cell at most
-                    continue
-                dx = xy[m, 0] - x
-                dy = xy[m, 1] - y
-                d = math.sqrt(dx * dx + dy * dy)
-                within = 1 if d < p.robot_r else 0
-                if n < room:
-                    near[i, n] = m
-                    near_d[i, n] = d
-                n += within
-                if count[m] < room:  # written always, kept only if within (no branch on the distance)
-                    near[m, count[m]] = i
-                    near_d[m, count[m]] = d
-                count[m] += within
-    count[i] = n
-    if side > 1:
-        sort_by_index(near, near_d, i, start, min(n, room))
+                if by_cell[k] > i:  # ascending within a cell: one misprediction per cell at most
+                    pair_with(i, by_cell[k], xy, sensing, p)
+    sort_by_index(sensing.near, sensing.near_d, i, start, min(sensing.n_robots[i], sensing.near.shape[1]))
 
 
 @compiled
@@ -401,8 +417,8 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     need = sensing.need
     need[SEEN] = 0
     for i in range(n_r):
-        n = gather(robot_xy[i, 0], robot_xy[i, 1], p.sense_r, target_xy, sensing.robot_cell[i], side,
-                   sensing.target_first, sensing.targets_by_cell, sensing.seen, sensing.seen_d, i)  # fmt: skip
+        n = gather(robot_xy[i, 0], robot_xy[i, 1], p.sense_r, target_xy, side, sensing.target_first,
+                   sensing.targets_by_cell, sensing.seen, sensing.seen_d, i, p)  # fmt: skip
         sensing.n_targets[i] = n
         need[SEEN] = max(need[SEEN], n)
         pair_robots(i, world, side, sensing, p)
@@ -412,9 +428,8 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
         for j in range(n_t):
-            n = gather(target_xy[j, 0], target_xy[j, 1], p.evade_radius, robot_xy, sensing.target_cell[j],
-                       side, sensing.robot_first, sensing.robots_by_cell, sensing.pursuers, sensing.pursuer_d,
-                       j)  # fmt: skip
+            n = gather(target_xy[j, 0], target_xy[j, 1], p.evade_radius, robot_xy, side, sensing.robot_first,
+                       sensing.robots_by_cell, sensing.pursuers, sensing.pursuer_d, j, p)  # fmt: skip
             sensing.n_pursuers[j] = n
             need[PURSUERS] = max(need[PURSUERS], n)
     return (need[SEEN] <= sensing.seen.shape[1] and need[NEAR] <= sensing.near.shape[1]

@@ -245,7 +245,7 @@ def crowd(n_robots, n_targets, arena):
 @pytest.mark.parametrize("motion", ["random_walk", "evasive"])
 @pytest.mark.parametrize("n_robots", [48, 96])
 def test_cell_list_episodes_equal_the_all_pairs_reference(small_cfg, motion, n_robots):
-    """At 48 and 96 robots (a 3 x 3 and a 5 x 5 grid of cells) the kernel equals its all-pairs twin: the
+    """At 48 and 96 robots (a 7 x 7 and a 10 x 10 grid of cells) the kernel equals its all-pairs twin: the
     sensing lists are complete and their sums run in index order."""
     from museum import kernel
     from museum.config import density_scenario
@@ -255,7 +255,7 @@ def test_cell_list_episodes_equal_the_all_pairs_reference(small_cfg, motion, n_r
     from museum.episode import kernel_params
 
     p = kernel_params(cfg)
-    assert kernel.grid_side(n_robots + n_robots // 4, p) == {48: 3, 96: 5}[n_robots]
+    assert kernel.grid_side(n_robots + n_robots // 4, p) == {48: 7, 96: 10}[n_robots]
     fast = run_episode(cfg, 0, record=True)
     xy, txy, observed, weights, learner = reference_run(cfg, 0)
     np.testing.assert_array_equal(fast.trace.observed, observed)
@@ -294,17 +294,18 @@ def test_lists_that_outgrow_their_room_grow_mid_episode_and_change_nothing(small
 
 
 def test_the_grid_by_hand():
-    """Cells at least as wide as the largest radius, no more than a cell per 4 bodies; a body's cell
+    """Cells wider than the largest radius, no more than a cell per body; a body's cell
     (outside the arena: the nearest border cell); the counting sort's cell starts and members."""
     from museum import kernel as K
     from museum.config import Config, LearnMode
     from museum.episode import kernel_params
 
     p = kernel_params(Config(mode=LearnMode()))._replace(arena=48.0, sense_r=1.0, robot_r=1.5)
-    assert K.grid_side(960, p) == 15  # 15^2 * 4 <= 960 < 16^2 * 4; 48 / 1.5 = 32 would allow more
-    assert K.grid_side(15, p) == 1 and K.grid_side(16, p) == 2
-    assert K.grid_side(10**6, p) == 32  # 32 cells of 1.5 m
-    assert K.grid_side(10**6, p._replace(target_motion=K.EVASIVE, evade_radius=4.0)) == 12
+    assert K.grid_side(960, p) == 30  # 30^2 <= 960 < 31^2 bodies; the width would allow 31
+    assert K.grid_side(3, p) == 1 and K.grid_side(4, p) == 2
+    assert K.grid_side(10**6, p) == 31  # 31 cells of 1.548 m: 32 of exactly 1.5 m are not wider than reach
+    assert K.grid_side(10**6, p._replace(robot_r=1.49)) == 32
+    assert K.grid_side(10**6, p._replace(target_motion=K.EVASIVE, evade_radius=4.0)) == 11
     q = p._replace(arena=3.0)
     inside = [(0.1, 0.1), (2.9, 0.1), (0.1, 2.9), (1.5, 1.5)]
     outside = [(-1.0, -1.0), (9.0, 0.1), (0.1, 9.0)]

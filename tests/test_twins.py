@@ -164,11 +164,11 @@ def test_sense_and_force_on_random_scenes(seed):
 
 @pytest.mark.parametrize("motion", ["random_walk", "evasive"])
 def test_sense_and_force_through_a_grid_of_cells(motion):
-    """150 robots and 40 targets in a 12 m arena: the kernel senses through a 6 x 6 grid of cells, and
+    """150 robots and 40 targets in a 12 m arena: the kernel senses through a 7 x 7 grid of cells, and
     still lists exactly what the reference's all pairs find, in index order, so every force is the
     reference's, bit for bit (its terms summed in the same order)."""
     p = params(motion)._replace(arena=12.0, evade_radius=1.2)
-    assert K.grid_side(190, p) == 6
+    assert K.grid_side(190, p) == 7
     for seed in range(3):
         rng = np.random.default_rng(seed)
         fast, ref, _ = twins(p, random_scene(rng, 150, 40, p.arena), seed)
