@@ -209,6 +209,8 @@ class Sensing(NamedTuple):
 
 
 SEEN, NEAR, PURSUERS = 0, 1, 2
+GRID_MIN_SIDE = 4
+"""a grid of fewer columns is one cell: its 3 x 3 walk would visit most of the arena anyway"""
 """the lists of ``Sensing.need``"""
 INITIAL_CAPACITY = 32
 """each list's room at first (a team of up to 33 never outgrows it)"""
@@ -273,7 +275,7 @@ def grid_side(n_bodies: int, p: KernelParams) -> int:
         side + 1
     ) * BODIES_PER_CELL <= n_bodies:
         side += 1
-    return side
+    return side if side >= GRID_MIN_SIDE else 1
 
 
 @compiled
@@ -326,33 +328,39 @@ def add_to_list(b: int, d: float, out: np.ndarray, out_d: np.ndarray, row: int, 
 
 @compiled
 def gather(
-    x: float, y: float, reach: float, xy: np.ndarray, side: int, first: np.ndarray, by_cell: np.ndarray,
-    out: np.ndarray, out_d: np.ndarray, row: int, p: KernelParams,
+    x: float, y: float, reach: float, skip: int, xy: np.ndarray, side: int, first: np.ndarray,
+    by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int, p: KernelParams,
 ) -> int:  # fmt: skip
-    """The bodies of ``xy`` within ``reach`` of (x, y), from the 3 x 3 cells around its own, into row
-    ``row`` of out (index, ascending) and out_d (distance) as far as it has room. Returns how many there
-    are. The distance is sqrt((b - (x, y))^2), as the all-pairs loop computes it."""
+    """The bodies of ``xy`` within ``reach`` of (x, y) other than ``skip``, from the 3 x 3 cells around its
+    own, into row ``row`` of out (index, ascending) and out_d (distance) as far as it has room. Returns how
+    many there are. The distance is sqrt((b - (x, y))^2), as the all-pairs loop computes it. Each row of
+    three cells is one run of ``by_cell``; every candidate is written and kept only if within reach (a
+    branch on the distance would be mispredicted as the bodies move)."""
+    room = out.shape[1]
     n = 0
     if side == 1:  # one cell: every body, already in index order
         for b in range(xy.shape[0]):
             dx = xy[b, 0] - x
             dy = xy[b, 1] - y
             d = math.sqrt(dx * dx + dy * dy)
-            if d < reach:
-                n = add_to_list(b, d, out, out_d, row, n)
+            if n < room:
+                out[row, n] = b
+                out_d[row, n] = d
+            n += 1 if (d < reach and b != skip) else 0
         return n
     cx, cy = cell_column(x, side, p), cell_column(y, side, p)
+    lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
-        for gx in range(max(cx - 1, 0), min(cx + 2, side)):
-            g = gy * side + gx
-            for k in range(first[g], first[g + 1]):
-                b = by_cell[k]
-                dx = xy[b, 0] - x
-                dy = xy[b, 1] - y
-                d = math.sqrt(dx * dx + dy * dy)
-                if d < reach:
-                    n = add_to_list(b, d, out, out_d, row, n)
-    sort_by_index(out, out_d, row, 0, min(n, out.shape[1]))
+        for k in range(first[gy * side + lo_x], first[gy * side + hi_x + 1]):
+            b = by_cell[k]
+            dx = xy[b, 0] - x
+            dy = xy[b, 1] - y
+            d = math.sqrt(dx * dx + dy * dy)
+            if n < room:
+                out[row, n] = b
+                out_d[row, n] = d
+            n += 1 if (d < reach and b != skip) else 0
+    sort_by_index(out, out_d, row, 0, min(n, room))
     return n
 
 
@@ -369,24 +377,10 @@ def pair_with(i: int, m: int, xy: np.ndarray, sensing: Sensing, p: KernelParams)
 
 
 @compiled
-def pair_robots(i: int, world: World, side: int, sensing: Sensing, p: KernelParams) -> None:
-    """Robot i and every robot m > i within robot_r of it, each pair once. m's list so receives its
-    smaller neighbours in ascending order; i's gets its larger ones after them, sorted among themselves."""
-    xy = world.robot_xy
-    if side == 1:  # one cell: the all-pairs loop, in index order
-        for m in range(i + 1, xy.shape[0]):
-            pair_with(i, m, xy, sensing, p)
-        return
-    first, by_cell = sensing.robot_first, sensing.robots_by_cell
-    start = sensing.n_robots[i]
-    cx, cy = cell_column(xy[i, 0], side, p), cell_column(xy[i, 1], side, p)
-    for gy in range(max(cy - 1, 0), min(cy + 2, side)):
-        for gx in range(max(cx - 1, 0), min(cx + 2, side)):
-            g = gy * side + gx
-            for k in range(first[g], first[g + 1]):
-                if by_cell[k] > i:  # ascending within a cell: one misprediction per cell at most
-                    pair_with(i, by_cell[k], xy, sensing, p)
-    sort_by_index(sensing.near, sensing.near_d, i, start, min(sensing.n_robots[i], sensing.near.shape[1]))
+def pair_robots(i: int, world: World, sensing: Sensing, p: KernelParams) -> None:
+    """One cell: robot i and every robot m > i, each pair once (so i's list is in index order)."""
+    for m in range(i + 1, world.robot_xy.shape[0]):
+        pair_with(i, m, world.robot_xy, sensing, p)
 
 
 @compiled
@@ -412,23 +406,28 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     side = grid_side(n_r + n_t, p)
     bin_bodies(robot_xy, side, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell, p)
     bin_bodies(target_xy, side, sensing.target_cell, sensing.target_first, sensing.targets_by_cell, p)
-    for i in range(n_r):
-        sensing.n_robots[i] = 0
     need = sensing.need
     need[SEEN] = 0
+    need[NEAR] = 0
+    if side == 1:  # one cell: the all-pairs loop, each robot pair once
+        for i in range(n_r):
+            sensing.n_robots[i] = 0
+        for i in range(n_r):
+            pair_robots(i, world, sensing, p)
     for i in range(n_r):
-        n = gather(robot_xy[i, 0], robot_xy[i, 1], p.sense_r, target_xy, side, sensing.target_first,
-                   sensing.targets_by_cell, sensing.seen, sensing.seen_d, i, p)  # fmt: skip
+        x, y = robot_xy[i, 0], robot_xy[i, 1]
+        n = gather(x, y, p.sense_r, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,
+                   sensing.seen, sensing.seen_d, i, p)  # fmt: skip
         sensing.n_targets[i] = n
         need[SEEN] = max(need[SEEN], n)
-        pair_robots(i, world, side, sensing, p)
-    need[NEAR] = 0
-    for i in range(n_r):
+        if side > 1:  # each robot pair from both sides: no branch on who is first
+            sensing.n_robots[i] = gather(x, y, p.robot_r, i, robot_xy, side, sensing.robot_first,
+                                         sensing.robots_by_cell, sensing.near, sensing.near_d, i, p)  # fmt: skip
         need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
         for j in range(n_t):
-            n = gather(target_xy[j, 0], target_xy[j, 1], p.evade_radius, robot_xy, side, sensing.robot_first,
+            n = gather(target_xy[j, 0], target_xy[j, 1], p.evade_radius, -1, robot_xy, side, sensing.robot_first,
                        sensing.robots_by_cell, sensing.pursuers, sensing.pursuer_d, j, p)  # fmt: skip
             sensing.n_pursuers[j] = n
             need[PURSUERS] = max(need[PURSUERS], n)

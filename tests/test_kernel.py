@@ -302,7 +302,7 @@ def test_the_grid_by_hand():
 
     p = kernel_params(Config(mode=LearnMode()))._replace(arena=48.0, sense_r=1.0, robot_r=1.5)
     assert K.grid_side(960, p) == 30  # 30^2 <= 960 < 31^2 bodies; the width would allow 31
-    assert K.grid_side(3, p) == 1 and K.grid_side(4, p) == 2
+    assert K.grid_side(15, p) == 1 and K.grid_side(16, p) == 4  # under 4 columns: one cell
     assert K.grid_side(10**6, p) == 31  # 31 cells of 1.548 m: 32 of exactly 1.5 m are not wider than reach
     assert K.grid_side(10**6, p._replace(robot_r=1.49)) == 32
     assert K.grid_side(10**6, p._replace(target_motion=K.EVASIVE, evade_radius=4.0)) == 11
