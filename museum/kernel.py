@@ -327,6 +327,23 @@ def add_to_list(b: int, d: float, out: np.ndarray, out_d: np.ndarray, row: int, 
 
 
 @compiled
+def consider(
+    b: int, x: float, y: float, reach: float, skip: int, xy: np.ndarray, out: np.ndarray, out_d: np.ndarray,
+    row: int, n: int,
+) -> int:  # fmt: skip
+    """Body b as entry n of a list, written always (if it has room) and kept only if within reach of (x, y)
+    and not ``skip``: no branch on the distance, which would be mispredicted as the bodies move. Returns
+    the list's new length."""
+    dx = xy[b, 0] - x
+    dy = xy[b, 1] - y
+    d = math.sqrt(dx * dx + dy * dy)
+    if n < out.shape[1]:
+        out[row, n] = b
+        out_d[row, n] = d
+    return n + (1 if (d < reach and b != skip) else 0)
+
+
+@compiled
 def gather(
     x: float, y: float, reach: float, skip: int, xy: np.ndarray, side: int, first: np.ndarray,
     by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int, p: KernelParams,
@@ -334,33 +351,18 @@ def gather(
     """The bodies of ``xy`` within ``reach`` of (x, y) other than ``skip``, from the 3 x 3 cells around its
     own, into row ``row`` of out (index, ascending) and out_d (distance) as far as it has room. Returns how
     many there are. The distance is sqrt((b - (x, y))^2), as the all-pairs loop computes it. Each row of
-    three cells is one run of ``by_cell``; every candidate is written and kept only if within reach (a
-    branch on the distance would be mispredicted as the bodies move)."""
-    room = out.shape[1]
+    three cells is one run of ``by_cell``."""
     n = 0
     if side == 1:  # one cell: every body, already in index order
         for b in range(xy.shape[0]):
-            dx = xy[b, 0] - x
-            dy = xy[b, 1] - y
-            d = math.sqrt(dx * dx + dy * dy)
-            if n < room:
-                out[row, n] = b
-                out_d[row, n] = d
-            n += 1 if (d < reach and b != skip) else 0
+            n = consider(b, x, y, reach, skip, xy, out, out_d, row, n)
         return n
     cx, cy = cell_column(x, side, p), cell_column(y, side, p)
     lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
         for k in range(first[gy * side + lo_x], first[gy * side + hi_x + 1]):
-            b = by_cell[k]
-            dx = xy[b, 0] - x
-            dy = xy[b, 1] - y
-            d = math.sqrt(dx * dx + dy * dy)
-            if n < room:
-                out[row, n] = b
-                out_d[row, n] = d
-            n += 1 if (d < reach and b != skip) else 0
-    sort_by_index(out, out_d, row, 0, min(n, room))
+            n = consider(by_cell[k], x, y, reach, skip, xy, out, out_d, row, n)
+    sort_by_index(out, out_d, row, 0, min(n, out.shape[1]))
     return n
 
 
