@@ -28,6 +28,7 @@ from museum.kernel import (
     World,
     new_sensing,
     run_steps,
+    sensing_layout,
 )
 from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, mask_words, metrics_from_sums
 
@@ -334,7 +335,10 @@ def memory_estimate(cfg: Config, record: bool) -> int:
     n_a = len(cfg.learn.weights) if isinstance(cfg.mode, LearnMode) else 1
     n_s = states.n_states(cfg.learn.max_targets_state, cfg.learn.max_robots_state)
     onsets = 8 * n_r * n_t if cfg.learn.tracking_credit == "first" else 0
-    kernel = sum(a.nbytes for a in new_sensing(n_r, n_t)) + onsets + 200 * n_r  # np.zeros: no pages touched
+    sensing = sum(
+        int(np.prod(shape)) * np.dtype(dtype).itemsize for shape, dtype in sensing_layout(n_r, n_t).values()
+    )
+    kernel = sensing + onsets + 200 * n_r
     tables = n_r * n_s * (17 + 16 * n_a)  # q and updates per action; frozen, freeze_step, visits per state
     if not record:
         return kernel + tables

@@ -219,33 +219,45 @@ BODIES_PER_CELL = 1
 by a quarter, docs/performance.md); a team of up to 3 bodies is one cell, the all-pairs loop"""
 
 
-def new_sensing(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = None) -> Sensing:
-    """Scratch arrays of the sensing step; ``capacity`` is the room of the seen, near and pursuers lists."""
+def sensing_layout(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = None) -> dict:
+    """Shape and dtype of each Sensing array; ``capacity`` is the room of the seen, near and pursuers lists
+    (INITIAL_CAPACITY, or all there are, by default)."""
     if capacity is None:
         capacity = (min(n_t, INITIAL_CAPACITY), min(n_r - 1, INITIAL_CAPACITY), min(n_r, INITIAL_CAPACITY))
     c_seen, c_near, c_pursuers = (max(1, c) for c in capacity)
     n_first = n_r + n_t + 1  # grid_side keeps side^2 <= (n_r + n_t) / BODIES_PER_CELL
+    i64, f64 = np.int64, np.float64
+    return {
+        "robot_cell": ((n_r,), i64),
+        "robot_first": ((n_first,), i64),
+        "robots_by_cell": ((n_r,), i64),
+        "target_cell": ((n_t,), i64),
+        "target_first": ((n_first,), i64),
+        "targets_by_cell": ((n_t,), i64),
+        "seen": ((n_r, c_seen), i64),
+        "seen_d": ((n_r, c_seen), f64),
+        "near": ((n_r, c_near), i64),
+        "near_d": ((n_r, c_near), f64),
+        "pursuers": ((n_t, c_pursuers), i64),
+        "pursuer_d": ((n_t, c_pursuers), f64),
+        "n_pursuers": ((n_t,), i64),
+        "need": ((3,), i64),
+        "n_targets": ((n_r,), i64),
+        "n_robots": ((n_r,), i64),
+        "conflict": ((n_r,), np.bool_),
+        "conflict_far": ((n_r,), np.bool_),
+        "observed": ((n_r, mask_words(n_t)), np.uint32),
+        "observers": ((n_t,), i64),
+    }
+
+
+def new_sensing(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = None) -> Sensing:
+    """Scratch arrays of the sensing step (``sensing_layout``)."""
     return Sensing(
-        robot_cell=np.zeros(n_r, dtype=np.int64),
-        robot_first=np.zeros(n_first, dtype=np.int64),
-        robots_by_cell=np.zeros(n_r, dtype=np.int64),
-        target_cell=np.zeros(n_t, dtype=np.int64),
-        target_first=np.zeros(n_first, dtype=np.int64),
-        targets_by_cell=np.zeros(n_t, dtype=np.int64),
-        seen=np.zeros((n_r, c_seen), dtype=np.int64),
-        seen_d=np.zeros((n_r, c_seen)),
-        near=np.zeros((n_r, c_near), dtype=np.int64),
-        near_d=np.zeros((n_r, c_near)),
-        pursuers=np.zeros((n_t, c_pursuers), dtype=np.int64),
-        pursuer_d=np.zeros((n_t, c_pursuers)),
-        n_pursuers=np.zeros(n_t, dtype=np.int64),
-        need=np.zeros(3, dtype=np.int64),
-        n_targets=np.zeros(n_r, dtype=np.int64),
-        n_robots=np.zeros(n_r, dtype=np.int64),
-        conflict=np.zeros(n_r, dtype=np.bool_),
-        conflict_far=np.zeros(n_r, dtype=np.bool_),
-        observed=np.zeros((n_r, mask_words(n_t)), dtype=np.uint32),
-        observers=np.zeros(n_t, dtype=np.int64),
+        **{
+            name: np.zeros(shape, dtype)
+            for name, (shape, dtype) in sensing_layout(n_r, n_t, capacity).items()
+        }
     )
 
 

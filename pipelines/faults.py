@@ -760,12 +760,22 @@ def bench_refuses_bad_arguments(tmp: Path):
     return proc.returncode == 2 and clean(proc) and "steps" in proc.stderr, summary_of(proc)
 
 
-@case(11, "steps=1e10 with logs, and 100000 robots: refused in seconds with the memory estimate")
+@case(
+    11,
+    "steps=1e10 with logs, and a million robots under first-arrival credit: refused in seconds with the memory estimate",
+)
 def work_that_cannot_fit_is_refused(tmp: Path):
     out = []
     for overrides in (
         ("steps=10000000000",),
-        ("scenario.n_robots=100000", "scenario.arena=10000", "steps=1"),
+        # sensing is O(n), so robots alone fit; first-arrival credit (M3) keeps an n_r x n_t onset table
+        (
+            "scenario.n_robots=1000000",
+            "scenario.n_targets=250000",
+            "scenario.arena=10000",
+            "steps=1",
+            "learn.tracking_credit=first",
+        ),  # fmt: skip
     ):
         t0 = time.monotonic()
         proc = run_module(RUN, *run_cmd(str(tmp / "D"), "episodes=1", *overrides), cwd=tmp, timeout=60)
