@@ -117,7 +117,15 @@ class MuseumParallelEnv(_pettingzoo_base()):
     # --- episode -----------------------------------------------------------------------------------------
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        from museum.episode import episode_streams, initial_scene, new_memory, new_trace, new_world, record_of
+        from museum.episode import (
+            episode_streams,
+            initial_scene,
+            new_memory,
+            new_trace,
+            new_world,
+            onset_targets,
+            record_of,
+        )
 
         options = options or {}
         episode = options.get("episode", 0 if seed is not None else self._episode + 1)
@@ -135,7 +143,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.world = new_world(scene, streams, self._speed)
         no_trace = new_trace(0, self.n_robots, self.n_targets, len(self.weights), learning=False)
         self.memory = new_memory(self.n_robots, self.n_states, self.weights, 0.0, no_trace.decisions,
-                                 streams.explore, n_targets=self.n_targets if self.p.credit_first else 0,
+                                 streams.explore, n_targets=onset_targets(self.p, self.n_targets),
                                  speed_factor=self._speed_factor)  # fmt: skip
         self.sensing = k.new_sensing(self.n_robots, self.n_targets)
         self._state = np.zeros(self.n_robots, dtype=np.int64)

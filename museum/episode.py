@@ -263,6 +263,12 @@ def new_world(scene: Scene, streams: Streams, speed: np.ndarray) -> World:
     )
 
 
+def onset_targets(p: KernelParams, n_targets: int) -> int:
+    """Width of the onset table (``Memory.onset``, n_r x width): the targets under first-arrival credit
+    (M3), which alone reads it; 0 otherwise."""
+    return n_targets if p.credit_first else 0
+
+
 def new_memory(
     n_r: int, n_s: int, weights_of_action: np.ndarray, q_init: float, decisions: np.ndarray, rng_explore, *,
     n_targets: int, speed_factor: np.ndarray,
@@ -334,7 +340,7 @@ def memory_estimate(cfg: Config, record: bool) -> int:
     n_r, n_t, steps = s.n_robots, s.n_targets, cfg.steps
     n_a = len(cfg.learn.weights) if isinstance(cfg.mode, LearnMode) else 1
     n_s = states.n_states(cfg.learn.max_targets_state, cfg.learn.max_robots_state)
-    onsets = 8 * n_r * n_t if cfg.learn.tracking_credit == "first" else 0
+    onsets = 8 * n_r * onset_targets(kernel_params(cfg), n_t)
     sensing = sum(
         int(np.prod(shape)) * np.dtype(dtype).itemsize for shape, dtype in sensing_layout(n_r, n_t).values()
     )
@@ -369,7 +375,7 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     world = new_world(scene, streams, factors * s.robot_speed)
     q_init = cfg.learn.q_init if learning else 0.0
     memory = new_memory(n_r, n_s, weights_of_action, q_init, trace.decisions, streams.explore,
-                        n_targets=n_t if p.credit_first else 0,
+                        n_targets=onset_targets(p, n_t),
                         speed_factor=factors)  # fmt: skip
     sums = np.zeros(N_SUMS)
     simulate(p, steps, world, memory, sums, trace)

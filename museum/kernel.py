@@ -180,12 +180,12 @@ class Record(NamedTuple):
 class Sensing(NamedTuple):
     """What every robot senses in one step, from the positions at its start (scratch, rewritten each step).
 
-    Distances are found through a uniform grid of cells at least as wide as the largest sensing radius
-    (a cell list), so a step costs O(n) rather than O(n^2). What each body senses is a list sorted by index,
+    Distances are found through a uniform grid of cells wider than the largest sensing radius (a cell list), so a step costs O(n) rather than O(n^2). What each body senses is a list sorted by index,
     so that every force sums its terms in the order of the all-pairs loop of ``museum.reference`` and gives
     the same floats, bit for bit. A list that outgrows its capacity stops the step before anything moves
     (``sense`` returns False) and ``grown`` makes room: see ``run_steps``."""
 
+    # the grid (filled only when it has more than one cell: ``bin_bodies``)
     robot_cell: np.ndarray  # (n_r,) int64 grid cell of each robot
     robot_first: np.ndarray  # (n_r + n_t + 1,) int64 cell c's robots are robots_by_cell[first[c]:first[c+1]]
     robots_by_cell: np.ndarray  # (n_r,) int64 robot indices, by cell, ascending within a cell
@@ -209,14 +209,15 @@ class Sensing(NamedTuple):
 
 
 SEEN, NEAR, PURSUERS = 0, 1, 2
-GRID_MIN_SIDE = 4
-"""a grid of fewer columns is one cell: its 3 x 3 walk would visit most of the arena anyway"""
 """the lists of ``Sensing.need``"""
 INITIAL_CAPACITY = 32
 """each list's room at first (a team of up to 33 never outgrows it)"""
 BODIES_PER_CELL = 1
 """the grid is no finer than this many bodies per cell on average (measured: 1 beat 2 and 4 at 768 robots
-by a quarter, docs/performance.md); a team of up to 3 bodies is one cell, the all-pairs loop"""
+by a quarter, docs/performance.md)"""
+GRID_MIN_SIDE = 4
+"""a grid of fewer columns is one cell, the all-pairs loop: its 3 x 3 walk would visit most of the arena
+anyway (so a team of under 16 bodies is always one cell)"""
 
 
 def sensing_layout(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = None) -> dict:
@@ -307,12 +308,6 @@ def bin_bodies(
     xy: np.ndarray, side: int, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray, p: KernelParams
 ) -> None:
     """Counting sort of bodies by grid cell: cell c's bodies, ascending, are by_cell[first[c]:first[c + 1]]."""
-    if side == 1:  # one cell: every body, in index order
-        first[0], first[1] = 0, xy.shape[0]
-        for b in range(xy.shape[0]):
-            cell[b] = 0
-            by_cell[b] = b
-        return
     n_cells = side * side
     for c in range(n_cells + 1):
         first[c] = 0
@@ -418,16 +413,17 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     robot_xy, target_xy = world.robot_xy, world.target_xy
     n_r, n_t = robot_xy.shape[0], target_xy.shape[0]
     side = grid_side(n_r + n_t, p)
-    bin_bodies(robot_xy, side, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell, p)
-    bin_bodies(target_xy, side, sensing.target_cell, sensing.target_first, sensing.targets_by_cell, p)
-    need = sensing.need
-    need[SEEN] = 0
-    need[NEAR] = 0
-    if side == 1:  # one cell: the all-pairs loop, each robot pair once
+    if side > 1:
+        bin_bodies(robot_xy, side, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell, p)
+        bin_bodies(target_xy, side, sensing.target_cell, sensing.target_first, sensing.targets_by_cell, p)
+    else:  # one cell: the all-pairs loop, each robot pair once (gather reads no grid either)
         for i in range(n_r):
             sensing.n_robots[i] = 0
         for i in range(n_r):
             pair_robots(i, world, sensing, p)
+    need = sensing.need
+    need[SEEN] = 0
+    need[NEAR] = 0
     for i in range(n_r):
         x, y = robot_xy[i, 0], robot_xy[i, 1]
         n = gather(x, y, p.sense_r, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,

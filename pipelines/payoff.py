@@ -40,7 +40,7 @@ def fixed_policy_episode(
     trace = ep.new_trace(steps, n_r, cfg.scenario.n_targets, 3, learning=True)
     factors = np.asarray(ep.speed_factors(cfg), dtype=np.float64)
     memory = ep.new_memory(n_r, n_s, ep.action_weights(cfg), 0.0, trace.decisions, streams.explore,
-                           n_targets=cfg.scenario.n_targets, speed_factor=factors)  # fmt: skip
+                           n_targets=ep.onset_targets(p, cfg.scenario.n_targets), speed_factor=factors)  # fmt: skip
     memory.q[:, :, 2] = 1.0  # large everywhere: the greedy action, and alpha 0 keeps it so
     for i, a in enumerate(pair):
         memory.q[i, s11] = 0.0
