@@ -227,3 +227,51 @@ def test_a_log_of_many_targets_round_trips_its_mask_words(tmp_path, small_cfg):
     assert log.observed.shape == (300, 4, 3)
     np.testing.assert_array_equal(log.observed, result.trace.observed)
     assert episode_metrics(log.observed, 70) == pytest.approx(result.metrics, abs=1e-12)
+
+
+def test_light_channels_have_chunks_of_their_own(learn_log):
+    """The summary and event channels never share a chunk with the full-rate state and poses, so the
+    analysis reads a few kB of a log through the chunk index instead of all of it."""
+    from museum.logs.schemas import FULL_RATE_TOPICS, LIGHT_TOPICS
+
+    _, _, path = learn_log
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    kinds = []
+    for chunk in summary.chunk_indexes:
+        topics = {summary.channels[c].topic for c in chunk.message_index_offsets}
+        assert topics <= set(LIGHT_TOPICS) or topics <= set(FULL_RATE_TOPICS), topics
+        kinds.append(topics <= set(LIGHT_TOPICS))
+    assert True in kinds and False in kinds
+    assert set(LIGHT_TOPICS) | set(FULL_RATE_TOPICS) == set(TOPICS)
+
+
+def test_read_events_skips_the_full_rate_chunks_and_matches_the_whole_log(learn_log, tmp_path):
+    cfg, result, path = learn_log
+    from mcap.reader import make_reader as reader_of
+
+    from museum.logs.reader import read_events
+
+    events = read_events(path)
+    whole = read_episode(path)
+    assert events.summary == whole.summary and events.config_yaml == whole.config_yaml
+    assert events.episode_meta == whole.episode_meta
+    for topic, frame in (("/robots/decision", whole.decisions), ("/robots/weight", whole.weights),
+                         ("/robots/reward", whole.rewards)):  # fmt: skip
+        columns = events.events[topic]
+        assert set(columns) == set(frame.columns)
+        for name, values in columns.items():
+            np.testing.assert_array_equal(values, np.array(frame[name].tolist()))
+    np.testing.assert_array_equal(events.events["/robots/decision"]["q"], result.trace.decisions[:, -3:])
+    # a flipped byte inside a full-rate chunk: the whole read fails on its CRC, the events read never sees it
+    with open(path, "rb") as f:
+        summary = reader_of(f).get_summary()
+    state_channel = next(c.id for c in summary.channels.values() if c.topic == "/world/state")
+    full = next(c for c in summary.chunk_indexes if state_channel in c.message_index_offsets)
+    data = bytearray(path.read_bytes())
+    data[full.chunk_start_offset + full.chunk_length // 2] ^= 0xFF
+    bad = tmp_path / "bad_state.mcap"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(LogError, match="bad_state.mcap"):
+        read_episode(bad)
+    assert read_events(bad).summary == events.summary

@@ -12,7 +12,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from museum.logs.schemas import EVENT_TOPICS, TOPICS, WORLD_STATE, message_class, world_state_class
+from museum.logs.schemas import (
+    EVENT_TOPICS,
+    LIGHT_TOPICS,
+    TOPICS,
+    WORLD_STATE,
+    message_class,
+    world_state_class,
+)
 from museum.metrics import mask_words
 
 
@@ -45,19 +52,8 @@ def _columns(msg) -> dict:
     """The repeated fields of an event block as arrays (``q`` as one row per event)."""
     cols = {f.name: np.array(getattr(msg, f.name)) for f in msg.DESCRIPTOR.fields if f.is_repeated}
     if "q" in cols:
-        cols["q"] = list(cols["q"].reshape(len(cols["step"]), msg.n_actions))
+        cols["q"] = cols["q"].reshape(len(cols["step"]), msg.n_actions)
     return cols
-
-
-def _frame(blocks: list[dict]) -> pd.DataFrame:
-    """Concatenate column blocks into one frame sorted by step (stable, so robot order is kept)."""
-    if not blocks:
-        return pd.DataFrame()
-    cols = {
-        k: [v for b in blocks for v in b[k]] if k == "q" else np.concatenate([b[k] for b in blocks])
-        for k in blocks[0]
-    }
-    return pd.DataFrame(cols).sort_values("step", kind="stable").reset_index(drop=True)
 
 
 def _open(path: Path):
@@ -110,14 +106,28 @@ def read_summary(path: str | Path) -> dict:
     raise LogError(f"{path}: no /episode/summary message; not a complete museum episode log")
 
 
-def read_episode(path: str | Path) -> EpisodeLog:
-    """Read a whole episode log. Raises LogError when it is truncated, corrupt or not a museum log."""
-    path = Path(path)
+@dataclass
+class EpisodeEvents:
+    """The light channels of an episode log: its summary, metadata and event blocks -- everything but the
+    full-rate state and poses. ``events[topic]`` holds one numpy array per repeated field, in step order
+    (``q`` as an (events, n_actions) array)."""
+
+    path: Path
+    summary: dict
+    config_yaml: str
+    episode_meta: dict
+    events: dict[str, dict[str, np.ndarray]]
+    topics: dict[str, str]  # topic -> schema name, of the channels read
+
+
+def _read(path: Path, topics: tuple[str, ...] | None):
+    """Header check, metadata, and every message of ``topics`` (None: all) through the chunk index; CRCs
+    of every chunk read are checked. Returns (meta, summary, state blocks, event columns, topics, poses)."""
     stream, reader = _open(path)
     blocks: list = []
-    events: dict[str, list] = {"/robots/decision": [], "/robots/reward": [], "/robots/weight": []}
+    events: dict[str, list] = {topic: [] for topic in EVENT_TOPICS}
     summary = None
-    topics: dict[str, str] = {}
+    seen: dict[str, str] = {}
     pose_messages = 0
     block_class = world_state_class()
     try:
@@ -128,8 +138,8 @@ def read_episode(path: str | Path) -> EpisodeLog:
                     f"{path}: an MCAP file, but not a museum episode log (profile {header.profile!r})"
                 )
             meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            for schema, channel, message in reader.iter_messages(log_time_order=False):
-                topics[channel.topic] = schema.name if schema else ""
+            for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
+                seen[channel.topic] = schema.name if schema else ""
                 if channel.topic == "/world/state":
                     if schema.name != WORLD_STATE:
                         raise LogError(f"{path}: /world/state has schema {schema.name!r}, not {WORLD_STATE}")
@@ -139,9 +149,8 @@ def read_episode(path: str | Path) -> EpisodeLog:
                         raise LogError(
                             f"{path}: {channel.topic} has schema {schema.name!r}, not {TOPICS[channel.topic]}"
                         )
-                    events[channel.topic].append(
-                        _columns(message_class(schema.name).FromString(message.data))
-                    )
+                    block = message_class(schema.name).FromString(message.data)
+                    events[channel.topic].append((block.first_step, _columns(block)))
                 elif channel.topic == "/episode/summary":
                     summary = json.loads(message.data)
                 elif channel.topic in ("/robots/pose", "/targets/pose"):
@@ -150,8 +159,49 @@ def read_episode(path: str | Path) -> EpisodeLog:
         raise
     except Exception as err:
         raise _fail(path, err) from err
-    if summary is None or not blocks or "episode" not in meta:
-        raise LogError(f"{path}: incomplete museum episode log (no summary, state blocks or metadata)")
+    if summary is None or "episode" not in meta:
+        raise LogError(f"{path}: incomplete museum episode log (no summary or metadata)")
+    columns = {topic: _concatenate(found) for topic, found in events.items() if found}
+    return meta, summary, blocks, columns, seen, pose_messages
+
+
+def _concatenate(blocks: list[tuple[int, dict]]) -> dict[str, np.ndarray]:
+    """One topic's event blocks as one set of columns, in step order (stable: robot order is kept)."""
+    blocks = sorted(blocks, key=lambda b: b[0])
+    cols = {k: np.concatenate([b[k] for _, b in blocks]) for k in blocks[0][1]}
+    if np.all(cols["step"][1:] >= cols["step"][:-1]):  # as the writer writes them
+        return cols
+    order = np.argsort(cols["step"], kind="stable")
+    return {k: v[order] for k, v in cols.items()}
+
+
+def read_events(path: str | Path) -> EpisodeEvents:
+    """The summary, metadata and events of a log, without its full-rate chunks (what the analysis needs).
+    Raises LogError when what it reads is truncated, corrupt or not a museum log."""
+    path = Path(path)
+    meta, summary, _, events, seen, _ = _read(path, LIGHT_TOPICS)
+    return EpisodeEvents(
+        path=path,
+        summary=summary,
+        config_yaml=meta.get("config", {}).get("yaml", ""),
+        episode_meta=meta["episode"],
+        events=events,
+        topics=seen,
+    )
+
+
+def _frame(columns: dict[str, np.ndarray] | None) -> pd.DataFrame:
+    if not columns:
+        return pd.DataFrame()
+    return pd.DataFrame({k: list(v) if v.ndim > 1 else v for k, v in columns.items()})
+
+
+def read_episode(path: str | Path) -> EpisodeLog:
+    """Read a whole episode log. Raises LogError when it is truncated, corrupt or not a museum log."""
+    path = Path(path)
+    meta, summary, blocks, events, topics, pose_messages = _read(path, None)
+    if not blocks:
+        raise LogError(f"{path}: incomplete museum episode log (no state blocks)")
     blocks.sort(key=lambda b: b.first_step)
     n_r, n_t = blocks[0].n_robots, blocks[0].n_targets
 
@@ -171,9 +221,9 @@ def read_episode(path: str | Path) -> EpisodeLog:
             summary=summary,
             config_yaml=meta.get("config", {}).get("yaml", ""),
             episode_meta=meta["episode"],
-            decisions=_frame(events["/robots/decision"]),
-            rewards=_frame(events["/robots/reward"]),
-            weights=_frame(events["/robots/weight"]),
+            decisions=_frame(events.get("/robots/decision")),
+            rewards=_frame(events.get("/robots/reward")),
+            weights=_frame(events.get("/robots/weight")),
             topics=topics,
             pose_messages=pose_messages,
         )

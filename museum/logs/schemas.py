@@ -135,3 +135,7 @@ TOPICS = {
 }
 LEARN_ONLY_TOPICS = ("/robots/decision", "/robots/reward")
 EVENT_TOPICS = ("/robots/weight", "/robots/decision", "/robots/reward")
+FULL_RATE_TOPICS = ("/world/state", "/robots/pose", "/targets/pose")
+"""the heavy channels, which the writer keeps in chunks apart from the light ones"""
+LIGHT_TOPICS = ("/episode/summary", *EVENT_TOPICS)
+"""what the analysis reads (``museum.logs.reader.read_events``), in chunks of their own"""

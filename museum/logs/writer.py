@@ -22,7 +22,7 @@ from museum.atomic import atomic_open
 from museum.config import Config, identity, identity_hash
 from museum.episode import EpisodeResult, episode_row
 from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
-from museum.logs.schemas import SUMMARY_SCHEMA, TOPICS, message_class, world_state_class
+from museum.logs.schemas import FULL_RATE_TOPICS, SUMMARY_SCHEMA, TOPICS, message_class, world_state_class
 from museum.states import state_counts
 
 PROFILE = "museum"
@@ -108,9 +108,17 @@ class _InLogTimeOrder:
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0):
         self.messages.append((log_time, len(self.messages), channel_id, data, sequence))
 
-    def write_to(self, writer: Writer) -> None:
-        for log_time, _, channel_id, data, sequence in sorted(self.messages, key=lambda m: (m[0], m[1])):
-            writer.add_message(channel_id, log_time, data, log_time, sequence=sequence)
+    def write_to(self, writer: Writer, full_rate: set[int]) -> None:
+        """Write the light channels, then the ``full_rate`` channels, each in time order and each in
+        chunks of its own (``flush`` ends a chunk): the analysis reads the summary and events through the
+        chunk index without decompressing the state and poses. Two time ranges that overlap are valid MCAP,
+        and players merge them by log time."""
+        ordered = sorted(self.messages, key=lambda m: (m[0], m[1]))
+        for group in (False, True):
+            for log_time, _, channel_id, data, sequence in ordered:
+                if (channel_id in full_rate) == group:
+                    writer.add_message(channel_id, log_time, data, log_time, sequence=sequence)
+            writer.flush()
 
 
 def _dumps(obj: dict) -> bytes:
@@ -156,7 +164,7 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
                    "config_hash": identity_hash(ident), "identity": ident}  # fmt: skip
         t_end = (steps - 1) * dt_ns
         queue.add_message(ch.json("/episode/summary", SUMMARY_SCHEMA), t_end, _dumps(summary), t_end)
-        queue.write_to(writer)
+        queue.write_to(writer, {ch.ids[t] for t in FULL_RATE_TOPICS if t in ch.ids})
         writer.finish()
 
 
