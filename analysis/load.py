@@ -1,48 +1,60 @@
 """Find episode logs under run, sweep or pipeline dirs and turn each into one tidy row.
 
-Metrics are recomputed from the ``/world/state`` observation masks; the learning outcome (greedy weights
-in state (1,1)) comes from the log's summary message. Rows are cached beside the logs in
-``.museum_rows.json``, keyed by file size and modification time, so a changed log is read again.
+A row is read from a log's light channels alone (``museum.logs.reader.read_events``: the summary, the
+config metadata and the weight and decision events), never from its full-rate ``/world/state`` and pose
+chunks, which the writer keeps apart: the metrics and the learning outcome come from the summary message,
+the learning curves from the events. Rows are cached beside the logs in ``.museum_rows.json``, keyed by
+file size and modification time, so a changed log is read again.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from museum.atomic import write_atomic
-from museum.config import PARAMETER_SECTIONS, section_columns
-from museum.metrics import METRIC_NAMES, episode_metrics
+from museum.config import ACTION_NAMES, PARAMETER_SECTIONS, section_columns
+from museum.metrics import METRIC_NAMES
 
 CACHE = ".museum_rows.json"
 
 
-ROWS_VERSION = 2
-"""cached rows of another version are read again (2: every config field is a column)"""
+ROWS_VERSION = 3
+"""cached rows of another version are read again (2: every config field is a column; 3: metrics from the
+summary, curves from the events)"""
 # every row has these columns, so a report on logs without (say) a learning run lacks values, not columns
 COLUMNS = (*section_columns(("mode", *PARAMETER_SECTIONS)), "tag", "seed", "steps", "episode", *METRIC_NAMES,
            "weight_diff_level", "weight_diff", "tracker", "visited_11", "frozen_11", "job", "path", "config_id",
-           "identity")  # fmt: skip
+           "identity", "row_digest")  # fmt: skip
 
 
 def find_logs(dirs: list[Path]) -> tuple[list[Path], list[str]]:
     """Every ``*.mcap`` file below the given dirs (or the files themselves), sorted; and a problem line for
-    each ``*.mcap`` entry that is not a readable file (a directory, a broken link)."""
-    found: set[Path] = set()
+    each ``*.mcap`` entry that is not a readable file (a directory, a broken link). Names starting with a
+    dot (museum's temporary files) are not logs."""
+    found: set[str] = set()
     problems: list[str] = []
     for d in dirs:
-        d = Path(d)
-        candidates = [d] if not d.is_dir() else [p for p in d.rglob("*.mcap") if not p.name.startswith(".")]
+        d = str(d)
+        if os.path.isdir(d):
+            # os.walk on strings: pathlib's rglob and resolve cost a tenth of a second per 900 logs
+            candidates = [os.path.join(root, name) for root, subdirs, names in os.walk(d, followlinks=True)
+                          for name in subdirs + names if name.endswith(".mcap") and not name.startswith(".")]  # fmt: skip
+        else:
+            candidates = [d]
         for p in candidates:
-            if p.is_file():
-                found.add(p.resolve())
+            if os.path.isfile(p):
+                found.add(os.path.realpath(p))
             else:
                 problems.append(f"{p}: not an episode log (a directory or a broken link)")
-    return sorted(found), problems
+    return [Path(p) for p in sorted(found)], problems
 
 
 def row_from_log(path: Path) -> dict:
@@ -61,10 +73,13 @@ def row_from_log(path: Path) -> dict:
 
 def _row_from_log(path: Path) -> dict:
     from museum.config import IDENTITY_EXCLUDES, config_columns, flatten, identity_hash
-    from museum.logs.reader import LogError, read_episode
+    from museum.logs.reader import LogError, read_events
 
-    log = read_episode(path)
+    log = read_events(path)
     row = dict(log.summary["row"])
+    missing = [name for name in METRIC_NAMES if name not in row]
+    if missing:
+        raise LogError(f"{path}: its summary row lacks the metrics {', '.join(missing)}")
     full = log.summary.get("identity")
     try:
         tree = _parse_yaml(log.config_yaml)  # the config metadata must be YAML even when unused
@@ -75,9 +90,6 @@ def _row_from_log(path: Path) -> dict:
         row["config_id"] = identity_hash(ident)
         row["identity"] = json.dumps(ident, sort_keys=True)
     row["seed"] = str(row["seed"])  # seeds go up to 2**128: text fits every output (CSV, parquet, JSON)
-    n_targets = int(row["n_targets"])
-    recomputed = episode_metrics(log.observed, n_targets)
-    row.update(recomputed)
     row["steps"] = int(log.summary["steps"])
     row["job"] = str(path.parent.parent)
     row["path"] = str(path)
@@ -86,45 +98,75 @@ def _row_from_log(path: Path) -> dict:
     fields = config_columns({k: v for k, v in source.items() if k not in IDENTITY_EXCLUDES and k != "seed"})
     row.update(fields)
     if row.get("mode") == "learn":
-        row.update(learning_curves(log, fields.get("max_robots_state") or 3, fields.get("q_init", 10.0)))
+        n_robots = int(fields.get("n_robots") or row["n_robots"])
+        curves = learning_curves(
+            log.events,
+            row["steps"],
+            n_robots,
+            fields.get("max_robots_state") or 3,
+            fields.get("q_init", 10.0),
+        )
+        row.update(curves)
     return row
 
 
 CURVE_BINS = 20
 
 
-def learning_curves(log, max_robots_state: int, q_init: float) -> dict:
-    """Per-episode learning history from the log: when each robot froze state (1,1), and binned curves
-    (``CURVE_BINS`` equal slices of the episode) of each robot's weight and Q(1,1, .) at the slice end.
+def weights_per_step(weights: dict[str, np.ndarray], steps: int, n_robots: int) -> np.ndarray:
+    """The (steps, n_robots) float32 weights, rebuilt from the weight-change events (every robot has one
+    at step 0, and one at each step its weight changed)."""
+    out = np.empty((steps, n_robots), dtype=np.float32)
+    at = np.arange(steps)
+    for i in range(n_robots):
+        mine = weights["robot"] == i
+        changes, values = weights["step"][mine], weights["weight"][mine].astype(np.float32)
+        if not len(changes) or changes[0] != 0:
+            raise ValueError(f"robot {i} has no weight event at step 0")
+        out[:, i] = values[np.searchsorted(changes, at, side="right") - 1]
+    return out
+
+
+def learning_curves(
+    events: dict[str, dict[str, np.ndarray]], steps: int, n_r: int, max_robots_state: int, q_init: float
+) -> dict:
+    """Per-episode learning history from a log's events: when each robot froze state (1,1), and binned
+    curves (``CURVE_BINS`` equal slices of the episode) of each robot's weight and Q(1,1, .) at the slice
+    end.
 
     Columns: ``freeze11_r<i>`` (step, -1 never); ``curve_weight_r<i>`` (mean weight in each slice);
     ``curve_q11_r<i>`` (Q row of (1,1) at the end of each slice, q_init before its first decision).
     """
     out: dict = {}
-    steps, n_r = log.weight.shape
+    weight = weights_per_step(events["/robots/weight"], steps, n_r)
     edges = np.linspace(0, steps, CURVE_BINS + 1).astype(int)
     from museum.states import state_index
 
     s11 = state_index(1, 1, 1, max_robots_state)  # every cap is >= 1, so the target cap does not matter
-    dec = log.decisions
+    dec = events.get("/robots/decision")
+    n_a = dec["q"].shape[1] if dec is not None else len(ACTION_NAMES)
     for i in range(n_r):
         out[f"curve_weight_r{i}"] = [
-            float(log.weight[a:b, i].mean()) for a, b in zip(edges[:-1], edges[1:], strict=True)
+            float(weight[a:b, i].mean()) for a, b in zip(edges[:-1], edges[1:], strict=True)
         ]
-        mine = dec[(dec["robot"] == i) & (dec["state"] == s11)] if len(dec) else dec
-        froze = dec[(dec["robot"] == i) & (dec["prev_state"] == s11) & dec["froze_prev"]] if len(dec) else dec
-        out[f"freeze11_r{i}"] = int(froze["step"].iloc[0]) if len(froze) else -1
-        n_a = len(mine["q"].iloc[0]) if len(mine) else 3
-        q_rows = np.array(mine["q"].tolist()) if len(mine) else np.empty((0, n_a))
-        at = (
-            np.searchsorted(mine["step"].to_numpy() if len(mine) else np.empty(0), edges[1:], side="left") - 1
-        )
-        out[f"curve_q11_r{i}"] = [q_rows[k].tolist() if k >= 0 else [q_init] * n_a for k in at]
+        if dec is None:
+            out[f"freeze11_r{i}"] = -1
+            out[f"curve_q11_r{i}"] = [[q_init] * n_a for _ in edges[1:]]
+            continue
+        robot = dec["robot"] == i
+        froze = np.flatnonzero(robot & (dec["prev_state"] == s11) & dec["froze_prev"])
+        out[f"freeze11_r{i}"] = int(dec["step"][froze[0]]) if len(froze) else -1
+        mine = robot & (dec["state"] == s11)
+        q_rows = dec["q"][mine].tolist()
+        at = np.searchsorted(dec["step"][mine], edges[1:], side="left") - 1
+        out[f"curve_q11_r{i}"] = [q_rows[k] if k >= 0 else [q_init] * n_a for k in at.tolist()]
     return out
 
 
+@functools.lru_cache(maxsize=64)
 def _parse_yaml(text: str):
-    """The config metadata as plain data (libyaml's C parser when present: 10x OmegaConf's)."""
+    """The config metadata as plain data (libyaml's C parser when present: 10x OmegaConf's). Cached by
+    text, since every episode of a job has the same config: callers must not change what it returns."""
     import yaml
 
     return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
@@ -149,17 +191,29 @@ def _valid_hit(hit, st) -> bool:
     )
 
 
+def row_digest(row: dict) -> str:
+    """A digest of a row's content: the report reuses a stage's result while its rows' digests stay the
+    same (``analysis.stage_cache``)."""
+    return hashlib.sha256(json.dumps(row, sort_keys=True).encode()).hexdigest()[:32]
+
+
 def _safe_row(path: Path) -> tuple[dict | None, str | None]:
     from museum.logs.reader import LogError
 
     try:
-        return row_from_log(path), None
+        row = row_from_log(path)
     except LogError as err:
         return None, str(err)
+    row["row_digest"] = row_digest(row)
+    return row, None
 
 
-def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[str]]:
-    """All readable episodes as a DataFrame, and the problems (one line per unreadable file)."""
+def load_rows(
+    dirs: list[Path], workers: int = 0, pool=None, while_starting: Callable[[], None] | None = None
+) -> tuple[pd.DataFrame, list[str]]:
+    """All readable episodes as a DataFrame, and the problems (one line per unreadable file). Logs not in
+    the row cache are read in ``pool`` (a ``museum.pools.LazyPool``) when given, else in a pool of
+    ``workers`` processes (0: one per CPU) made here; ``while_starting`` runs while its workers start."""
     logs, problems = find_logs(dirs)
     caches: dict[Path, dict] = {}
     rows: list[dict] = []
@@ -174,7 +228,7 @@ def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[st
             problems.append(f"{path}: cannot be read ({err.strerror})")
             continue
         hit = caches[cache_path].get(path.name)
-        if _valid_hit(hit, st):
+        if _valid_hit(hit, st) and isinstance(hit["row"].get("row_digest"), str):
             rows.append(hit["row"])
         else:
             todo.append(path)
@@ -183,8 +237,14 @@ def load_rows(dirs: list[Path], workers: int = 0) -> tuple[pd.DataFrame, list[st
         if n > 1 and len(todo) > 8:
             from museum.pools import process_pool
 
-            with process_pool(n, preload=("analysis.load",)) as pool:
-                results = list(pool.map(_safe_row, todo, chunksize=8))
+            if pool is not None:
+                pool.start_in_background()
+                if while_starting is not None:
+                    while_starting()
+                results = list(pool.get().map(_safe_row, todo, chunksize=8))
+            else:
+                with process_pool(n, preload=("analysis.load",)) as own:
+                    results = list(own.map(_safe_row, todo, chunksize=8))
         else:
             results = [_safe_row(p) for p in todo]
         for path, (row, err) in zip(todo, results, strict=True):

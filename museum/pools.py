@@ -36,3 +36,38 @@ def process_pool(
     return ProcessPoolExecutor(
         workers, mp_context=context(preload), initializer=initializer, initargs=initargs
     )
+
+
+class LazyPool:
+    """A ``process_pool`` made on first use (``get``), so work that finds everything cached starts no
+    processes; a context manager that shuts the pool down, if one was made."""
+
+    def __init__(self, workers: int, preload: Sequence[str] = ()) -> None:
+        self.workers = workers
+        self.preload = tuple(preload)
+        self._pool: ProcessPoolExecutor | None = None
+
+    def get(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = process_pool(self.workers, self.preload)
+        return self._pool
+
+    def start_in_background(self) -> None:
+        """Start the workers from a thread, so the caller can work while they import their modules (the
+        first pool also starts the forkserver, which imports ``preload`` once)."""
+        import threading
+
+        pool = self.get()
+        threading.Thread(target=lambda: [pool.submit(int) for _ in range(self.workers)], daemon=True).start()
+
+    @property
+    def started(self) -> bool:
+        return self._pool is not None
+
+    def __enter__(self) -> LazyPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None

@@ -12,7 +12,13 @@ from museum.logs.writer import write_episode
 from tests.conftest import run_module
 
 
-def test_rows_recompute_metrics_and_problems_are_listed(tmp_path, small_cfg):
+
+def test_rows_hold_the_metrics_of_the_state_and_problems_are_listed(tmp_path, small_cfg):
+    """A row is read from the light channels alone; its metrics (from the summary) are the ones the
+    full-rate observation masks give when recomputed."""
+    from museum.logs.reader import read_episode
+    from museum.metrics import METRIC_NAMES, episode_metrics
+
     cfg = small_cfg("learn", steps=800)
     job = tmp_path / "job"
     rows = run_job(cfg, job)
@@ -20,8 +26,25 @@ def test_rows_recompute_metrics_and_problems_are_listed(tmp_path, small_cfg):
     df, problems = load_rows([tmp_path])
     assert len(df) == 2 and len(problems) == 1 and "ep_009.mcap" in problems[0]
     assert df["waste_pct"].tolist() == pytest.approx([r["waste_pct"] for r in rows])
+    for row in df.to_dict("records"):
+        recomputed = episode_metrics(read_episode(row["path"]).observed, cfg.scenario.n_targets)
+        assert {k: row[k] for k in METRIC_NAMES} == pytest.approx(recomputed, rel=1e-12)
     again, _ = load_rows([tmp_path])  # from the cache
     assert again["waste_pct"].tolist() == df["waste_pct"].tolist()
+    assert again["row_digest"].tolist() == df["row_digest"].tolist() and df["row_digest"].nunique() == 2
+
+
+def test_a_summary_without_its_metrics_is_a_problem(tmp_path, small_cfg, monkeypatch):
+    import museum.logs.writer as writer
+
+    cfg = small_cfg("apf", steps=200)
+    real_row = writer.episode_row
+    monkeypatch.setattr(
+        writer, "episode_row", lambda c, r: {k: v for k, v in real_row(c, r).items() if k != "busy_robots"}
+    )
+    write_episode(tmp_path / "job" / "episodes" / "ep_000.mcap", cfg, run_episode(cfg, 0, record=True))
+    df, problems = load_rows([tmp_path])
+    assert df.empty and len(problems) == 1 and "lacks the metrics busy_robots" in problems[0]
 
 
 def test_report_holds_figures_and_escapes(tmp_path, small_cfg):
