@@ -3,6 +3,8 @@ when its data is absent) and draws only what the table holds."""
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pandas as pd
 
@@ -33,9 +35,31 @@ def arm(row) -> str:
     return str(row["mode"])
 
 
+def arms(frame: pd.DataFrame) -> pd.Series:
+    """``arm`` of every row, computed once per distinct (mode, ratio, coordination)."""
+    labels: dict[tuple, str] = {}
+    out = []
+    for key in zip(frame["mode"], frame["ratio"], frame["coordination"], strict=True):
+        if key not in labels:
+            labels[key] = arm(dict(zip(("mode", "ratio", "coordination"), key, strict=True)))
+        out.append(labels[key])
+    return pd.Series(out, index=frame.index, dtype=object)
+
+
 def arm_order(labels) -> list[str]:
     key = {mode: k for k, mode in enumerate(MODES)}
     return sorted(set(labels), key=lambda s: (key.get(s.split()[0], 9), s))
+
+
+def draw_png(draw, args: tuple) -> bytes | None:
+    """One figure as PNG bytes, or None when its data is absent (runs in a worker process too)."""
+    fig = draw(*args)
+    if fig is None:
+        return None
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    _plt().close(fig)
+    return buf.getvalue()
 
 
 def _plt():

@@ -13,6 +13,7 @@ import io
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +21,9 @@ import pandas as pd
 
 from analysis.claims import evaluate_claims, fmt_n
 from analysis.figures import (
-    arm,
     arm_order,
+    arms,
+    draw_png,
     fig_freeze_timing,
     fig_learning_curves,
     fig_sensitivity,
@@ -32,6 +34,7 @@ from analysis.figures import (
 )
 from analysis.load import load_rows
 from analysis.models import models_line
+from analysis.stage_cache import StageCache, file_digest, png_digest, rows_key
 from analysis.stats import fmt_interval, mean_interval, share_interval
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
@@ -157,11 +160,12 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     s = df[df["scenario"] == "simplest"]
     rows = []
     keys = [k for k in PAIR_KEYS if k in s]
+    # one integer per world (equal on every pair key, missing values equal too): a MultiIndex of the
+    # 30-odd keys cost half a second per report
+    pair = s.groupby(keys, dropna=False, sort=True).ngroup() if keys and not s.empty else s.index.to_series()
 
     def by_pair(frame: pd.DataFrame) -> pd.Series:
-        indexed = frame[[*keys, "waste_pct"]].set_index(keys)[
-            "waste_pct"
-        ]  # only what it needs: the frame is wide
+        indexed = pd.Series(frame["waste_pct"].to_numpy(), index=pair[frame.index].to_numpy())
         return indexed[~indexed.index.duplicated()]
 
     for team, t in s.groupby("team"):
@@ -187,15 +191,6 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     if rows:
         out.append(("Paired waste differences, learn vs each arm, same episodes (seeds)", pd.DataFrame(rows)))
     return out
-
-
-def _png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def _css(verdict: str) -> str:
@@ -244,7 +239,7 @@ def claim_rows(dirs: list[Path]) -> tuple[pd.DataFrame, list[str]]:
     df, problems = load_rows(dirs)
     if df.empty:
         return df, problems
-    df["arm"] = df.apply(arm, axis=1)
+    df["arm"] = arms(df)
     paper, mixed = paper_frame(df)
     return paper, problems + mixed
 
@@ -264,6 +259,7 @@ class Stages:
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
+        self.notes: list[str] = []
         self._last = time.perf_counter()
 
     def done(self, stage: str) -> None:
@@ -271,26 +267,120 @@ class Stages:
         self.seconds[stage] = self.seconds.get(stage, 0.0) + now - self._last
         self._last = now
 
+    def note(self, text: str) -> None:
+        self.notes.append(text)
+
     def line(self) -> str:
         parts = ", ".join(f"{stage} {s:.2f} s" for stage, s in self.seconds.items())
-        return f"timings: {parts}; total {sum(self.seconds.values()):.2f} s"
+        notes = "".join(f"; {n}" for n in self.notes)
+        return f"timings: {parts}; total {sum(self.seconds.values()):.2f} s{notes}"
+
+
+def figure_jobs(paper: pd.DataFrame, all_simplest: pd.DataFrame) -> list[tuple[str, str, Callable, tuple]]:
+    """(file name, title, drawing function, its arguments) of every figure, in the report's order."""
+    simplest, extended = paper[paper["scenario"] == "simplest"], paper[paper["scenario"] == "extended"]
+    large = paper[paper["scenario"] == "extended_large"]
+    large = large.assign(busy_pct=100.0 * large["busy_robots"] / large["n_robots"].astype(float))
+    return [
+        ("fig2_weight_difference", "Fig. 2: learned weight difference in state (1,1)", fig_weight_difference,
+         (simplest,)),
+        ("fig3_waste", "Fig. 3: waste time per control mode", fig_waste, (simplest,)),
+        ("fig4_tracked_targets", "Fig. 4: tracked targets vs team size", fig_vs_team_size,
+         (extended, "tracked_targets", "tracked targets")),
+        ("fig5_busy_robots", "Fig. 5: busy robots vs team size", fig_vs_team_size,
+         (extended, "busy_robots", "busy robots")),
+        ("fig4_large_tracked", "Beyond the paper: Fig. 4 at scale, the share of targets tracked at 12-96 robots "
+         "with n / 4 targets (experiment=extended_large)", fig_vs_team_size, (large, "track_pct", "targets tracked %")),
+        ("fig5_large_busy", "Beyond the paper: Fig. 5 at scale, the share of robots busy (experiment=extended_large)",
+         fig_vs_team_size, (large, "busy_pct", "robots busy %")),
+        ("fig6_learning_curves", "Beyond the paper: weights and Q(1,1) over the episode", fig_learning_curves,
+         (simplest,)),
+        ("fig7_freeze_timing", "Beyond the paper: when state (1,1) froze (with coordination)", fig_freeze_timing,
+         (simplest,)),
+        ("fig8_sensitivity", "Beyond the paper: sensitivity to what the paper left open (experiment=sensitivity)",
+         fig_sensitivity, (all_simplest,)),
+    ]  # fmt: skip
+
+
+PARALLEL_FIGURES, PARALLEL_ROWS = 3, 200
+"""at least this many figures to draw, and workers already started to read logs or at least this many
+episodes: the figures are drawn in worker processes beside the claims (starting workers for a small
+report costs more than drawing its figures here)"""
+
+
+def _json_default(value):
+    return value.item() if isinstance(value, np.generic) else str(value)
+
+
+def _claims_stage(paper: pd.DataFrame, cache: StageCache) -> tuple[list[tuple], list[str], str]:
+    """(verdicts, missing claims, model line), from the cache when ``paper`` is unchanged."""
+    key = rows_key("claims", paper)
+    hit, value = cache.get("claims", key)
+    if hit:
+        return [tuple(v) for v in value["verdicts"]], value["missing"], value["model"]
+    missing: list[str] = []
+    verdicts = claims(paper, missing)
+    model = models_line(paper)
+    cache.put("claims", key, {"verdicts": verdicts, "missing": missing, "model": model})
+    return verdicts, missing, model
+
+
+def _tables_stage(
+    paper: pd.DataFrame, unmixed: pd.DataFrame, cache: StageCache
+) -> list[tuple[str, pd.DataFrame]]:
+    """The report's tables, from the cache when their rows are unchanged."""
+    key = rows_key("tables", paper, unmixed)
+    hit, value = cache.get("tables", key)
+    if hit:
+        return [(title, pd.DataFrame(data, columns=columns)) for title, columns, data in value]
+    tabs = tables(paper)
+    motions = motion_table(unmixed)
+    if not motions.empty:
+        tabs.append(("Beyond the paper: target motion models (untagged runs)", motions))
+    stored = [
+        [title, *(t.to_dict(orient="split", index=False)[k] for k in ("columns", "data"))]
+        for title, t in tabs
+    ]
+    cache.put("tables", key, json.loads(json.dumps(stored, default=_json_default)))
+    return tabs
 
 
 def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> int:
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable).
     ``stages`` receives the wall time of each stage."""
-    stages = stages or Stages()
-    df, problems = load_rows(dirs)
+    import os
+
+    from museum.pools import LazyPool
+
+    # the forkserver imports what reading and drawing need once, while this process imports what the
+    # claims need (``_prepare_claims``): on 2 cores the two overlap
+    preload = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
+    with LazyPool(len(os.sched_getaffinity(0)), preload=preload) as pool:
+        return _build_report(dirs, out, stages or Stages(), pool)
+
+
+def _prepare_claims() -> None:
+    """Import and compose what the claims stage needs (scipy's tests, the model presets), ahead of it."""
+    import scipy.stats  # noqa: F401
+
+    from analysis.models import presets
+
+    presets()
+
+
+def _build_report(dirs: list[Path], out: Path, stages: Stages, pool) -> int:
+    df, problems = load_rows(dirs, pool=pool, while_starting=_prepare_claims)
     stages.done("read logs")
     for p in problems:
         print(f"analysis.report: skipped {p}", file=sys.stderr)
     if df.empty:
         return 0
     out.mkdir(parents=True, exist_ok=True)
-    df["arm"] = df.apply(arm, axis=1)
+    cache = StageCache(out)
+    df["arm"] = arms(df)
     table = df[
-        [c for c in df.columns if not c.startswith("curve_") and c != "identity"]
-    ]  # lists: figures only
+        [c for c in df.columns if not c.startswith("curve_") and c not in ("identity", "row_digest")]
+    ]  # lists: figures only; the digest: the cache only
     write_atomic(out / "episodes.csv", table.to_csv(index=False).encode())
     buf = io.BytesIO()
     table.to_parquet(buf, index=False)
@@ -302,64 +392,42 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
     )
     problems += mixed + [p for p in mixed_variants if p not in mixed]
     stages.done("cells")
-    simplest, extended = paper[paper["scenario"] == "simplest"], paper[paper["scenario"] == "extended"]
-    large = paper[paper["scenario"] == "extended_large"]
-    large = large.assign(busy_pct=100.0 * large["busy_robots"] / large["n_robots"].astype(float))
-    figures = {
-        "fig2_weight_difference": (
-            "Fig. 2: learned weight difference in state (1,1)",
-            fig_weight_difference(simplest),
-        ),
-        "fig3_waste": ("Fig. 3: waste time per control mode", fig_waste(simplest)),
-        "fig4_tracked_targets": (
-            "Fig. 4: tracked targets vs team size",
-            fig_vs_team_size(extended, "tracked_targets", "tracked targets"),
-        ),
-        "fig5_busy_robots": (
-            "Fig. 5: busy robots vs team size",
-            fig_vs_team_size(extended, "busy_robots", "busy robots"),
-        ),
-        "fig4_large_tracked": (
-            "Beyond the paper: Fig. 4 at scale, the share of targets tracked at 12-96 robots with n / 4 targets "
-            "(experiment=extended_large)",
-            fig_vs_team_size(large, "track_pct", "targets tracked %"),
-        ),
-        "fig5_large_busy": (
-            "Beyond the paper: Fig. 5 at scale, the share of robots busy (experiment=extended_large)",
-            fig_vs_team_size(large, "busy_pct", "robots busy %"),
-        ),
-        "fig6_learning_curves": (
-            "Beyond the paper: weights and Q(1,1) over the episode",
-            fig_learning_curves(simplest),
-        ),
-        "fig7_freeze_timing": (
-            "Beyond the paper: when state (1,1) froze (with coordination)",
-            fig_freeze_timing(simplest),
-        ),
-        "fig8_sensitivity": (
-            "Beyond the paper: sensitivity to what the paper left open (experiment=sensitivity)",
-            fig_sensitivity(all_simplest),
-        ),
-    }
-    stages.done("figures")
-    images = {}
-    for name, (_title, fig) in figures.items():
-        if fig is not None:
-            images[name] = _png(fig)
-            write_atomic(out / f"{name}.png", images[name])
-    stages.done("PNGs")
-    missing = [
-        f"{title}: no data for it in these logs" for name, (title, fig) in figures.items() if fig is None
-    ]
-    verdicts = claims(paper, missing)
-    model = models_line(paper)
+    figures = figure_jobs(paper, all_simplest)
+    images: dict[str, bytes | None] = {}
+    todo = []
+    for name, _title, draw, args in figures:
+        key, png = rows_key(name, *args), out / f"{name}.png"
+        # a drawn figure is reused while its PNG in ``out`` is the one this cache entry wrote
+        hit, digest = cache.get(name, key, valid=lambda d, png=png: d is None or file_digest(png) == d)
+        if hit:
+            images[name] = None if digest is None else png.read_bytes()
+        else:
+            todo.append((name, key, draw, args))
+    parallel = (
+        pool.workers > 1 and len(todo) >= PARALLEL_FIGURES and (pool.started or len(df) >= PARALLEL_ROWS)
+    )
+    # the heaviest figure first, so that the last one to finish is a light one
+    todo.sort(key=lambda job: job[0] != "fig6_learning_curves")
+    drawing = (
+        {name: pool.get().submit(draw_png, draw, args) for name, _, draw, args in todo} if parallel else {}
+    )
+    verdicts, missing_claims, model = _claims_stage(paper, cache)
     write_atomic(out / "claims.md", claims_table(verdicts, len(paper), model).encode())
     stages.done("claims")
-    tabs = tables(paper)
-    motions = motion_table(split_mixed(df, CELL_KEYS)[0])  # the mixed cells' problems are listed above
-    if not motions.empty:
-        tabs.append(("Beyond the paper: target motion models (untagged runs)", motions))
+    tabs = _tables_stage(paper, split_mixed(df, CELL_KEYS)[0], cache)  # the mixed cells' problems: above
     stages.done("tables")
+    for name, key, draw, args in todo:
+        images[name] = drawing[name].result() if parallel else draw_png(draw, args)
+        if images[name] is not None:
+            write_atomic(out / f"{name}.png", images[name])
+        cache.put(name, key, None if images[name] is None else png_digest(images[name]))
+    images = {name: images[name] for name, *_ in figures if images[name] is not None}  # the report's order
+    stages.done("figures")
+    titles = {name: title for name, title, *_ in figures}
+    missing = [
+        f"{title}: no data for it in these logs" for name, title in titles.items() if name not in images
+    ]
+    missing += missing_claims
     jobs = df["job"].nunique()
     m = md_escape
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
@@ -369,9 +437,8 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
         md += [f"| {m(c)} | {m(n)} | {m(v)} | {m(d)} | {m(k)} |" for c, n, v, d, k in verdicts]
     else:
         md += ["No claim of the paper has its data in these logs (see Missing)."]
-    for name, (title, _fig) in figures.items():
-        if name in images:
-            md += ["", f"## {title}", "", f"![{title}]({name}.png)"]
+    for name in images:
+        md += ["", f"## {titles[name]}", "", f"![{titles[name]}]({name}.png)"]
     for title, t in tabs:
         md += ["", f"## {title}", "", _md_table(t)]
     if missing:
@@ -399,10 +466,10 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
         h.append("</table>")
     else:
         h.append("<p>No claim of the paper has its data in these logs (see Missing).</p>")
-    for name, (title, _fig) in figures.items():
-        if name in images:
-            data = base64.b64encode(images[name]).decode()
-            h.append(f"<h2>{e(title)}</h2><img alt='{e(title)}' src='data:image/png;base64,{data}'>")
+    for name, png in images.items():
+        data = base64.b64encode(png).decode()
+        title = titles[name]
+        h.append(f"<h2>{e(title)}</h2><img alt='{e(title)}' src='data:image/png;base64,{data}'>")
     for title, t in tabs:
         h.append(f"<h2>{e(title)}</h2>" + t.to_html(index=False, escape=True))
     if missing:
@@ -412,7 +479,10 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
     )
     h.append("</body></html>")
     write_atomic(out / "report.html", "\n".join(h).encode())
+    cache.save()
     stages.done("report files")
+    stages.note(f"{len(todo)} of {len(figures)} figures drawn" + (f" in {pool.workers} workers" if parallel else "")
+                + (f"; from the cache: {', '.join(cache.hits)}" if cache.hits else ""))  # fmt: skip
     return len(df)
 
 

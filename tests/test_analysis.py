@@ -11,6 +11,8 @@ from museum.job import run_job
 from museum.logs.writer import write_episode
 from tests.conftest import run_module
 
+FIGURES = ("fig2_weight_difference", "fig3_waste", "fig4_tracked_targets", "fig5_busy_robots", "fig4_large_tracked",
+           "fig5_large_busy", "fig6_learning_curves", "fig7_freeze_timing", "fig8_sensitivity")  # fmt: skip
 
 
 def test_rows_hold_the_metrics_of_the_state_and_problems_are_listed(tmp_path, small_cfg):
@@ -262,8 +264,91 @@ def test_timings_name_every_stage_of_the_report(tmp_path, small_cfg):
     assert r.returncode == 0, r.stderr
     line = r.stdout.strip().splitlines()[-1]
     stages = re.findall(r"([a-zA-Z ]+) (\d+\.\d\d) s", line.split(": ", 1)[1].split(";")[0])
-    assert [name.strip(", ") for name, _ in stages] == ["read logs", "episode table", "cells", "figures", "PNGs",
-                                                        "claims", "tables", "report files"]  # fmt: skip
+    assert [name.strip(", ") for name, _ in stages] == ["read logs", "episode table", "cells", "claims", "tables",
+                                                        "figures", "report files"]  # fmt: skip
     total = float(line.rsplit("total ", 1)[1].split(" s")[0])
     assert abs(sum(float(s) for _, s in stages) - total) < 0.02
+    assert line.endswith("; 9 of 9 figures drawn")  # a small report draws here, not in worker processes
+    again = run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "out", "--timings")
+    assert (
+        again.stdout.strip()
+        .splitlines()[-1]
+        .endswith("; 0 of 9 figures drawn; from the cache: " + ", ".join([*FIGURES, "claims", "tables"]))
+    )
     assert "timings:" not in run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "o2").stdout
+
+
+def _outputs(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if not p.name.startswith(".")}
+
+
+def test_a_cached_report_equals_a_cold_one_byte_for_byte(tmp_path, small_cfg, monkeypatch):
+    """Every stage result the report reuses gives the files a report built from scratch gives: after no
+    change, after a log changed, after a PNG was overwritten, with a corrupt cache file, and a change of
+    the code empties the cache. A report whose every stage is cached starts no worker process."""
+    import analysis.stage_cache as stage_cache
+    import museum.pools
+    from analysis.report import Stages
+
+    logs = tmp_path / "logs"
+    for mode in ("apf", "learn"):
+        cfg = small_cfg(mode, steps=600)
+        for k in range(2):
+            write_episode(logs / mode / "episodes" / f"ep_00{k}.mcap", cfg, run_episode(cfg, k, record=True))
+
+    def report(out):
+        stages = Stages()
+        assert build_report([logs], out, stages) == 4
+        return _outputs(out), stages.notes[-1]
+
+    out = tmp_path / "out"
+    cold, note = report(out)
+    assert note == "9 of 9 figures drawn" and {"report.md", "report.html", "fig3_waste.png"} <= set(cold)
+
+    def no_pool(*args, **kwargs):
+        raise AssertionError("a cached report started worker processes")
+
+    monkeypatch.setattr(museum.pools, "process_pool", no_pool)
+    again, note = report(out)
+    assert again == cold and note.startswith("0 of 9 figures drawn; from the cache: fig2_weight_difference")
+    monkeypatch.undo()
+
+    cfg = small_cfg("learn", steps=600)  # another episode in the place of learn's ep_001
+    write_episode(logs / "learn" / "episodes" / "ep_001.mcap", cfg, run_episode(cfg, 7, record=True))
+    changed, note = report(out)
+    fresh, _ = report(tmp_path / "fresh")
+    assert changed == fresh != cold and "claims" not in note  # Fig. 3's and the claims' rows changed
+
+    (out / "fig3_waste.png").write_bytes(b"not the figure")
+    assert report(out)[0] == fresh
+    (out / stage_cache.CACHE_FILE).write_text("[not json")
+    assert report(out)[0] == fresh
+
+    monkeypatch.setattr(stage_cache, "code_digest", lambda: "another version of the code")
+    other, note = report(out)
+    assert other == fresh and note == "9 of 9 figures drawn"
+
+
+def test_paired_differences_pair_episodes_of_the_same_world_by_hand():
+    """learn minus apf on the seeds both ran; a world field missing in both still pairs (equal missing
+    values), one that differs does not; the t-test is scipy's on those pairs."""
+    from scipy import stats
+
+    from analysis.report import tables
+
+    waste = {"learn": {0: 10.0, 1: 20.0, 2: 30.0, 3: 40.0, 4: 50.0, 5: 99.0, 6: 70.0},
+             "apf": {0: 5.0, 1: 5.0, 2: 5.0, 3: 5.0, 4: 60.0, 6: 1.0}}  # fmt: skip
+    rows = []
+    for a, values in waste.items():
+        for seed, w in values.items():
+            rows.append({"scenario": "simplest", "team": "homogeneous", "n_robots": 2, "arm": a, "mode": a,
+                         "tracker": np.nan, "track_pct": 50.0, "waste_pct": w, "busy_robots": 1.0,
+                         "seed": str(seed), "steps": 100, "episode": seed, "sense_radius": np.nan,
+                         "arena": 7.0 if (a, seed) == ("learn", 6) else 6.0})  # fmt: skip
+    out = dict(tables(pd.DataFrame(rows)))
+    paired = out["Paired waste differences, learn vs each arm, same episodes (seeds)"].iloc[0]
+    d = np.array([5.0, 15.0, 25.0, 35.0, -10.0])
+    assert paired["learn minus"] == "apf" and paired["pairs"] == 5
+    assert paired["waste diff (points)"].startswith(f"{d.mean():.1f} [")
+    p = stats.ttest_rel([10.0, 20, 30, 40, 50], [5.0, 5, 5, 5, 60]).pvalue
+    assert paired["paired t-test p"] == f"{p:.3g}"

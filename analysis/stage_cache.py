@@ -1,0 +1,114 @@
+"""The report's stage results, kept in its --out folder and reused while their inputs stay the same.
+
+A stage's key is a digest of what its result depends on: the code (``code_digest``: the sources of
+``analysis`` and ``museum``, the model presets in ``conf/model``, the versions of the libraries that draw
+and test) and its input rows, in order (``rows_key``: each row's ``row_digest``, a digest of its content
+made when the log was read). A changed log, code or preset changes the key, and the stage runs again.
+The cache file holds only the entries of the last report, so it never grows.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from museum.atomic import write_atomic
+
+CACHE_FILE = ".museum_report_cache.json"
+CACHE_VERSION = 1
+LIBRARIES = ("numpy", "pandas", "scipy", "matplotlib")
+
+
+@functools.cache
+def code_digest() -> str:
+    """A digest of everything beside the rows that a stage's result depends on."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    import analysis
+    import museum
+    from museum.config import CONF_DIR
+
+    digest = hashlib.sha256()
+    sources = [Path(p).parent for p in (analysis.__file__, museum.__file__)]
+    files = [f for d in sources for f in sorted(d.rglob("*.py"))] + sorted(
+        (CONF_DIR / "model").glob("*.yaml")
+    )
+    for f in files:
+        digest.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    for name in LIBRARIES:
+        try:
+            digest.update(f"{name}={version(name)}".encode())
+        except PackageNotFoundError:
+            digest.update(f"{name}=absent".encode())
+    return digest.hexdigest()
+
+
+def rows_key(stage: str, *inputs: pd.DataFrame | str) -> str:
+    """The key of a stage: its name, the code, and its inputs (frames by their rows' digests in order,
+    strings as they are)."""
+    digest = hashlib.sha256(f"{CACHE_VERSION}\0{stage}\0{code_digest()}".encode())
+    for item in inputs:
+        if isinstance(item, pd.DataFrame):
+            rows = item["row_digest"].tolist() if "row_digest" in item else []
+            digest.update(
+                f"\0frame {len(item)} {list(item.columns)}\0".encode() + "\n".join(map(str, rows)).encode()
+            )
+        else:
+            digest.update(f"\0{item}".encode())
+    return digest.hexdigest()
+
+
+class StageCache:
+    """The stage results of one report folder: ``get`` a result by stage and key, ``put`` a new one,
+    ``save`` keeps exactly the entries this report used. Anything unreadable in the file is ignored."""
+
+    def __init__(self, out: Path) -> None:
+        self.path = out / CACHE_FILE
+        try:
+            content = json.loads(self.path.read_text())
+        except (OSError, ValueError):
+            content = {}
+        ok = isinstance(content, dict) and content.get("version") == CACHE_VERSION
+        entries = content.get("entries") if ok else None
+        self._old: dict = entries if isinstance(entries, dict) else {}
+        self._new: dict[str, dict] = {}
+        self.hits: list[str] = []
+
+    def get(self, stage: str, key: str, valid: Callable[[Any], bool] | None = None) -> tuple[bool, Any]:
+        """(True, result) when the folder holds ``stage``'s result for ``key`` (and ``valid(result)``, when
+        given, is true); else (False, None)."""
+        entry = self._old.get(stage)
+        ok = isinstance(entry, dict) and entry.get("key") == key and "value" in entry
+        if ok and (valid is None or valid(entry["value"])):
+            self._new[stage] = entry
+            self.hits.append(stage)
+            return True, entry["value"]
+        return False, None
+
+    def put(self, stage: str, key: str, value: Any) -> None:
+        self._new[stage] = {"key": key, "value": value}
+
+    def save(self) -> None:
+        """Write the entries used by this report, atomically; a read-only folder keeps no cache."""
+        try:
+            write_atomic(self.path, json.dumps({"version": CACHE_VERSION, "entries": self._new}).encode())
+        except OSError:
+            pass
+
+
+def png_digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def file_digest(path: Path) -> str | None:
+    """The digest of a file's bytes; None when it cannot be read."""
+    try:
+        return png_digest(path.read_bytes())
+    except OSError:
+        return None
