@@ -129,6 +129,7 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
     try:
         recording = job_dir is not None and cfg.record.format != "none"
         result = run_episode(cfg, k, record=recording)
+        logging_start = time.perf_counter()
         if recording:
             from museum.logs.writer import write_episode
 
@@ -140,7 +141,9 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
                 from museum.logs.rerun_view import save_rrd
 
                 save_rrd(read_episode(path), path.with_suffix(".rrd"))
-        return episode_row(cfg, result)
+        row = episode_row(cfg, result)
+        row["log_seconds"] = time.perf_counter() - logging_start  # wall time, like "seconds": not in the log
+        return row
     finally:
         _IN_EPISODE = False
 

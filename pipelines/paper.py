@@ -267,8 +267,11 @@ def main(argv: list[str] | None = None) -> int:
     from museum.atomic import os_error_text
     from museum.job import stop_on_sigterm
 
+    stages = {}
+    start = time.perf_counter()
     try:
         total = check_overrides(args.overrides)  # before anything is deleted or written
+        stages["checking every job's config"] = time.perf_counter() - start
         prepare_out(args.out, args.fresh)
     except PipelineError as err:
         print(f"pipelines.paper: {err}", file=sys.stderr)
@@ -277,7 +280,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pipelines.paper: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
         return 1
     stop_on_sigterm()
-    start = time.perf_counter()
     stop = threading.Event()
     watcher = threading.Thread(target=_progress, args=(args.out, total, stop), daemon=True)
     watcher.start()
@@ -285,7 +287,9 @@ def main(argv: list[str] | None = None) -> int:
         for preset in PRESETS:
             cmd = sweep_command(preset, args.out, args.overrides)
             print(f"[paper] {' '.join(cmd[2:])}", flush=True)
+            began = time.perf_counter()
             status = _run(cmd)
+            stages[f"the {preset} sweep"] = time.perf_counter() - began
             if status != 0:
                 print(f"[paper] the {preset} sweep did not finish whole (exit {status}); see its sweep.json",
                       file=sys.stderr)  # fmt: skip
@@ -302,13 +306,35 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         stop.set()
         watcher.join()
+    began = time.perf_counter()
     from analysis.report import main as report
 
     status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report")])
+    stages["the report"] = time.perf_counter() - began
     size = sum(p.stat().st_size for p in args.out.rglob("*") if p.is_file() and not p.is_symlink())
     print(f"[paper] done in {time.perf_counter() - start:.0f} s, {size / 1e9:.2f} GB in {args.out} "
           f"(full-rate logs): {args.out / 'report' / 'report.html'}")  # fmt: skip
+    print(f"[paper] {breakdown(args.out, stages)}")
     return status
+
+
+def breakdown(out: Path, stages: dict[str, float]) -> str:
+    """Where the wall time went: each stage, and the episodes' simulation and logging time in the
+    sweeps' workers (summed over workers, from each job's summary.csv; kept episodes count nothing)."""
+    import csv
+
+    work = {"seconds": 0.0, "log_seconds": 0.0}
+    for summary in itertools.chain(*(out.glob(f"{p}/*/summary.csv") for p in PRESETS)):
+        with open(summary, newline="") as f:
+            for row in csv.DictReader(f):
+                for key in work:
+                    try:
+                        work[key] += float(row.get(key) or 0.0)
+                    except ValueError:
+                        pass
+    parts = ", ".join(f"{name} {seconds:.1f} s" for name, seconds in stages.items())
+    return (f"wall time: {parts}; in the sweeps' workers: simulation {work['seconds']:.1f} s, logging "
+            f"{work['log_seconds']:.1f} s (summed over workers)")  # fmt: skip
 
 
 def cli() -> None:

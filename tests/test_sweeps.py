@@ -222,3 +222,26 @@ def test_extended_large_sweeps_the_density_scenario_and_the_report_draws_it(tmp_
     assert (
         "Fig. 4: with 3-12 robots" not in (tmp_path / "report" / "claims.md").read_text()
     )  # not the paper's runs
+
+
+def test_the_paper_breakdown_sums_each_jobs_worker_seconds_by_hand(tmp_path):
+    from pipelines.paper import breakdown
+
+    for preset, rows in (("simplest", "seconds,log_seconds\n1.5,0.25\n2.0,0.5\n"),
+                         ("extended", "seconds,log_seconds\n4.0,1.0\n,\n")):  # fmt: skip
+        (tmp_path / preset / "0_job").mkdir(parents=True)
+        (tmp_path / preset / "0_job" / "summary.csv").write_text(rows)  # a kept episode has no seconds
+    line = breakdown(tmp_path, {"checking every job's config": 3.04, "the simplest sweep": 9.96})
+    assert line == ("wall time: checking every job's config 3.0 s, the simplest sweep 10.0 s; in the sweeps' "
+                    "workers: simulation 7.5 s, logging 1.8 s (summed over workers)")  # fmt: skip
+
+
+def test_a_job_times_the_logging_of_each_episode_apart_from_its_simulation(tmp_path, small_cfg):
+    import csv
+
+    from museum.job import run_job
+
+    run_job(small_cfg("apf", steps=300), tmp_path / "job")
+    with open(tmp_path / "job" / "summary.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert rows and all(float(r["seconds"]) > 0 and float(r["log_seconds"]) > 0 for r in rows)
