@@ -4,8 +4,11 @@ Runs the ``paper_simplest`` and ``paper_extended`` sweeps (Hydra multiruns into 
 DIR/extended), then the report into DIR/report. Rerunning resumes: complete episode logs of the same
 configuration are kept and skipped (the sweep dirs are fixed, so the same jobs land in the same dirs);
 ``--fresh`` starts over, deleting only what museum wrote there. Extra arguments are Hydra overrides for
-both sweeps, e.g. ``episodes=10 steps=5000`` or ``launcher=joblib``; every job's config is checked before
-anything runs. Ctrl-C or SIGTERM stops cleanly; every finished episode is kept.
+both sweeps, e.g. ``episodes=10 steps=5000`` or ``launcher=joblib``; with overrides or ``--fresh``, every
+job's config is checked before anything is deleted or written. (Without either, nothing of the user's is at
+stake: the shipped presets are checked by the test suite, and Hydra composes every job before the first
+runs -- composing all 30 jobs once more would cost 3 s.) Ctrl-C or SIGTERM stops cleanly; every finished
+episode is kept.
 
 ``--powered`` then reads the report's claims off the stored logs and, for each job that an undecided
 claim uses, runs more episodes of it -- as many as decide the claim at 95% confidence and 80% power from
@@ -77,6 +80,15 @@ def check_overrides(overrides: list[str]) -> int:
 
             text = " ".join(hydra_error_text(err, sep=": ").split()).split(" Config search path")[0]
             raise PipelineError(f"invalid override in {' '.join(overrides) or '(none)'}: {text}") from err
+        total += len(jobs) * int(cfg.episodes)
+    return total
+
+
+def planned_episodes() -> int:
+    """The episodes both presets plan, as they ship (one composition per preset)."""
+    total = 0
+    for preset in PRESETS:
+        jobs, cfg = preset_jobs(f"paper_{preset}")
         total += len(jobs) * int(cfg.episodes)
     return total
 
@@ -270,8 +282,11 @@ def main(argv: list[str] | None = None) -> int:
     stages = {}
     start = time.perf_counter()
     try:
-        total = check_overrides(args.overrides)  # before anything is deleted or written
-        stages["checking every job's config"] = time.perf_counter() - start
+        if args.overrides or args.fresh:
+            total = check_overrides(args.overrides)  # before anything is deleted or written
+            stages["checking every job's config"] = time.perf_counter() - start
+        else:
+            total = planned_episodes()
         prepare_out(args.out, args.fresh)
     except PipelineError as err:
         print(f"pipelines.paper: {err}", file=sys.stderr)

@@ -26,6 +26,13 @@ def test_paper_presets_list_the_papers_jobs():
     assert {j[1] for j in jobs} == {"mode=apf", "mode=all80", "mode=sel50", "mode=learn"}
 
 
+def test_every_job_of_the_shipped_paper_presets_is_a_valid_config():
+    """pipelines.paper skips its own check of every job when given no overrides; this is that check."""
+    from pipelines.paper import check_overrides, planned_episodes
+
+    assert check_overrides([]) == planned_episodes() == 30 * (14 + 16)
+
+
 @pytest.mark.parametrize(
     "arm, mode, ratio", [("all95", "all", 0.95), ("sel10", "selective", 0.1), ("learn_nc", "learn", None)]
 )
