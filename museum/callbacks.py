@@ -35,8 +35,29 @@ def sweep_status(sweep_dir: Path) -> dict:
     return jobs
 
 
+BASIC_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
+
+
 class SweepReport(Callback):
-    """At the end of a multirun, list the failed jobs with their errors and write ``sweep.json``."""
+    """At the start of a multirun on the local launcher, start the episode workers while Hydra composes
+    the jobs; at its end, list the failed jobs with their errors and write ``sweep.json``."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        # other launchers run each job in a process of their own, which makes its own pool
+        if config.hydra.launcher.get("_target_") != BASIC_LAUNCHER:
+            return
+        from omegaconf import OmegaConf
+
+        from museum.config import from_dict
+        from museum.job import start_pool_in_background, worker_count
+
+        try:
+            tree = OmegaConf.to_container(config, resolve=False)
+            tree.pop("hydra", None)
+            primary = from_dict(OmegaConf.to_container(OmegaConf.create(tree), resolve=True))
+        except Exception:  # the jobs themselves report a bad config; there is just no early pool then
+            return
+        start_pool_in_background(worker_count(primary))
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)

@@ -96,6 +96,16 @@ def _pool(n: int) -> Executor:
     return _POOL[1]
 
 
+def start_pool_in_background(n: int) -> None:
+    """Make the pool of ``n`` workers now and start its processes from a thread: the forkserver loads
+    the compiled kernel (``museum.warm``, about a second) while the caller goes on -- a sweep composes its
+    jobs meanwhile. A pool of 1 is never made (``_run_episodes`` runs one worker in-process)."""
+    if n < 2:
+        return
+    pool = _pool(n)
+    threading.Thread(target=lambda: [pool.submit(int) for _ in range(n)], daemon=True).start()
+
+
 def shutdown_pool() -> None:
     """Stop the worker processes once their running episodes end (cancelling those not yet started)."""
     global _POOL

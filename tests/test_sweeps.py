@@ -252,3 +252,21 @@ def test_a_job_times_the_logging_of_each_episode_apart_from_its_simulation(tmp_p
     with open(tmp_path / "job" / "summary.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert rows and all(float(r["seconds"]) > 0 and float(r["log_seconds"]) > 0 for r in rows)
+
+
+@pytest.mark.parametrize("launcher, started", [(None, [2]), ("launcher=joblib", [])])
+def test_a_local_sweep_starts_its_workers_while_hydra_composes_the_jobs(monkeypatch, launcher, started):
+    """The local launcher runs every job in this process, so the episode pool is started at the sweep's
+    start; other launchers run jobs elsewhere and get none. One worker per core, at most the episodes."""
+    import museum.job
+    from museum.callbacks import SweepReport
+
+    calls = []
+    monkeypatch.setattr(museum.job, "start_pool_in_background", calls.append)
+    monkeypatch.setattr(museum.job.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
+    register_configs()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        overrides = ["episodes=2", *([launcher] if launcher else [])]
+        cfg = compose("config", overrides=overrides, return_hydra_config=True)
+    SweepReport().on_multirun_start(cfg)
+    assert calls == started
