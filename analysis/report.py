@@ -354,9 +354,23 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
 
     # the forkserver imports what reading and drawing need once, while this process imports what the
     # claims need (``_prepare_claims``): on 2 cores the two overlap
-    preload = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
-    with LazyPool(len(os.sched_getaffinity(0)), preload=preload) as pool:
+    with LazyPool(len(os.sched_getaffinity(0)), preload=WORKER_PRELOAD) as pool:
         return _build_report(dirs, out, stages or Stages(), pool)
+
+
+WORKER_PRELOAD = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
+"""what the report's worker processes import once, in the forkserver"""
+
+
+def prepare(dirs: list[Path]) -> None:
+    """Do now what a report over ``dirs`` can do before its last logs exist: import and compose what the
+    claims need, read the rows of the logs there already are into their cache (on this core), and start
+    the workers' forkserver. ``pipelines.paper`` calls it while its second sweep runs."""
+    from museum.pools import start_server
+
+    _prepare_claims()
+    load_rows(dirs, workers=1)
+    start_server(WORKER_PRELOAD)
 
 
 def _prepare_claims() -> None:

@@ -26,6 +26,16 @@ def context(preload: Sequence[str] = ()) -> multiprocessing.context.BaseContext:
     return ctx
 
 
+def start_server(preload: Sequence[str] = ()) -> None:
+    """Start the forkserver now (it imports ``preload``), so that the first pool later forks its workers
+    at once; nothing where there is no forkserver."""
+    context(preload)
+    if START_METHOD == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def process_pool(
     workers: int,
     preload: Sequence[str] = (),

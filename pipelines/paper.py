@@ -298,11 +298,17 @@ def main(argv: list[str] | None = None) -> int:
     stop = threading.Event()
     watcher = threading.Thread(target=_progress, args=(args.out, total, stop), daemon=True)
     watcher.start()
+    prefetch = None
     try:
         for preset in PRESETS:
             cmd = sweep_command(preset, args.out, args.overrides)
             print(f"[paper] {' '.join(cmd[2:])}", flush=True)
             began = time.perf_counter()
+            if preset != PRESETS[0] and prefetch is None:
+                # this process only waits for the sweep: meanwhile it prepares the report on the finished
+                # sweeps (imports, their rows, the report's workers) in the gaps the sweep leaves on a core
+                prefetch = threading.Thread(target=_prepare_report, args=(args.out, PRESETS[:1]), daemon=True)
+                prefetch.start()
             status = _run(cmd)
             stages[f"the {preset} sweep"] = time.perf_counter() - began
             if status != 0:
@@ -322,6 +328,8 @@ def main(argv: list[str] | None = None) -> int:
         stop.set()
         watcher.join()
     began = time.perf_counter()
+    if prefetch is not None:
+        prefetch.join()
     from analysis.report import main as report
 
     status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report")])
@@ -331,6 +339,17 @@ def main(argv: list[str] | None = None) -> int:
           f"(full-rate logs): {args.out / 'report' / 'report.html'}")  # fmt: skip
     print(f"[paper] {breakdown(args.out, stages)}")
     return status
+
+
+def _prepare_report(out: Path, presets: tuple[str, ...]) -> None:
+    """``analysis.report.prepare`` on the finished sweeps; a failure here only means the report does
+    that work itself."""
+    try:
+        from analysis.report import prepare
+
+        prepare([out / p for p in presets])
+    except Exception:
+        pass
 
 
 def breakdown(out: Path, stages: dict[str, float]) -> str:

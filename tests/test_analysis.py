@@ -352,3 +352,22 @@ def test_paired_differences_pair_episodes_of_the_same_world_by_hand():
     assert paired["waste diff (points)"].startswith(f"{d.mean():.1f} [")
     p = stats.ttest_rel([10.0, 20, 30, 40, 50], [5.0, 5, 5, 5, 60]).pvalue
     assert paired["paired t-test p"] == f"{p:.3g}"
+
+
+def test_preparing_a_report_on_the_finished_logs_caches_their_rows_and_changes_nothing(tmp_path, small_cfg):
+    import json
+
+    from analysis.load import CACHE
+    from analysis.report import prepare
+
+    for mode in ("apf", "learn"):
+        cfg = small_cfg(mode, steps=400)
+        write_episode(tmp_path / mode / "episodes" / "ep_000.mcap", cfg, run_episode(cfg, 0, record=True))
+    prepare([tmp_path / "apf"])
+    assert set(json.loads((tmp_path / "apf" / "episodes" / CACHE).read_text())) == {"ep_000.mcap"}
+    assert not (tmp_path / "learn" / "episodes" / CACHE).exists()
+    build_report([tmp_path / "apf", tmp_path / "learn"], tmp_path / "prepared")
+    for p in tmp_path.rglob(CACHE):
+        p.unlink()
+    build_report([tmp_path / "apf", tmp_path / "learn"], tmp_path / "plain")
+    assert _outputs(tmp_path / "prepared") == _outputs(tmp_path / "plain")
