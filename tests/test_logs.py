@@ -275,3 +275,34 @@ def test_read_events_skips_the_full_rate_chunks_and_matches_the_whole_log(learn_
     with pytest.raises(LogError, match="bad_state.mcap"):
         read_episode(bad)
     assert read_events(bad).summary == events.summary
+
+
+def test_logs_of_the_old_layout_read_the_same(learn_log, tmp_path, monkeypatch):
+    """Logs written before the light channels had chunks of their own (every chunk held every topic, in
+    time order) give the same events, summary and rows: only slower, since every chunk is read."""
+    import museum.logs.writer as writer
+    from analysis.load import row_from_log
+    from museum.logs.reader import read_events
+
+    cfg, result, path = learn_log
+
+    def mixed(self, w, full_rate):
+        for log_time, _, channel_id, data, sequence in sorted(self.messages, key=lambda m: (m[0], m[1])):
+            w.add_message(channel_id, log_time, data, log_time, sequence=sequence)
+
+    monkeypatch.setattr(writer._InLogTimeOrder, "write_to", mixed)
+    old = tmp_path / "job" / "episodes" / "ep_000.mcap"
+    write_episode(old, cfg, result, config_yaml="mode:\n  name: learn\n")
+    with open(old, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert any(len(c.message_index_offsets) == len(TOPICS) for c in summary.chunk_indexes)  # mixed indeed
+    new, before = read_events(path), read_events(old)
+    assert before.summary == new.summary
+    for topic, columns in new.events.items():
+        for name, values in columns.items():
+            np.testing.assert_array_equal(before.events[topic][name], values)
+    ours = row_from_log(path)
+    theirs = row_from_log(old)
+    assert {k: v for k, v in theirs.items() if k not in ("path", "job")} == {
+        k: v for k, v in ours.items() if k not in ("path", "job")
+    }
