@@ -102,8 +102,9 @@ def start_pool_in_background(n: int) -> None:
     jobs meanwhile. A pool of 1 is never made (``_run_episodes`` runs one worker in-process)."""
     if n < 2:
         return
-    pool = _pool(n)
-    threading.Thread(target=lambda: [pool.submit(int) for _ in range(n)], daemon=True).start()
+    from museum.pools import start_workers_in_background
+
+    start_workers_in_background(_pool(n), n)
 
 
 def shutdown_pool() -> None:

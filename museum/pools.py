@@ -65,10 +65,7 @@ class LazyPool:
     def start_in_background(self) -> None:
         """Start the workers from a thread, so the caller can work while they import their modules (the
         first pool also starts the forkserver, which imports ``preload`` once)."""
-        import threading
-
-        pool = self.get()
-        threading.Thread(target=lambda: [pool.submit(int) for _ in range(self.workers)], daemon=True).start()
+        start_workers_in_background(self.get(), self.workers)
 
     @property
     def started(self) -> bool:
@@ -81,3 +78,19 @@ class LazyPool:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None:
+    """Have ``pool`` start its ``workers`` processes from a thread (an executor starts one per task
+    submitted). A pool shut down meanwhile (Ctrl-C) just ends the thread, without a traceback."""
+    import threading
+    from concurrent.futures.process import BrokenProcessPool
+
+    def start() -> None:
+        try:
+            for _ in range(workers):
+                pool.submit(int)
+        except (RuntimeError, BrokenProcessPool):
+            pass
+
+    threading.Thread(target=start, daemon=True).start()

@@ -38,3 +38,20 @@ def test_every_pool_goes_through_museum_pools():
         if re.search(r"ProcessPoolExecutor\(|multiprocessing\.(Pool|Process|get_context)\(", text):
             offenders.append(str(path.relative_to(ROOT)))
     assert not offenders, f"pools made outside museum.pools: {offenders}"
+
+
+def test_starting_workers_of_a_pool_already_shut_down_ends_quietly(monkeypatch):
+    """Ctrl-C can shut a pool down while its workers are being started from a thread: no traceback."""
+    import threading
+
+    from museum.pools import process_pool, start_workers_in_background
+
+    errors = []
+    monkeypatch.setattr(threading, "excepthook", errors.append)
+    pool = process_pool(2)
+    pool.shutdown()
+    before = set(threading.enumerate())
+    start_workers_in_background(pool, 2)
+    for thread in set(threading.enumerate()) - before:
+        thread.join(timeout=10)
+    assert errors == []
