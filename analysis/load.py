@@ -208,6 +208,32 @@ def _safe_row(path: Path) -> tuple[dict | None, str | None]:
     return row, None
 
 
+READ_AHEAD_HEAD, READ_AHEAD_TAIL = 64 * 1024, 16 * 1024
+"""bytes of each log the OS is asked to fetch ahead: the head holds the header, the metadata and (for
+most logs) the light chunk; the tail the summary section and the footer"""
+
+
+def ask_to_read_ahead(paths: list[Path]) -> None:
+    """Ask the OS to start reading the head and tail of every log now, all at once: from a cold disk,
+    workers reading one log after another wait on each read in turn (Linux; elsewhere nothing)."""
+    if not hasattr(os, "posix_fadvise"):
+        return
+    for path in paths:
+        try:
+            fd = os.open(path, os.O_RDONLY)
+        except OSError:
+            continue  # the worker reports it
+        try:
+            size = os.fstat(fd).st_size
+            os.posix_fadvise(fd, 0, min(size, READ_AHEAD_HEAD), os.POSIX_FADV_WILLNEED)
+            tail = max(0, size - READ_AHEAD_TAIL)
+            os.posix_fadvise(fd, tail, size - tail, os.POSIX_FADV_WILLNEED)
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+
+
 def load_rows(
     dirs: list[Path], workers: int = 0, pool=None, while_starting: Callable[[], None] | None = None
 ) -> tuple[pd.DataFrame, list[str]]:
@@ -237,6 +263,7 @@ def load_rows(
         if n > 1 and len(todo) > 8:
             from museum.pools import process_pool
 
+            ask_to_read_ahead(todo)
             if pool is not None:
                 pool.start_in_background()
                 if while_starting is not None:

@@ -371,3 +371,20 @@ def test_preparing_a_report_on_the_finished_logs_caches_their_rows_and_changes_n
         p.unlink()
     build_report([tmp_path / "apf", tmp_path / "learn"], tmp_path / "plain")
     assert _outputs(tmp_path / "prepared") == _outputs(tmp_path / "plain")
+
+
+def test_the_os_is_asked_to_read_ahead_each_logs_head_and_tail_by_hand(tmp_path, monkeypatch):
+    import os
+
+    import analysis.load as load
+
+    small, big = tmp_path / "small.mcap", tmp_path / "big.mcap"
+    small.write_bytes(b"x" * 1000)
+    big.write_bytes(b"x" * (200 * 1024))
+    asked = []
+    monkeypatch.setattr(
+        os, "posix_fadvise", lambda fd, offset, length, advice: asked.append((offset, length))
+    )
+    load.ask_to_read_ahead([small, tmp_path / "gone.mcap", big])  # a missing log is the worker's to report
+    head, tail = load.READ_AHEAD_HEAD, load.READ_AHEAD_TAIL
+    assert asked == [(0, 1000), (0, 1000), (0, head), (200 * 1024 - tail, tail)]
