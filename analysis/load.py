@@ -258,7 +258,9 @@ def load_rows(
             rows.append(hit["row"])
         else:
             todo.append(path)
-    n = workers or len(os.sched_getaffinity(0))
+    from museum.pools import cpu_count
+
+    n = workers or cpu_count()
     if todo:
         if n > 1 and len(todo) > 8:
             from museum.pools import process_pool

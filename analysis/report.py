@@ -348,13 +348,11 @@ def _tables_stage(
 def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> int:
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable).
     ``stages`` receives the wall time of each stage."""
-    import os
-
-    from museum.pools import LazyPool
+    from museum.pools import LazyPool, cpu_count
 
     # the forkserver imports what reading and drawing need once, while this process imports what the
     # claims need (``_prepare_claims``): on 2 cores the two overlap
-    with LazyPool(len(os.sched_getaffinity(0)), preload=WORKER_PRELOAD) as pool:
+    with LazyPool(cpu_count(), preload=WORKER_PRELOAD) as pool:
         return _build_report(dirs, out, stages or Stages(), pool)
 
 

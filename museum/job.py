@@ -43,7 +43,9 @@ class JobError(Exception):
 
 def worker_count(cfg: Config) -> int:
     """Worker processes for a job: cfg.workers, or one per core; never more than the episodes."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    from museum.pools import cpu_count
+
+    cores = cpu_count()
     return max(1, min(cfg.workers or cores, cfg.episodes))
 
 

@@ -17,6 +17,16 @@ from concurrent.futures import ProcessPoolExecutor
 START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 
 
+def cpu_count() -> int:
+    """The cores this process may run on (its affinity where the OS has one, e.g. under taskset or a
+    container's CPU set), at least 1."""
+    import os
+
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def context(preload: Sequence[str] = ()) -> multiprocessing.context.BaseContext:
     """The multiprocessing context of every museum pool; ``preload``: modules the server imports once
     (only the first pool of a process starts the server, so its preload is the one that counts)."""
