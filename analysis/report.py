@@ -34,7 +34,7 @@ from analysis.figures import (
 )
 from analysis.load import load_rows
 from analysis.models import models_line
-from analysis.stage_cache import StageCache, file_digest, png_digest, rows_key
+from analysis.stage_cache import StageCache, png_digest, read_file, rows_key
 from analysis.stats import fmt_interval, mean_interval, share_interval
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
@@ -408,11 +408,13 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool) -> int:
     images: dict[str, bytes | None] = {}
     todo = []
     for name, _title, draw, args in figures:
-        key, png = rows_key(name, *args), out / f"{name}.png"
+        key, data = rows_key(name, *args), read_file(out / f"{name}.png")
         # a drawn figure is reused while its PNG in ``out`` is the one this cache entry wrote
-        hit, digest = cache.get(name, key, valid=lambda d, png=png: d is None or file_digest(png) == d)
+        hit, digest = cache.get(
+            name, key, valid=lambda d, data=data: d is None or (data is not None and png_digest(data) == d)
+        )
         if hit:
-            images[name] = None if digest is None else png.read_bytes()
+            images[name] = None if digest is None else data
         else:
             todo.append((name, key, draw, args))
     parallel = (

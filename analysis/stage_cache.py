@@ -106,9 +106,9 @@ def png_digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def file_digest(path: Path) -> str | None:
-    """The digest of a file's bytes; None when it cannot be read."""
+def read_file(path: Path) -> bytes | None:
+    """A file's bytes; None when it cannot be read (absent, a directory, no permission)."""
     try:
-        return png_digest(path.read_bytes())
+        return path.read_bytes()
     except OSError:
         return None

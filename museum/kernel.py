@@ -180,8 +180,9 @@ class Record(NamedTuple):
 class Sensing(NamedTuple):
     """What every robot senses in one step, from the positions at its start (scratch, rewritten each step).
 
-    Distances are found through a uniform grid of cells wider than the largest sensing radius (a cell list), so a step costs O(n) rather than O(n^2). What each body senses is a list sorted by index,
-    so that every force sums its terms in the order of the all-pairs loop of ``museum.reference`` and gives
+    Distances are found through a uniform grid of cells wider than the largest sensing radius (a cell
+    list), so a step costs O(n) rather than O(n^2). What each body senses is a list sorted by index, so
+    that every force sums its terms in the order of the all-pairs loop of ``museum.reference`` and gives
     the same floats, bit for bit. A list that outgrows its capacity stops the step before anything moves
     (``sense`` returns False) and ``grown`` makes room: see ``run_steps``."""
 
@@ -284,9 +285,7 @@ def grid_side(n_bodies: int, p: KernelParams) -> int:
     if p.target_motion == EVASIVE:
         reach = max(reach, p.evade_radius)
     side = 1
-    while (side + 1) * reach * (1.0 + 1e-9) <= p.arena and (side + 1) * (
-        side + 1
-    ) * BODIES_PER_CELL <= n_bodies:
+    while (side + 1) * reach * (1.0 + 1e-9) <= p.arena and (side + 1) ** 2 * BODIES_PER_CELL <= n_bodies:
         side += 1
     return side if side >= GRID_MIN_SIDE else 1
 

@@ -248,8 +248,6 @@ def test_light_channels_have_chunks_of_their_own(learn_log):
 
 def test_read_events_skips_the_full_rate_chunks_and_matches_the_whole_log(learn_log, tmp_path):
     cfg, result, path = learn_log
-    from mcap.reader import make_reader as reader_of
-
     from museum.logs.reader import read_events
 
     events = read_events(path)
@@ -265,7 +263,7 @@ def test_read_events_skips_the_full_rate_chunks_and_matches_the_whole_log(learn_
     np.testing.assert_array_equal(events.events["/robots/decision"]["q"], result.trace.decisions[:, -3:])
     # a flipped byte inside a full-rate chunk: the whole read fails on its CRC, the events read never sees it
     with open(path, "rb") as f:
-        summary = reader_of(f).get_summary()
+        summary = make_reader(f).get_summary()
     state_channel = next(c.id for c in summary.channels.values() if c.topic == "/world/state")
     full = next(c for c in summary.chunk_indexes if state_channel in c.message_index_offsets)
     data = bytearray(path.read_bytes())
