@@ -40,7 +40,8 @@ BASIC_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
 
 class SweepReport(Callback):
     """At the start of a multirun on the local launcher, start the episode workers while Hydra composes
-    the jobs; at its end, list the failed jobs with their errors and write ``sweep.json``."""
+    the jobs, and let each job return once its episodes are queued (``museum.run.PIPELINE``); at its end,
+    finish the last job, list the failed jobs with their errors and write ``sweep.json``."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         # other launchers run each job in a process of their own, which makes its own pool
@@ -48,6 +49,7 @@ class SweepReport(Callback):
             return
         from omegaconf import OmegaConf
 
+        from museum import run
         from museum.config import from_dict
         from museum.job import start_pool_in_background, worker_count
 
@@ -58,8 +60,13 @@ class SweepReport(Callback):
         except Exception:  # the jobs themselves report a bad config; there is just no early pool then
             return
         start_pool_in_background(worker_count(primary))
+        run.PIPELINE = True  # each job finishes the one before it; on_multirun_end finishes the last
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from museum import run
+
+        run.finish_running_job()
+        run.PIPELINE = False
         sweep_dir = Path(config.hydra.sweep.dir)
         if not sweep_dir.is_dir():
             return

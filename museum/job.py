@@ -360,8 +360,20 @@ def run_job(
     each log (defaults to the dataclass as YAML). Raises ConfigError for a bad config, JobError when the
     job dir or the machine cannot take the job, KeyboardInterrupt on Ctrl-C or SIGTERM.
     """
+    return start_job(cfg, job_dir, config_yaml, on_episode).finish()
+
+
+def start_job(
+    cfg: Config,
+    job_dir: Path | None,
+    config_yaml: str | None = None,
+    on_episode: Callable[[dict], None] | None = None,
+) -> RunningJob:
+    """``run_job`` up to its episodes: checks the config and the job dir, then queues the episodes in the
+    worker pool and returns without waiting for them (``RunningJob.finish`` does). A sweep starts the
+    next job while this one's episodes run. Raises as ``run_job`` does."""
     validate(cfg)  # a Config changed after it was built is checked again
-    start = time.perf_counter()
+    started = time.perf_counter()
     recording = job_dir is not None and cfg.record.format != "none"
     n_workers = worker_count(cfg)
     check_memory(cfg, n_workers, recording)
@@ -374,25 +386,10 @@ def run_job(
                 from omegaconf import OmegaConf
 
                 config_yaml = OmegaConf.to_yaml(OmegaConf.create(asdict(cfg)))
-        todo = [k for k in range(cfg.episodes) if k not in rows]
-        progress = Progress(len(todo), _label(cfg), cfg.progress)
         stop_on_sigterm()
-        try:
-            _run_episodes(cfg, todo, rows, n_workers, job_dir, config_yaml, progress, on_episode)
-        except KeyboardInterrupt:
-            stop_pool()  # abandon running episodes now; every finished one is already a complete file
-            if job_dir is not None:
-                done = complete_on_disk(cfg, job_dir)
-                info = {"status": "interrupted", "complete": done, "episodes": cfg.episodes,
-                        "error": f"stopped with {done} of {cfg.episodes} episode logs complete"}  # fmt: skip
-                write_atomic(job_dir / "job.json", json.dumps(info, indent=1))
-            raise
-        finally:
-            progress.close()
-        ordered = [rows[k] for k in sorted(rows)]
-        if job_dir is not None:
-            _write_summary(job_dir, cfg, ordered, time.perf_counter() - start, len(todo))
-        return ordered
+        job = RunningJob(cfg, job_dir, config_yaml, rows, n_workers, on_episode, started)
+        job.submit()
+        return job
     except OSError as err:
         stop_pool()
         raise JobError(
@@ -400,42 +397,104 @@ def run_job(
         ) from err
 
 
-def _run_episodes(cfg, todo, rows, n_workers, job_dir, config_yaml, progress, on_episode) -> None:
-    target_dir = str(job_dir) if job_dir is not None else None
+class RunningJob:
+    """A job whose episodes are queued (``start_job``): ``finish`` collects them and writes the summary,
+    ``abandon`` records that the job was stopped."""
 
-    def done(k: int, row: dict) -> None:
-        rows[k] = row
-        progress.update()
-        if on_episode:
-            on_episode(row)
+    def __init__(self, cfg, job_dir, config_yaml, rows, n_workers, on_episode, started):
+        self.cfg, self.job_dir, self.config_yaml, self.rows = cfg, job_dir, config_yaml, rows
+        self.n_workers, self.on_episode, self.started = n_workers, on_episode, started
+        self.todo = [k for k in range(cfg.episodes) if k not in rows]
+        self.in_pool = n_workers > 1 and len(self.todo) > 1
+        """the episodes run in the worker pool (else in this process, one after another, in ``finish``)"""
+        self.futures: dict = {}
+        self.pool: Executor | None = None
 
-    if n_workers == 1 or len(todo) <= 1:
-        for k in todo:
-            done(k, run_and_record(cfg, k, target_dir, config_yaml))
-        return
-    pending = list(todo)
-    for _attempt in range(POOL_RESTARTS + 1):
-        pool = _pool(n_workers)
-        futures = {pool.submit(run_and_record, cfg, k, target_dir, config_yaml): k for k in pending}
-        try:
-            for future in as_completed(futures):
-                done(futures[future], future.result())
+    def submit(self) -> None:
+        """Queue the episodes not yet done in the worker pool (a job of one worker waits for ``finish``)."""
+        if not self.in_pool:
             return
-        except BrokenProcessPool:
-            # a worker died (kill -9, the OOM killer): keep what finished, replace the pool, redo the rest
-            global _POOL
-            _POOL = None
-            for future, k in futures.items():
-                if k not in rows and future.done() and not future.cancelled() and future.exception() is None:
-                    done(k, future.result())
-            pending = [k for k in pending if k not in rows]
-            log.warning(
-                f"{_label(cfg)}: a worker process died; restarting the pool and redoing {len(pending)} episodes"
-            )
-    raise JobError(
-        f"worker processes died {POOL_RESTARTS + 1} times (killed by the OS, e.g. out of memory?); "
-        f"{len(rows)} of {cfg.episodes} episodes are complete and kept, rerun to resume."
-    )
+        target_dir = str(self.job_dir) if self.job_dir is not None else None
+        self.pool = _pool(self.n_workers)
+        pending = [k for k in self.todo if k not in self.rows]
+        self.futures = {self.pool.submit(run_and_record, self.cfg, k, target_dir, self.config_yaml): k
+                        for k in pending}  # fmt: skip
+
+    def finish(self) -> list[dict]:
+        """Wait for the episodes, write summary.csv and job.json; returns the rows by episode. Raises
+        JobError, KeyboardInterrupt (after recording the stop in job.json) as ``run_job`` does."""
+        progress = Progress(len(self.todo), _label(self.cfg), self.cfg.progress)
+        try:
+            try:
+                self._collect(progress)
+            except KeyboardInterrupt:
+                stop_pool()  # abandon running episodes now; every finished one is already a complete file
+                self.abandon()
+                raise
+            finally:
+                progress.close()
+            ordered = [self.rows[k] for k in sorted(self.rows)]
+            if self.job_dir is not None:
+                seconds = time.perf_counter() - self.started
+                _write_summary(self.job_dir, self.cfg, ordered, seconds, len(self.todo))
+            return ordered
+        except OSError as err:
+            stop_pool()
+            raise JobError(
+                f"{os_error_text(err)}; complete episode logs already written are kept, rerun to resume."
+            ) from err
+
+    def abandon(self) -> None:
+        """Record in job.json that the job stopped, and how many of its episode logs are complete (the
+        caller has stopped the pool)."""
+        if self.job_dir is None:
+            return
+        done = complete_on_disk(self.cfg, self.job_dir)
+        info = {"status": "interrupted", "complete": done, "episodes": self.cfg.episodes,
+                "error": f"stopped with {done} of {self.cfg.episodes} episode logs complete"}  # fmt: skip
+        write_atomic(self.job_dir / "job.json", json.dumps(info, indent=1))
+
+    def _done(self, k: int, row: dict, progress: Progress) -> None:
+        self.rows[k] = row
+        progress.update()
+        if self.on_episode:
+            self.on_episode(row)
+
+    def _collect(self, progress: Progress) -> None:
+        if not self.in_pool:
+            target_dir = str(self.job_dir) if self.job_dir is not None else None
+            for k in self.todo:
+                self._done(k, run_and_record(self.cfg, k, target_dir, self.config_yaml), progress)
+            return
+        global _POOL
+        for _attempt in range(POOL_RESTARTS + 1):
+            if not self.futures:
+                self.submit()
+            try:
+                for future in as_completed(self.futures):
+                    self._done(self.futures[future], future.result(), progress)
+                return
+            except BrokenProcessPool:
+                # a worker died (kill -9, the OOM killer): keep what finished, replace the pool, redo the rest
+                if _POOL is not None and _POOL[1] is self.pool:
+                    _POOL = None  # (a job queued after this one may have replaced it already)
+                for future, k in self.futures.items():
+                    if (
+                        k not in self.rows
+                        and future.done()
+                        and not future.cancelled()
+                        and future.exception() is None
+                    ):
+                        self._done(k, future.result(), progress)
+                self.futures = {}
+                log.warning(
+                    f"{_label(self.cfg)}: a worker process died; restarting the pool and redoing "
+                    f"{sum(1 for k in self.todo if k not in self.rows)} episodes"
+                )
+        raise JobError(
+            f"worker processes died {POOL_RESTARTS + 1} times (killed by the OS, e.g. out of memory?); "
+            f"{len(self.rows)} of {self.cfg.episodes} episodes are complete and kept, rerun to resume."
+        )
 
 
 def _label(cfg: Config) -> str:

@@ -3,6 +3,11 @@
 The Hydra entry point is thin: it turns the composed config into a validated ``Config`` and calls
 ``museum.job.run_job``, the plain function the tests call. A user's mistake or an environment fault is
 one paragraph on stderr and exit status 2 (bad config) or 1 (the job could not run), never a traceback.
+
+In a sweep on the local launcher, a job returns once its episodes are queued in the worker pool and the
+next job finishes it (waits for its episodes, writes its summary, prints its table) after queueing its
+own: Hydra's composing of each job (about 0.1 s) then overlaps the episodes instead of idling the
+workers. Ctrl-C or SIGTERM records the stop in both jobs' job.json.
 """
 
 from __future__ import annotations
@@ -29,24 +34,73 @@ def failure_path(job_dir: Path) -> Path:
     return job_dir.parent / FAILURES / f"{job_dir.name}.json"
 
 
+_RUNNING: list = []
+"""the job whose episodes are in the worker pool, not yet finished: ``(RunningJob, job_dir, multirun)``"""
+PIPELINE = False
+"""set by ``museum.callbacks.SweepReport`` for a sweep on the local launcher (it finishes the last job): a
+job then returns once its episodes are queued, and the next job finishes it after queueing its own, so
+the workers run episodes while Hydra composes the next job"""
+
+
 def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
-    """Validate, run the job into Hydra's output dir, print its table. Errors: see the module doc."""
+    """Validate, run the job into Hydra's output dir, print its table (in a sweep on the local launcher:
+    queue its episodes, then finish the job before it). Errors: see the module doc."""
     from hydra.core.hydra_config import HydraConfig
 
-    from museum.job import JobError, format_table, run_job
+    from museum.job import JobError, start_job, worker_count
 
     hc = HydraConfig.get()
     job_dir = Path(hc.runtime.output_dir)
     multirun = hc.mode is not None and hc.mode.name == "MULTIRUN"
     if multirun:
         failure_path(job_dir).unlink(missing_ok=True)
+    job = None
     try:
         config = from_dict(OmegaConf.to_container(cfg, resolve=True))
-        rows = run_job(config, job_dir, config_yaml=OmegaConf.to_yaml(cfg, resolve=True))
+        if _RUNNING and _RUNNING[0][0].n_workers != worker_count(config):
+            finish_running_job()  # its pool is not this job's size: finish it before the pool is replaced
+        job = start_job(config, job_dir, config_yaml=OmegaConf.to_yaml(cfg, resolve=True))
     except (ConfigError, JobError) as err:
         if not multirun:
             print(f"museum.run: {err}", file=sys.stderr)
             sys.exit(2 if isinstance(err, ConfigError) else 1)
+        _record_failure(job_dir, f"{type(err).__name__}: {err}")
+    except KeyboardInterrupt:
+        stop_running_job()
+        raise
+    except Exception as err:  # one failing job must not stop the rest of a sweep
+        if not multirun:
+            raise
+        log.exception("job %s failed", job_dir)
+        _record_failure(job_dir, f"{type(err).__name__}: {err}")
+    try:
+        finish_running_job()  # the job before, whose episodes ran while Hydra composed this one
+    except KeyboardInterrupt:
+        if job is not None:
+            job.abandon()  # its queued episodes went with the pool
+        raise
+    if job is None:
+        return None
+    _RUNNING.append((job, job_dir, multirun))
+    if multirun and PIPELINE and job.in_pool:
+        return None
+    return finish_running_job()
+
+
+def finish_running_job() -> list[dict] | None:
+    """Wait for the job whose episodes are in the pool and print its table (in a sweep: or record its
+    failure); its rows, or None. On Ctrl-C or SIGTERM the job records the stop, and the interrupt goes on."""
+    from museum.job import JobError, format_table
+
+    if not _RUNNING:
+        return None
+    job, job_dir, multirun = _RUNNING.pop()
+    try:
+        rows = job.finish()
+    except JobError as err:
+        if not multirun:
+            print(f"museum.run: {err}", file=sys.stderr)
+            sys.exit(1)
         _record_failure(job_dir, f"{type(err).__name__}: {err}")
         return None
     except Exception as err:  # one failing job must not stop the rest of a sweep
@@ -57,6 +111,16 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
         return None
     print(f"\n{job_dir}\n{format_table(rows)}")
     return rows
+
+
+def stop_running_job() -> None:
+    """Stop the worker pool now and record the stop of the job whose episodes were in it."""
+    from museum.job import stop_pool
+
+    if _RUNNING:
+        job, _, _ = _RUNNING.pop()
+        stop_pool()
+        job.abandon()
 
 
 def _record_failure(job_dir: Path, error: str) -> None:
@@ -114,7 +178,14 @@ def cli() -> None:
     try:
         stop_on_sigterm()
         _stop_with_parent()
-        main()
+        try:
+            main()
+        except KeyboardInterrupt:
+            stop_running_job()
+            raise
+        except BaseException:
+            finish_running_job()  # what stopped the sweep is not the queued job's fault: it still finishes
+            raise
     except (HydraException, OmegaConfBaseException) as err:  # before OSError: a missing config is both
         if user_wants_traces:
             raise
@@ -136,4 +207,8 @@ def cli() -> None:
 
 
 if __name__ == "__main__":
-    cli()
+    # `python -m museum.run` runs this file as __main__; the sweep's callback sets PIPELINE and finishes the
+    # running job in the module museum.run, so the jobs must run from that module too
+    from museum.run import cli as museum_run_cli
+
+    museum_run_cli()

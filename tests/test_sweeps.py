@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -11,6 +12,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from museum.config import CONF_DIR, from_dict, register_configs
+from museum.layout import episode_path
 from museum.logs.reader import read_summary
 from pipelines.paper import preset_jobs
 from tests.conftest import run_module
@@ -259,10 +261,12 @@ def test_a_local_sweep_starts_its_workers_while_hydra_composes_the_jobs(monkeypa
     """The local launcher runs every job in this process, so the episode pool is started at the sweep's
     start; other launchers run jobs elsewhere and get none. One worker per core, at most the episodes."""
     import museum.job
+    import museum.run
     from museum.callbacks import SweepReport
 
     calls = []
     monkeypatch.setattr(museum.job, "start_pool_in_background", calls.append)
+    monkeypatch.setattr(museum.run, "PIPELINE", False)
     monkeypatch.setattr(museum.job.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
     register_configs()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
@@ -270,3 +274,81 @@ def test_a_local_sweep_starts_its_workers_while_hydra_composes_the_jobs(monkeypa
         cfg = compose("config", overrides=overrides, return_hydra_config=True)
     SweepReport().on_multirun_start(cfg)
     assert calls == started
+    assert museum.run.PIPELINE == bool(started)  # each job finishes the one before: only in this process
+
+
+def _launch_lines_and_tables(output: str) -> list[str]:
+    """'#k' for each of Hydra's launch lines and 'table k' for each job table, in the order printed."""
+    order = []
+    for line in output.splitlines():
+        if m := re.search(r"\t#(\d+) : ", line):
+            order.append(f"#{m.group(1)}")
+        elif m := re.match(r".*/sweep/(\d+)_[^/]*$", line):
+            order.append(f"table {m.group(1)}")
+    return order
+
+
+def test_a_local_sweep_queues_each_jobs_episodes_before_finishing_the_job_before(tmp_path):
+    """On the local launcher a job returns once its episodes are queued, and the next job finishes it:
+    the workers run episodes while Hydra composes. Each job's table comes after the next launch line,
+    and the logs are byte for byte those of the same jobs run one at a time."""
+    proc = multirun(tmp_path, "mode=apf,all,learn", "episodes=3", "steps=300", "workers=2")
+    assert proc.returncode == 0, proc.stderr
+    order = _launch_lines_and_tables(proc.stdout + proc.stderr)
+    assert order == ["#0", "#1", "table 0", "#2", "table 1", "table 2"]
+    status = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    assert [s["status"] for s in status.values()] == ["complete"] * 3
+    for job in ("0_mode=apf", "2_mode=learn"):
+        mode = job.split("=")[1]
+        single = run_module("museum.run", f"hydra.run.dir={tmp_path}/{mode}", "progress=false", f"mode={mode}",
+                            "episodes=3", "steps=300", "workers=2", cwd=tmp_path, timeout=240)  # fmt: skip
+        assert single.returncode == 0, single.stderr
+        for k in range(3):
+            swept, alone = episode_path(tmp_path / "sweep" / job, k), episode_path(tmp_path / mode, k)
+            assert swept.read_bytes() == alone.read_bytes()
+
+
+def test_jobs_of_another_pool_size_finish_the_job_before_first(tmp_path):
+    """The next job's pool would replace the one the job before still runs in (cancelling its episodes):
+    that job is finished first."""
+    proc = multirun(tmp_path, "mode=apf", "workers=2,3", "episodes=200", "steps=5000")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    status = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    assert [s["status"] for s in status.values()] == ["complete", "complete"]
+    for job in (tmp_path / "sweep").glob("*_*"):
+        if job.is_dir() and not job.name.startswith("."):
+            assert json.loads((job / "job.json").read_text())["episodes"] == 200
+
+
+def test_sigterm_mid_sweep_records_the_running_and_the_queued_job_and_resume_completes_both(tmp_path):
+    """SIGTERM while job 1 waits for job 0 (both in the pool): both record the stop, every log there is
+    complete, and the same command finishes both, keeping the logs already written."""
+    args = [sys.executable, "-m", "museum.run", "-m", f"hydra.sweep.dir={tmp_path}/sweep", "progress=false",
+            "mode=apf,all", "episodes=400", "steps=20000", "workers=2"]  # fmt: skip
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    first = tmp_path / "sweep" / "0_mode=apf" / "episodes"
+    queued = tmp_path / "sweep" / "1_mode=all"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (
+        len(list(first.glob("ep_*.mcap"))) >= 3 and (queued / "episodes").is_dir()
+    ):
+        time.sleep(0.05)
+    time.sleep(0.3)  # job 1 made its episodes dir in start_job, milliseconds before it waits for job 0
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    for job in ("0_mode=apf", "1_mode=all"):
+        info = json.loads((tmp_path / "sweep" / job / "job.json").read_text())
+        assert info["status"] == "interrupted", job
+        logs = sorted((tmp_path / "sweep" / job / "episodes").glob("ep_*.mcap"))
+        assert info["complete"] == len(logs) < 400
+        assert not list((tmp_path / "sweep" / job / "episodes").glob(".*"))
+        for path in logs:
+            read_summary(path)
+    kept = {p: p.stat().st_mtime_ns for p in first.glob("ep_*.mcap")}
+    rerun = run_module(*args[2:6], "mode=apf,all", "episodes=" + str(len(kept) + 2), "steps=20000", "workers=2",
+                       cwd=tmp_path, timeout=240)  # fmt: skip
+    assert rerun.returncode == 0, rerun.stdout + rerun.stderr
+    assert {p: p.stat().st_mtime_ns for p in kept} == kept
+    for job in ("0_mode=apf", "1_mode=all"):
+        assert json.loads((tmp_path / "sweep" / job / "job.json").read_text())["status"] == "complete"
