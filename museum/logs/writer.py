@@ -22,7 +22,14 @@ from museum.atomic import atomic_open
 from museum.config import Config, identity, identity_hash
 from museum.episode import EpisodeResult, episode_row
 from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
-from museum.logs.schemas import FULL_RATE_TOPICS, SUMMARY_SCHEMA, TOPICS, message_class, world_state_class
+from museum.logs.schemas import (
+    FULL_RATE_TOPICS,
+    MESSAGES,
+    SUMMARY_SCHEMA,
+    TOPICS,
+    message_class,
+    world_state_class,
+)
 from museum.states import state_counts
 
 PROFILE = "museum"
@@ -221,22 +228,89 @@ def _event_blocks(event_steps: np.ndarray, steps: int, block: int):
             yield first, min(first + block, steps), edges[b], edges[b + 1]
 
 
+_WIRE_VARINT, _WIRE_LENGTH = 0, 2
+_PACKED_DTYPES = {"float": "<f4", "double": "<f8", "bool": "u1"}
+"""the packed columns whose wire form is their values' little-endian bytes"""
+
+
+def _varints(values: np.ndarray) -> bytes:
+    """Protobuf varints of non-negative integers below 2**64 (an int32's negative value is its 64-bit
+    two's complement: ten bytes), all at once: seven bits a byte, low bits first, the top bit set on every
+    byte but a value's last."""
+    v = values.astype(np.uint64)
+    if not len(v) or v.max() < 0x80:
+        return v.astype(np.uint8).tobytes()
+    n = np.ones(len(v), np.int64)
+    for k in range(1, 10):
+        n += v >= np.uint64(1 << (7 * k))
+    out = np.empty(int(n.sum()), np.uint8)
+    starts = np.cumsum(n) - n
+    for j in range(int(n.max())):
+        has = n > j
+        low = (v[has] >> np.uint64(7 * j)) & np.uint64(0x7F)
+        out[starts[has] + j] = low.astype(np.uint8) | np.where(n[has] > j + 1, 0x80, 0).astype(np.uint8)
+    return out.tobytes()
+
+
+def _varint(value: int) -> bytes:
+    """One protobuf varint of a non-negative int (keys, lengths, scalars)."""
+    out = bytearray()
+    while value >= 0x80:
+        out.append(value & 0x7F | 0x80)
+        value >>= 7
+    out.append(value)
+    return bytes(out)
+
+
+@cache
+def _fields(name: str) -> tuple[tuple[str, str, int, int], ...]:
+    """(field, element type, key of a scalar, key of a packed column) for each field of ``name``."""
+    return tuple(
+        (field, kind.removeprefix("repeated "), number << 3 | _WIRE_VARINT, number << 3 | _WIRE_LENGTH)
+        for number, (field, kind) in enumerate(MESSAGES[name], start=1)
+    )
+
+
+def encode_block(name: str, **values) -> bytes:
+    """The serialized protobuf of event block ``name`` (``museum.logs.schemas.MESSAGES``), byte for byte
+    what ``message_class(name)(**values).SerializeToString()`` gives, built from numpy columns without
+    a Python object per value: filling repeated fields through protobuf cost more than the rest of a
+    learning log. Proto3: a scalar of 0 and an empty column are left out; columns are packed."""
+    out = []
+    for (field, element, scalar_key, packed_key), (_, kind) in zip(
+        _fields(name), MESSAGES[name], strict=True
+    ):
+        value = values.get(field)
+        if value is None:
+            continue
+        if not kind.startswith("repeated "):
+            if element != "uint32":
+                raise TypeError(f"encode_block writes uint32 scalars only, not {field}: {kind}")
+            if value:
+                out += [_varint(scalar_key), _varint(int(value))]
+            continue
+        column = np.asarray(value)
+        if not len(column):
+            continue
+        if element in _PACKED_DTYPES:
+            payload = column.astype(_PACKED_DTYPES[element]).tobytes()
+        else:  # uint32, int32
+            payload = _varints(column.astype(np.int64).astype(np.uint64))
+        out += [_varint(packed_key), _varint(len(payload)), payload]
+    return b"".join(out)
+
+
 def _write_columns(
-    writer: _InLogTimeOrder, channel: int, message, first: int, last: int, dt_ns: int, **columns
+    writer: _InLogTimeOrder, channel: int, name: str, first: int, last: int, dt_ns: int, **columns
 ) -> None:
-    """One event block: scalars set, repeated columns extended from numpy arrays."""
-    msg = message(first_step=first, n_steps=last - first)
-    for name, value in columns.items():
-        if isinstance(value, np.ndarray):
-            getattr(msg, name).extend(value.tolist())
-        else:
-            setattr(msg, name, value)
-    writer.add_message(channel, first * dt_ns, msg.SerializeToString(), first * dt_ns, sequence=first)
+    """One event block: scalars and numpy columns, encoded at once (``encode_block``)."""
+    data = encode_block(name, first_step=first, n_steps=last - first, **columns)
+    writer.add_message(channel, first * dt_ns, data, first * dt_ns, sequence=first)
 
 
 def _write_weights(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
-    message = message_class(TOPICS["/robots/weight"])
-    channel = ch.protobuf("/robots/weight", message)
+    name = TOPICS["/robots/weight"]
+    channel = ch.protobuf("/robots/weight", message_class(name))
     w = trace.weight
     changed = np.ones_like(w, dtype=bool)
     changed[1:] = w[1:] != w[:-1]
@@ -246,7 +320,7 @@ def _write_weights(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, d
         _write_columns(
             writer,
             channel,
-            message,
+            name,
             first,
             last,
             dt_ns,
@@ -259,12 +333,9 @@ def _write_weights(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, d
 def _write_decisions(
     writer: _InLogTimeOrder, ch: _Channels, cfg: Config, decisions: np.ndarray, dt_ns: int
 ) -> None:
-    dec_message, rew_message = (
-        message_class(TOPICS["/robots/decision"]),
-        message_class(TOPICS["/robots/reward"]),
-    )
-    dec_channel = ch.protobuf("/robots/decision", dec_message)
-    rew_channel = ch.protobuf("/robots/reward", rew_message)
+    dec_name, rew_name = TOPICS["/robots/decision"], TOPICS["/robots/reward"]
+    dec_channel = ch.protobuf("/robots/decision", message_class(dec_name))
+    rew_channel = ch.protobuf("/robots/reward", message_class(rew_name))
     col = {name: k for k, name in enumerate(DECISION_FIELDS)}
     cap_r = cfg.learn.max_robots_state
     steps = decisions[:, col["step"]].astype(np.int64)
@@ -276,17 +347,17 @@ def _write_decisions(
             for name in ("step", "robot", "prev_state", "state", "action")
         }
         flags = {name: rows[:, col[name]] != 0 for name in ("explored", "frozen", "froze_prev")}
+        state_targets, state_robots = state_counts(ints["state"], cap_r)
         _write_columns(
-            writer, dec_channel, dec_message, first, last, dt_ns,
-            n_actions=n_actions, **ints, state_targets=state_counts(ints["state"], cap_r)[0],
-            state_robots=state_counts(ints["state"], cap_r)[1],
+            writer, dec_channel, dec_name, first, last, dt_ns,
+            n_actions=n_actions, **ints, state_targets=state_targets, state_robots=state_robots,
             weight=rows[:, col["weight"]], q=rows[:, N_DECISION_FIELDS:].ravel(), **flags,
         )  # fmt: skip
         upd = rows[rows[:, col["prev_state"]] >= 0]
         if len(upd):
             terms = {k: upd[:, col[f"reward_{k}"]] for k in ("tt", "nr", "sc", "wt")}
             _write_columns(
-                writer, rew_channel, rew_message, first, last, dt_ns,
+                writer, rew_channel, rew_name, first, last, dt_ns,
                 step=upd[:, col["step"]].astype(np.int64), robot=upd[:, col["robot"]].astype(np.int64),
                 state=upd[:, col["prev_state"]].astype(np.int64), **terms, total=upd[:, col["reward"]],
             )  # fmt: skip
