@@ -15,7 +15,6 @@ import logging
 import os
 import signal
 import sys
-import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, as_completed
@@ -28,7 +27,7 @@ from museum.config import Config, ConfigError, LearnMode, identity, identity_dif
 from museum.episode import episode_row, memory_estimate, run_episode
 from museum.layout import EPISODE_FILE, EPISODES, episode_path
 from museum.metrics import METRIC_NAMES
-from museum.procs import on_death
+from museum.procs import on_death, stop_on_sigterm
 
 log = logging.getLogger("museum")
 
@@ -320,18 +319,6 @@ class Progress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
-
-
-def _raise_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
-
-
-def stop_on_sigterm() -> None:
-    """Make SIGTERM stop a job the way Ctrl-C does: finished episodes kept, the rest cancelled. SIGINT is
-    set too: a process started in the background of a shell inherits it ignored, and Ctrl-C must work."""
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _raise_interrupt)
-        signal.signal(signal.SIGINT, _raise_interrupt)
 
 
 # --- the job ----------------------------------------------------------------------------------------

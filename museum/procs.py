@@ -4,6 +4,7 @@ dead writers, workers outliving their job, a run outliving its pipeline)."""
 from __future__ import annotations
 
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable
@@ -52,3 +53,15 @@ def on_death(pid: int, then: Callable[[], None], every: float = 0.25) -> None:
         then()
 
     threading.Thread(target=watch, daemon=True, name=f"museum-watch-{pid}").start()
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def stop_on_sigterm() -> None:
+    """Make SIGTERM stop a job the way Ctrl-C does: finished episodes kept, the rest cancelled. SIGINT is
+    set too: a process started in the background of a shell inherits it ignored, and Ctrl-C must work."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise_interrupt)
+        signal.signal(signal.SIGINT, _raise_interrupt)

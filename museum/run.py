@@ -170,7 +170,7 @@ def cli() -> None:
     from omegaconf.errors import OmegaConfBaseException
 
     from museum.atomic import os_error_text
-    from museum.job import stop_on_sigterm
+    from museum.procs import stop_on_sigterm
 
     register_configs()
     user_wants_traces = "HYDRA_FULL_ERROR" in os.environ

@@ -186,24 +186,30 @@ def hydra_quote(value: str) -> str:
 # --- running the sweeps -------------------------------------------------------------------------------
 
 
-def _progress(out: Path, total: int, stop: threading.Event) -> None:
-    """One bar for the whole pipeline (episode logs on disk / planned); log lines when not a terminal."""
+def _progress(out: Path, total: int | None, stop: threading.Event) -> None:
+    """One bar for the whole pipeline (episode logs on disk / planned); log lines when not a terminal.
+    ``total=None``: the shipped presets' count, composed here while the first sweep starts."""
+    if total is None:
+        try:
+            total = planned_episodes()
+        except Exception:  # the sweeps report a broken preset themselves; this bar just has no total
+            total = 0
     count = lambda: sum(1 for _ in itertools.chain(*(out.glob(f"{p}/*/episodes/ep_*.mcap") for p in PRESETS)))  # noqa: E731
     if sys.stderr.isatty():
         from tqdm import tqdm
 
-        bar = tqdm(total=total, desc="paper", unit="ep", position=1)
+        bar = tqdm(total=total or None, desc="paper", unit="ep", position=1)
         while not stop.wait(0.5):
-            bar.n = min(count(), total)
+            bar.n = min(count(), total or count())
             bar.refresh()
-        bar.n = min(count(), total)
+        bar.n = min(count(), total or count())
         bar.close()
         return
     last = -1
     while not stop.wait(10.0):
         done = count()
         if done != last:
-            print(f"[paper] {done}/{total} episodes", flush=True)
+            print(f"[paper] {done}/{total or '?'} episodes", flush=True)
             last = done
 
 
@@ -277,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both sweeps")
     args = ap.parse_args(argv)
     from museum.atomic import os_error_text
-    from museum.job import stop_on_sigterm
+    from museum.procs import stop_on_sigterm
 
     stages = {}
     start = time.perf_counter()
@@ -286,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
             total = check_overrides(args.overrides)  # before anything is deleted or written
             stages["checking every job's config"] = time.perf_counter() - start
         else:
-            total = planned_episodes()
+            total = None  # the progress thread counts them: composing takes 0.4 s, and the sweep can start
         prepare_out(args.out, args.fresh)
     except PipelineError as err:
         print(f"pipelines.paper: {err}", file=sys.stderr)
