@@ -338,7 +338,7 @@ MODE_SCHEMAS: dict[str, type] = {
 }
 """the schema of each control mode (a new controller: its schema here)"""
 MODES = tuple(MODE_SCHEMAS)
-"""the control modes, in the order of their kernel codes (museum.kernel.MODE_CODES)"""
+"""the control modes, in the order of their kernel codes (museum.kernel_data.MODE_CODES)"""
 SECTIONS: dict[str, type] = {
     "scenario": ScenarioConfig,
     "team": TeamConfig,

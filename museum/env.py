@@ -65,7 +65,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
     ):
         from gymnasium import spaces
 
-        from museum import kernel, states
+        from museum import kernel, kernel_data, states
         from museum.episode import kernel_params
 
         for name, value, allowed in (
@@ -87,7 +87,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.agents: list[str] = []
         self.weights = np.asarray(cfg.learn.weights, dtype=np.float64)
         self.p = kernel_params(cfg)._replace(
-            mode=kernel.EXTERNAL, external_velocity=action_type == "velocity"
+            mode=kernel_data.EXTERNAL, external_velocity=action_type == "velocity"
         )
         self.n_states = states.n_states(self.p.cap_t, self.p.cap_r)
         self._speed_factor = np.asarray(speed_factors(cfg), dtype=np.float64)
@@ -126,6 +126,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
             onset_targets,
             record_of,
         )
+        from museum.kernel_data import new_sensing
 
         options = options or {}
         episode = options.get("episode", 0 if seed is not None else self._episode + 1)
@@ -145,7 +146,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.memory = new_memory(self.n_robots, self.n_states, self.weights, 0.0, no_trace.decisions,
                                  streams.explore, n_targets=onset_targets(self.p, self.n_targets),
                                  speed_factor=self._speed_factor)  # fmt: skip
-        self.sensing = k.new_sensing(self.n_robots, self.n_targets)
+        self.sensing = new_sensing(self.n_robots, self.n_targets)
         self._state = np.zeros(self.n_robots, dtype=np.int64)
         self._prev_state = np.zeros(self.n_robots, dtype=np.int64)
         self.sums = np.zeros(N_SUMS)

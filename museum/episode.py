@@ -15,7 +15,7 @@ import numpy as np
 
 from museum import states
 from museum.config import AdjustMode, Config, ConfigError, LearnMode, config_columns, identity, speed_factors
-from museum.kernel import (
+from museum.kernel_data import (
     FREEZE_MEAN,
     FREEZE_SECOND,
     FREEZE_UPDATED,
@@ -27,7 +27,6 @@ from museum.kernel import (
     Record,
     World,
     new_sensing,
-    run_steps,
     sensing_layout,
 )
 from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, mask_words, metrics_from_sums
@@ -208,7 +207,7 @@ class Trace:
     observed: np.ndarray  # (steps, n_r, words) uint32, bit j % 32 of word j // 32 = robot observes target j
     weight: np.ndarray  # (steps, n_r) float32, attraction weight used in each step
     state: np.ndarray  # (steps, n_r) uint8, learning state index
-    decisions: np.ndarray  # (n_decisions, N_DECISION_FIELDS + n_a) float64, see kernel.DECISION_FIELDS
+    decisions: np.ndarray  # (n_decisions, N_DECISION_FIELDS + n_a) float64, see kernel_data.DECISION_FIELDS
 
 
 def trace_layout(steps: int, n_r: int, n_t: int, n_a: int, learning: bool) -> dict[str, tuple[tuple, type]]:
@@ -307,6 +306,8 @@ def simulate(
     p: KernelParams, steps: int, world: World, memory: Memory, sums: np.ndarray, trace: Trace
 ) -> None:
     """Run the compiled loop over ``steps`` steps in chunks (arrays updated in place)."""
+    from museum.kernel import run_steps  # numba loads here, not where jobs are only planned or checked
+
     n_r, n_t = world.robot_xy.shape[0], world.target_xy.shape[0]
     sensing = new_sensing(n_r, n_t)
     state = np.zeros(n_r, dtype=np.int64)

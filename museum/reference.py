@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from museum.kernel import (
+from museum.kernel_data import (
     EVASIVE,
     FREEZE_SECOND,
     FREEZE_UPDATED,

@@ -29,7 +29,7 @@ def fixed_policy_episode(
     """Waste %, reward per 100 steps of each robot, % of steps in (1,1), for one episode of fixed play."""
     from museum import episode as ep
     from museum import states
-    from museum.kernel import DECISION_COLUMN
+    from museum.kernel_data import DECISION_COLUMN
 
     streams = ep.episode_streams(cfg.seed, k)
     scene = ep.initial_scene(cfg, streams)

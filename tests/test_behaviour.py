@@ -7,7 +7,8 @@ import pytest
 
 from museum.config import AdjustMode, Config, LearnConfig, LearnMode
 from museum.episode import kernel_params
-from museum.kernel import DECISION_COLUMN, adjust_weight, attraction_profile, repulsion_profile, should_freeze
+from museum.kernel import adjust_weight, attraction_profile, repulsion_profile, should_freeze
+from museum.kernel_data import DECISION_COLUMN
 from museum.reference import Learner, Sensed, World
 from museum.states import state_index
 

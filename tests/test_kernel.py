@@ -5,7 +5,7 @@ import pytest
 
 from museum.config import LearnConfig, TargetsConfig
 from museum.episode import run_episode
-from museum.kernel import LEARN
+from museum.kernel_data import LEARN
 from museum.metrics import episode_metrics
 from museum.reference import episode_twin, run_reference
 from tests.conftest import EXTENDED
@@ -178,7 +178,7 @@ def test_a_crowded_arena_fails_placement_with_a_message():
 
 def test_memory_estimate_by_hand(small_cfg):
     from museum.episode import memory_estimate
-    from museum.kernel import N_DECISION_FIELDS
+    from museum.kernel_data import N_DECISION_FIELDS
 
     cfg = small_cfg("learn", steps=1000)
     n_s = 16
@@ -212,10 +212,10 @@ def test_the_state_formula_by_hand_and_compiled():
 
 
 def test_decision_column_constants_name_their_fields():
-    from museum import kernel
+    from museum import kernel_data
 
-    for name, column in kernel.DECISION_COLUMN.items():
-        assert getattr(kernel, f"D_{name.upper()}") == column, name
+    for name, column in kernel_data.DECISION_COLUMN.items():
+        assert getattr(kernel_data, f"D_{name.upper()}") == column, name
 
 
 def test_more_than_32_targets_equal_the_reference_and_recompute_from_the_masks(small_cfg):
@@ -268,7 +268,7 @@ def test_cell_list_episodes_equal_the_all_pairs_reference(small_cfg, motion, n_r
 def test_lists_that_outgrow_their_room_grow_mid_episode_and_change_nothing(small_cfg, monkeypatch, motion):
     """40 robots and 40 targets in a 2 m arena: every list holds more than the 32 it starts with. The
     episode grows them as it goes and equals the all-pairs twin; starting from room 1 changes nothing."""
-    from museum import kernel
+    from museum import kernel, kernel_data
 
     cfg = small_cfg("learn", steps=150, scenario=crowd(40, 40, 2.0))
     cfg.targets = TargetsConfig(motion=motion)
@@ -281,7 +281,7 @@ def test_lists_that_outgrow_their_room_grow_mid_episode_and_change_nothing(small
     np.testing.assert_array_equal(fast.trace.weight, weights.astype(np.float32))
     np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
     needs.clear()
-    monkeypatch.setattr(kernel, "INITIAL_CAPACITY", 1)
+    monkeypatch.setattr(kernel_data, "INITIAL_CAPACITY", 1)
     tight = run_episode(cfg, 0, record=True)
     grew = np.array(needs).max(axis=0)
     assert (

@@ -11,6 +11,7 @@ from museum import kernel as K
 from museum import reference as R
 from museum.config import BehaviourConfig, Config, ConfigError, LearnConfig, LearnMode, TeamConfig
 from museum.episode import Scene, kernel_params, new_memory, run_episode
+from museum.kernel_data import DECISION_COLUMN, new_sensing
 from tests.test_kernel import SHORT, reference_run
 from tests.test_twins import TRIG, random_scene, twins
 
@@ -149,7 +150,7 @@ def credit_run(p, observing):
     """Feed both twins' reward terms a hand-made schedule: ``observing[t]`` the robots that observe the
     one target at step t. Returns each twin's per-step TT earners."""
     n_r = 2
-    sensing = K.new_sensing(n_r, 1)
+    sensing = new_sensing(n_r, 1)
     memory = new_memory(n_r, 16, np.ones(3), 0.0, np.empty((0, 18)), np.random.default_rng(0), n_targets=1,
                         speed_factor=np.ones(n_r))  # fmt: skip
     learner = R.Learner(p, [1.0] * 3, np.zeros((n_r, 16, 3)), np.zeros((n_r, 16), bool),
@@ -203,7 +204,7 @@ def test_contest_delay_zero_is_every_over_a_whole_episode(small_cfg):
     np.testing.assert_array_equal(base.trace.decisions, zero.trace.decisions)
     cfg.learn = LearnConfig(tracking_credit="first")
     first = run_episode(cfg, 0, record=True)
-    tt = K.DECISION_COLUMN["reward_tt"]
+    tt = DECISION_COLUMN["reward_tt"]
     assert first.trace.decisions[:, tt].sum() < base.trace.decisions[:, tt].sum()  # less credit handed out
 
 
@@ -226,7 +227,7 @@ def test_faster_robot_decides_more_often_in_an_episode(small_cfg):
     cfg = small_cfg("learn", steps=6000, team=TeamConfig(name="heterogeneous", lead_speed_factor=1.3))
     cfg.learn = LearnConfig(reselect_speed_exponent=2.0)
     timed = run_episode(cfg, 0, record=True).trace.decisions
-    robot, step = K.DECISION_COLUMN["robot"], K.DECISION_COLUMN["step"]
+    robot, step = DECISION_COLUMN["robot"], DECISION_COLUMN["step"]
     # the longest gap between two decisions of a robot is its reselect interval (59 and 100 steps)
     gaps = [np.diff(timed[timed[:, robot] == i, step]).max() for i in (0, 1)]
     assert gaps == [59, 100]

@@ -123,3 +123,24 @@ def test_console_scripts_are_declared():
     for target in scripts.values():
         module, func = target.split(":")
         assert callable(getattr(__import__(module, fromlist=[func]), func))
+
+
+def test_planning_and_checking_jobs_never_loads_the_compiler():
+    """A sweep's main process, the pipeline and the analysis plan, check and report jobs: importing
+    what they use, and estimating a job's memory, loads neither numba nor the compiled kernel (0.3 s at
+    each start, on the path before the first episode). Only running an episode does."""
+    code = (
+        "import sys\n"
+        "import museum.job, museum.run, museum.callbacks, museum.logs.writer, museum.logs.reader\n"
+        "import analysis.load, analysis.report, pipelines.paper\n"
+        "from museum.config import compose\n"
+        "from museum.episode import memory_estimate\n"
+        "memory_estimate(compose(['scenario=extended']), record=True)\n"
+        "print(sorted(m for m in ('numba', 'museum.kernel', 'llvmlite') if m in sys.modules))\n"
+        "from museum.episode import run_episode\n"
+        "run_episode(compose(['steps=10']), 0)\n"
+        "print('museum.kernel' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["[]", "True"]

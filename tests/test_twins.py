@@ -12,6 +12,7 @@ from museum import kernel as K
 from museum import reference as R
 from museum.config import AdjustMode, ApfMode, Config, LearnConfig, LearnMode, TargetsConfig
 from museum.episode import Scene, Streams, kernel_params, new_memory, new_world
+from museum.kernel_data import new_sensing
 from museum.states import n_states
 
 TRIG = 1e-12
@@ -146,7 +147,7 @@ def test_sense_and_force_on_random_scenes(seed):
     p = params()._replace(arena=3.0)
     n_r, n_t = int(rng.integers(1, 9)), int(rng.integers(1, 5))
     fast, ref, _ = twins(p, random_scene(rng, n_r, n_t, p.arena), seed)
-    sensing = K.new_sensing(n_r, n_t)
+    sensing = new_sensing(n_r, n_t)
     assert K.sense(fast, sensing, p)
     sensed = ref.sense()
     assert_lists_match(sensing, ref, p)
@@ -172,7 +173,7 @@ def test_sense_and_force_through_a_grid_of_cells(motion):
     for seed in range(3):
         rng = np.random.default_rng(seed)
         fast, ref, _ = twins(p, random_scene(rng, 150, 40, p.arena), seed)
-        sensing = K.new_sensing(150, 40)
+        sensing = new_sensing(150, 40)
         assert K.sense(fast, sensing, p)
         sensed = ref.sense()
         assert_lists_match(sensing, ref, p)
@@ -192,7 +193,7 @@ def test_one_step_of_motion_on_random_scenes(motion):
         p = params(motion)._replace(arena=2.0, evade_radius=0.8, dwell_mean=0.3, target_speed=0.3)
         n_r, n_t = int(rng.integers(1, 6)), int(rng.integers(1, 5))
         fast, ref, streams = twins(p, random_scene(rng, n_r, n_t, p.arena, n_e=4), seed)
-        sensing = K.new_sensing(n_r, n_t)
+        sensing = new_sensing(n_r, n_t)
         for _ in range(30):  # a few steps, so that waypoint targets arrive, dwell and leave
             assert K.sense(fast, sensing, p)
             ref.sense()
@@ -233,7 +234,7 @@ def test_controllers_on_a_random_sequence_of_sensings(mode):
     tables = dict(action_weights=weights, q=np.full((n_r, n_s, 3), 10.0), frozen=np.zeros((n_r, n_s), bool),
                   freeze_step=np.full((n_r, n_s), -1), rng=np.random.default_rng(9))  # fmt: skip
     ref = R.make_controller(mode, p, n_r, tables)
-    sensing = K.new_sensing(n_r, 1)
+    sensing = new_sensing(n_r, 1)
     for t in range(600):
         for i in range(n_r):
             nt, nr = int(rng.integers(0, 3)), int(rng.integers(0, 3))
@@ -277,7 +278,7 @@ def test_observation_masks_of_many_targets_take_several_words():
     for n_t in (31, 32, 33, 64, 65, 100):
         p = params()._replace(arena=3.0, sense_r=1.0)
         fast, ref, _ = twins(p, random_scene(rng, 4, n_t, p.arena), 0)
-        sensing = K.new_sensing(4, n_t)
+        sensing = new_sensing(4, n_t)
         while not K.sense(fast, sensing, p):  # past 32 targets in view the seen lists need more room
             sensing = K.grown(sensing)
         sensed = ref.sense()

@@ -21,7 +21,7 @@ from mcap_protobuf.schema import register_schema
 from museum.atomic import atomic_open
 from museum.config import Config, identity, identity_hash
 from museum.episode import EpisodeResult, episode_row
-from museum.kernel import DECISION_FIELDS, N_DECISION_FIELDS
+from museum.kernel_data import DECISION_FIELDS, N_DECISION_FIELDS
 from museum.logs.schemas import (
     FULL_RATE_TOPICS,
     MESSAGES,
