@@ -310,10 +310,10 @@ EDGE_UINTS = [0, 1, 127, 128, 16383, 16384, 2**21, 2**28 - 1, 2**28, 2**32 - 1]
 
 
 @pytest.mark.parametrize("name", ["museum.RobotWeightChanges", "museum.Decisions", "museum.Rewards"])
-@pytest.mark.parametrize("events", [0, 1, 10])
+@pytest.mark.parametrize("events", [0, 1, 10, 200])
 def test_event_blocks_encode_byte_for_byte_as_protobuf_does(name, events):
     """``encode_block`` is the protobuf library's serialization of the same values: every varint length
-    (each 7-bit boundary to 2**32 - 1), an int32 of -1 (ten bytes), floats rounded to float32, bools,
+    (each 7-bit boundary to 2**32 - 1), an int32 of -1 (ten bytes), short and long columns, floats rounded to float32, bools,
     a scalar of 0 left out, empty columns left out."""
     from museum.logs.schemas import MESSAGES, message_class
     from museum.logs.writer import encode_block
@@ -338,3 +338,23 @@ def test_event_blocks_encode_byte_for_byte_as_protobuf_does(name, events):
         **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
     ).SerializeToString()
     assert encode_block(name, **values) == expected
+
+
+@pytest.mark.parametrize("first_step, dt", [(0, 0.1), (19000, 0.0), (1000, -0.0)])
+def test_world_state_blocks_encode_byte_for_byte_as_protobuf_does(first_step, dt):
+    """The state block from numpy buffers is protobuf's own serialization of the same bytes: a dt of
+    +0.0 and a first step of 0 are left out, -0.0 is kept, an empty state field is left out."""
+    from museum.logs.schemas import WORLD_STATE, message_class
+    from museum.logs.writer import encode_block
+
+    rng = np.random.default_rng(first_step)
+    arrays = {
+        "robot_xy_f32": rng.random((7, 3, 2)).astype("<f4"),
+        "target_xy_f32": np.zeros((7, 0, 2), "<f4"),
+        "observed_u32": rng.integers(0, 2**32, (7, 3, 1), dtype=np.uint32),
+        "weight_f32": rng.random((7, 3)).astype("<f4"),
+        "state_u8": rng.integers(0, 256, (7, 3), dtype=np.uint8),
+    }
+    scalars = {"first_step": first_step, "n_steps": 7, "n_robots": 3, "n_targets": 0, "dt": dt}
+    expected = message_class(WORLD_STATE)(**scalars, **{k: a.tobytes() for k, a in arrays.items()})
+    assert encode_block(WORLD_STATE, **scalars, **arrays) == expected.SerializeToString()

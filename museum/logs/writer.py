@@ -6,6 +6,7 @@ Log time of every message is simulated time (step * dt), so the same seed gives 
 from __future__ import annotations
 
 import json
+import struct
 import subprocess
 from contextlib import contextmanager
 from functools import cache
@@ -27,6 +28,7 @@ from museum.logs.schemas import (
     MESSAGES,
     SUMMARY_SCHEMA,
     TOPICS,
+    WORLD_STATE,
     message_class,
     world_state_class,
 )
@@ -176,26 +178,27 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
 
 
 def _write_world(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
-    block_class = world_state_class()
-    channel = ch.protobuf("/world/state", block_class)
+    channel = ch.protobuf("/world/state", world_state_class())
     steps, n_r = trace.weight.shape
     n_t = trace.target_xy.shape[1]
     block = cfg.record.block_steps
+    as_stored = np.ascontiguousarray  # a copy only where the trace's dtype is not the stored one
     for first in range(0, steps, block):
         last = min(first + block, steps)
-        msg = block_class(
+        data = encode_block(
+            WORLD_STATE,
             first_step=first,
             n_steps=last - first,
             n_robots=n_r,
             n_targets=n_t,
             dt=cfg.scenario.dt,
-            robot_xy_f32=trace.robot_xy[first:last].astype("<f4").tobytes(),
-            target_xy_f32=trace.target_xy[first:last].astype("<f4").tobytes(),
-            observed_u32=trace.observed[first:last].astype("<u4").tobytes(),
-            weight_f32=trace.weight[first:last].astype("<f4").tobytes(),
-            state_u8=trace.state[first:last].astype("u1").tobytes(),
+            robot_xy_f32=as_stored(trace.robot_xy[first:last], "<f4"),
+            target_xy_f32=as_stored(trace.target_xy[first:last], "<f4"),
+            observed_u32=as_stored(trace.observed[first:last], "<u4"),
+            weight_f32=as_stored(trace.weight[first:last], "<f4"),
+            state_u8=as_stored(trace.state[first:last], "u1"),
         )
-        writer.add_message(channel, first * dt_ns, msg.SerializeToString(), first * dt_ns, sequence=first)
+        writer.add_message(channel, first * dt_ns, data, first * dt_ns, sequence=first)
 
 
 def _write_poses(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
@@ -228,9 +231,17 @@ def _event_blocks(event_steps: np.ndarray, steps: int, block: int):
             yield first, min(first + block, steps), edges[b], edges[b + 1]
 
 
-_WIRE_VARINT, _WIRE_LENGTH = 0, 2
+_WIRE_VARINT, _WIRE_64, _WIRE_LENGTH = 0, 1, 2
 _PACKED_DTYPES = {"float": "<f4", "double": "<f8", "bool": "u1"}
 """the packed columns whose wire form is their values' little-endian bytes"""
+
+
+_VARINT_LIMITS = np.array([1 << (7 * k) for k in range(1, 10)], dtype=np.uint64)
+"""the smallest value of 2, 3, ... 10 varint bytes"""
+FEW_EVENTS = 400
+"""a block of this many events or fewer is filled through protobuf itself, where numpy's cost per call
+outweighs the work (measured, weights / decisions blocks: 50 events 8 / 25 us that way against 29 / 114 us
+through encode_block; 500 events 42 / 175 against 37 / 138; 10000 events 786 / 4223 against 217 / 1138)"""
 
 
 def _varints(values: np.ndarray) -> bytes:
@@ -240,9 +251,7 @@ def _varints(values: np.ndarray) -> bytes:
     v = values.astype(np.uint64)
     if not len(v) or v.max() < 0x80:
         return v.astype(np.uint8).tobytes()
-    n = np.ones(len(v), np.int64)
-    for k in range(1, 10):
-        n += v >= np.uint64(1 << (7 * k))
+    n = 1 + np.searchsorted(_VARINT_LIMITS, v, side="right")
     out = np.empty(int(n.sum()), np.uint8)
     starts = np.cumsum(n) - n
     for j in range(int(n.max())):
@@ -262,49 +271,74 @@ def _varint(value: int) -> bytes:
     return bytes(out)
 
 
+def _wire_type(kind: str) -> int:
+    if kind.startswith("repeated ") or kind == "bytes":
+        return _WIRE_LENGTH
+    return _WIRE_64 if kind == "double" else _WIRE_VARINT
+
+
 @cache
-def _fields(name: str) -> tuple[tuple[str, str, int, int], ...]:
-    """(field, element type, key of a scalar, key of a packed column) for each field of ``name``."""
+def _fields(name: str) -> tuple[tuple[str, str, bytes], ...]:
+    """(field, type, key) for each field of ``name``, in field-number order."""
     return tuple(
-        (field, kind.removeprefix("repeated "), number << 3 | _WIRE_VARINT, number << 3 | _WIRE_LENGTH)
+        (field, kind, _varint(number << 3 | _wire_type(kind)))
         for number, (field, kind) in enumerate(MESSAGES[name], start=1)
     )
 
 
 def encode_block(name: str, **values) -> bytes:
-    """The serialized protobuf of event block ``name`` (``museum.logs.schemas.MESSAGES``), byte for byte
-    what ``message_class(name)(**values).SerializeToString()`` gives, built from numpy columns without
-    a Python object per value: filling repeated fields through protobuf cost more than the rest of a
-    learning log. Proto3: a scalar of 0 and an empty column are left out; columns are packed."""
+    """The serialized protobuf of block ``name`` (``museum.logs.schemas.MESSAGES``), byte for byte what
+    ``message_class(name)(**values).SerializeToString()`` gives, built from numpy arrays without a Python
+    object per value and without copying the state's bytes into a message and out again: filling repeated
+    fields through protobuf cost more than the rest of a learning log. A ``bytes`` field takes any
+    contiguous buffer (a numpy array of its dtype). Proto3: a scalar of 0 and an empty field are left out;
+    columns are packed."""
     out = []
-    for (field, element, scalar_key, packed_key), (_, kind) in zip(
-        _fields(name), MESSAGES[name], strict=True
-    ):
+    for field, kind, key in _fields(name):
         value = values.get(field)
         if value is None:
             continue
-        if not kind.startswith("repeated "):
-            if element != "uint32":
-                raise TypeError(f"encode_block writes uint32 scalars only, not {field}: {kind}")
+        if kind == "uint32":
             if value:
-                out += [_varint(scalar_key), _varint(int(value))]
-            continue
-        column = np.asarray(value)
-        if not len(column):
-            continue
-        if element in _PACKED_DTYPES:
-            payload = column.astype(_PACKED_DTYPES[element]).tobytes()
-        else:  # uint32, int32
-            payload = _varints(column.astype(np.int64).astype(np.uint64))
-        out += [_varint(packed_key), _varint(len(payload)), payload]
+                out += [key, _varint(int(value))]
+        elif kind == "double":
+            packed = struct.pack("<d", value)
+            if packed != bytes(8):  # proto3 leaves out +0.0 only
+                out += [key, packed]
+        elif kind == "bytes":
+            payload = memoryview(value)
+            if payload.nbytes:
+                out += [key, _varint(payload.nbytes), payload.cast("B")]
+        else:
+            column = np.asarray(value)
+            if not len(column):
+                continue
+            element = kind.removeprefix("repeated ")
+            if element in _PACKED_DTYPES:
+                payload = column.astype(_PACKED_DTYPES[element]).tobytes()
+            elif element in ("uint32", "int32"):
+                payload = _varints(column.astype(np.int64).astype(np.uint64))
+            else:
+                raise TypeError(f"encode_block cannot write {field}: {kind}")
+            out += [key, _varint(len(payload)), payload]
     return b"".join(out)
 
 
 def _write_columns(
     writer: _InLogTimeOrder, channel: int, name: str, first: int, last: int, dt_ns: int, **columns
 ) -> None:
-    """One event block: scalars and numpy columns, encoded at once (``encode_block``)."""
-    data = encode_block(name, first_step=first, n_steps=last - first, **columns)
+    """One event block: scalars and numpy columns; a long block encoded at once (``encode_block``), a short
+    one through protobuf, which gives the same bytes."""
+    if max(len(v) for v in columns.values() if isinstance(v, np.ndarray)) > FEW_EVENTS:
+        data = encode_block(name, first_step=first, n_steps=last - first, **columns)
+    else:
+        msg = message_class(name)(first_step=first, n_steps=last - first)
+        for field, value in columns.items():
+            if isinstance(value, np.ndarray):
+                getattr(msg, field).extend(value.tolist())
+            else:
+                setattr(msg, field, value)
+        data = msg.SerializeToString()
     writer.add_message(channel, first * dt_ns, data, first * dt_ns, sequence=first)
 
 
