@@ -114,16 +114,15 @@ CURVE_BINS = 20
 
 
 def weights_per_step(weights: dict[str, np.ndarray], steps: int, n_robots: int) -> np.ndarray:
-    """The (steps, n_robots) float32 weights, rebuilt from the weight-change events (every robot has one
-    at step 0, and one at each step its weight changed)."""
-    out = np.empty((steps, n_robots), dtype=np.float32)
-    at = np.arange(steps)
+    """The (n_robots, steps) float32 weights, rebuilt from the weight-change events (every robot has one
+    at step 0, and one at each step its weight changed): each value repeated until the next change."""
+    out = np.empty((n_robots, steps), dtype=np.float32)
     for i in range(n_robots):
         mine = weights["robot"] == i
         changes, values = weights["step"][mine], weights["weight"][mine].astype(np.float32)
         if not len(changes) or changes[0] != 0:
             raise ValueError(f"robot {i} has no weight event at step 0")
-        out[:, i] = values[np.searchsorted(changes, at, side="right") - 1]
+        out[i] = np.repeat(values, np.diff(changes, append=steps))
     return out
 
 
@@ -145,10 +144,11 @@ def learning_curves(
     s11 = state_index(1, 1, 1, max_robots_state)  # every cap is >= 1, so the target cap does not matter
     dec = events.get("/robots/decision")
     n_a = dec["q"].shape[1] if dec is not None else len(ACTION_NAMES)
+    # one mean per slice for all robots: each robot's row is contiguous, so each mean is the one numpy
+    # gives that robot's slice alone (the same pairwise sum, the same bits)
+    slice_means = np.array([weight[:, a:b].mean(axis=1) for a, b in zip(edges[:-1], edges[1:], strict=True)])
     for i in range(n_r):
-        out[f"curve_weight_r{i}"] = [
-            float(weight[a:b, i].mean()) for a, b in zip(edges[:-1], edges[1:], strict=True)
-        ]
+        out[f"curve_weight_r{i}"] = slice_means[:, i].tolist()
         if dec is None:
             out[f"freeze11_r{i}"] = -1
             out[f"curve_q11_r{i}"] = [[q_init] * n_a for _ in edges[1:]]
