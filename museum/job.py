@@ -388,7 +388,16 @@ class RunningJob:
     """A job whose episodes are queued (``start_job``): ``finish`` collects them and writes the summary,
     ``abandon`` records that the job was stopped."""
 
-    def __init__(self, cfg, job_dir, config_yaml, rows, n_workers, on_episode, started):
+    def __init__(
+        self,
+        cfg: Config,
+        job_dir: Path | None,
+        config_yaml: str | None,
+        rows: dict[int, dict],
+        n_workers: int,
+        on_episode: Callable[[dict], None] | None,
+        started: float,
+    ):
         self.cfg, self.job_dir, self.config_yaml, self.rows = cfg, job_dir, config_yaml, rows
         self.n_workers, self.on_episode, self.started = n_workers, on_episode, started
         self.todo = [k for k in range(cfg.episodes) if k not in rows]
