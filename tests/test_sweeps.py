@@ -352,3 +352,26 @@ def test_sigterm_mid_sweep_records_the_running_and_the_queued_job_and_resume_com
     assert {p: p.stat().st_mtime_ns for p in kept} == kept
     for job in ("0_mode=apf", "1_mode=all"):
         assert json.loads((tmp_path / "sweep" / job / "job.json").read_text())["status"] == "complete"
+
+
+def test_a_failure_finishing_the_job_before_is_recorded_against_that_job(tmp_path, monkeypatch):
+    """The job before finishes while Hydra runs the next one: its failure (a full disk writing its summary)
+    is recorded in its own failure file, not the current job's, and the sweep goes on."""
+    import museum.run
+    from museum.job import JobError
+
+    class FailsToFinish:
+        n_workers = 2
+
+        def finish(self):
+            raise JobError("No space left on device: summary.csv")
+
+    before, current = tmp_path / "sweep" / "0_mode=apf", tmp_path / "sweep" / "1_mode=all"
+    before.mkdir(parents=True)
+    current.mkdir()
+    monkeypatch.setattr(museum.run, "_RUNNING", [(FailsToFinish(), before, True)])
+    assert museum.run.finish_running_job() is None
+    assert museum.run._RUNNING == []
+    error = json.loads(museum.run.failure_path(before).read_text())["error"]
+    assert error == "JobError: No space left on device: summary.csv"
+    assert not museum.run.failure_path(current).exists()
