@@ -405,11 +405,12 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     return result
 
 
-def episode_row(cfg: Config, result: EpisodeResult) -> dict:
-    """One tidy row: every field of the configuration as a flat column (``museum.config.config_columns``),
-    the episode and its metrics, and the learning outcome."""
+def episode_row(cfg: Config, result: EpisodeResult, ident: dict | None = None) -> dict:
+    """One tidy row: every field of the configuration as a flat column (``museum.config.config_columns``
+    of ``ident``, the config's identity, computed here when not given), the episode and its metrics, and
+    the learning outcome."""
     row = {
-        **config_columns(identity(cfg)),
+        **config_columns(identity(cfg) if ident is None else ident),
         "episode": result.episode,
         "seed": result.seed,
         **{k: result.metrics[k] for k in METRIC_NAMES},

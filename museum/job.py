@@ -142,18 +142,19 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
         recording = job_dir is not None and cfg.record.format != "none"
         result = run_episode(cfg, k, record=recording)
         logging_start = time.perf_counter()
+        ident = identity(cfg)  # once per episode: the row, the log's row and its summary all use it
+        row = episode_row(cfg, result, ident)
         if recording:
             from museum.logs.writer import write_episode
 
             path = episode_path(Path(job_dir), k)
-            write_episode(path, cfg, result, config_yaml=config_yaml)
+            write_episode(path, cfg, result, config_yaml=config_yaml, row=row, ident=ident)
             if cfg.record.format == "mcap_rerun":
                 # the recording is a view of the log just written, so it can never disagree with it
                 from museum.logs.reader import read_episode
                 from museum.logs.rerun_view import save_rrd
 
                 save_rrd(read_episode(path), path.with_suffix(".rrd"))
-        row = episode_row(cfg, result)
         row["log_seconds"] = time.perf_counter() - logging_start  # wall time, like "seconds": not in the log
         return row
     finally:

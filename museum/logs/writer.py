@@ -134,8 +134,16 @@ def _dumps(obj: dict) -> bytes:
     return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
 
 
-def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: str | None = None) -> None:
-    """Write ``result`` (which must carry a trace) to ``path``; a crash leaves no file at ``path``."""
+def write_episode(
+    path: Path,
+    cfg: Config,
+    result: EpisodeResult,
+    config_yaml: str | None = None,
+    row: dict | None = None,
+    ident: dict | None = None,
+) -> None:
+    """Write ``result`` (which must carry a trace) to ``path``; a crash leaves no file at ``path``. ``row``
+    and ``ident`` are the episode's row and the config's identity, when the caller has them already."""
     trace = result.trace
     if trace is None:
         raise ValueError("write_episode needs an EpisodeResult recorded with record=True")
@@ -167,8 +175,8 @@ def write_episode(path: Path, cfg: Config, result: EpisodeResult, config_yaml: s
         if trace.decisions.shape[0] or cfg.mode.name == "learn":
             _write_decisions(queue, ch, cfg, trace.decisions, dt_ns)
         # the job's own row, so the analysis sees what the job printed (minus wall time: not reproducible)
-        row = {k: v for k, v in episode_row(cfg, result).items() if k != "seconds"}
-        ident = identity(cfg)
+        ident = identity(cfg) if ident is None else ident
+        row = {k: v for k, v in (row or episode_row(cfg, result, ident)).items() if k != "seconds"}
         summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row,
                    "config_hash": identity_hash(ident), "identity": ident}  # fmt: skip
         t_end = (steps - 1) * dt_ns
