@@ -358,3 +358,27 @@ def test_world_state_blocks_encode_byte_for_byte_as_protobuf_does(first_step, dt
     scalars = {"first_step": first_step, "n_steps": 7, "n_robots": 3, "n_targets": 0, "dt": dt}
     expected = message_class(WORLD_STATE)(**scalars, **{k: a.tobytes() for k, a in arrays.items()})
     assert encode_block(WORLD_STATE, **scalars, **arrays) == expected.SerializeToString()
+
+
+def test_pose_messages_are_byte_for_byte_protobufs_own():
+    """Each sample's PosesInFrame equals the message built pose by pose through protobuf: random positions,
+    a coordinate of exactly 0 (left out by proto3) and of -0.0 (kept), no bodies, time 0 and past a second."""
+    from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+
+    from museum.logs.writer import pose_messages
+
+    rng = np.random.default_rng(3)
+    xy = rng.random((6, 5, 2)).astype(np.float32) * 6
+    xy[2, 1, 0] = 0.0
+    xy[3, 4, 1] = -0.0
+    times = [0, 100_000_000, 2_500_000_000, 7, 10**12, 123_456_789_012]
+    for bodies in (xy, xy[:, :0]):
+        got = pose_messages(bodies, times)
+        for k, ns in enumerate(times):
+            msg = PosesInFrame(frame_id="world")
+            msg.timestamp.seconds, msg.timestamp.nanos = ns // 10**9, ns % 10**9
+            for x, y in bodies[k].tolist():
+                pose = msg.poses.add()
+                pose.orientation.w = 1.0
+                pose.position.x, pose.position.y = x, y
+            assert got[k] == msg.SerializeToString(), k

@@ -209,26 +209,49 @@ def _write_world(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_
         writer.add_message(channel, first * dt_ns, data, first * dt_ns, sequence=first)
 
 
+_POSE_ENTRY = np.frombuffer(
+    bytes.fromhex("1a1f0a1209" + "00" * 8 + "11" + "00" * 8 + "120921000000000000f03f"), np.uint8
+)
+"""one entry of ``foxglove.PosesInFrame.poses`` as protobuf writes it: the position's x at bytes 5-12 and y
+at 14-21 (z = 0 is left out), then the identity orientation (w = 1)"""
+
+
+def pose_messages(xy: np.ndarray, times_ns: list[int]) -> list[bytes]:
+    """The serialized ``foxglove.PosesInFrame`` (frame "world", identity orientations) of each sample of
+    ``xy`` ((samples, n, 2) positions) at ``times_ns``: byte for byte what protobuf writes, the poses as
+    one array of fixed 33-byte entries instead of two attribute sets per pose in Python. A sample with a
+    coordinate of exactly 0 (which proto3 leaves out, changing the entry's length) goes through protobuf."""
+    from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+
+    coords = np.ascontiguousarray(xy, dtype="<f8")
+    entries = np.tile(_POSE_ENTRY, (*coords.shape[:2], 1))
+    raw = coords.view(np.uint8).reshape(*coords.shape[:2], 16)
+    entries[..., 5:13], entries[..., 14:22] = raw[..., :8], raw[..., 8:]
+    has_zero = (coords == 0.0).any(axis=(1, 2))
+    header = PosesInFrame(frame_id="world")
+    out = []
+    for k, ns in enumerate(times_ns):
+        header.timestamp.seconds, header.timestamp.nanos = ns // 1_000_000_000, ns % 1_000_000_000
+        if not has_zero[k]:
+            out.append(header.SerializeToString() + entries[k].tobytes())  # fields 1, 2, then 3: in order
+            continue
+        msg = PosesInFrame(frame_id="world", timestamp=header.timestamp)
+        for x, y in coords[k].tolist():
+            pose = msg.poses.add()
+            pose.position.x, pose.position.y, pose.orientation.w = x, y, 1.0
+        out.append(msg.SerializeToString())
+    return out
+
+
 def _write_poses(writer: _InLogTimeOrder, ch: _Channels, cfg: Config, trace, dt_ns: int) -> None:
     from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 
     channels = (ch.protobuf("/robots/pose", PosesInFrame), ch.protobuf("/targets/pose", PosesInFrame))
-    steps = trace.weight.shape[0]
-    # one message per topic, re-filled for each sample: building fresh protobuf objects costs 5x more
-    messages = []
-    for xy in (trace.robot_xy, trace.target_xy):
-        msg = PosesInFrame(frame_id="world")
-        for _ in range(xy.shape[1]):
-            msg.poses.add().orientation.w = 1.0
-        messages.append(msg)
-    for t in range(0, steps, cfg.record.pose_every):
-        ns = t * dt_ns
-        for channel, msg, xy in zip(channels, messages, (trace.robot_xy, trace.target_xy), strict=True):
-            msg.timestamp.seconds, msg.timestamp.nanos = ns // 1_000_000_000, ns % 1_000_000_000
-            for pose, (x, y) in zip(msg.poses, xy[t].tolist(), strict=True):
-                pose.position.x = x
-                pose.position.y = y
-            writer.add_message(channel, ns, msg.SerializeToString(), ns, sequence=t)
+    samples = list(range(0, trace.weight.shape[0], cfg.record.pose_every))
+    times = [t * dt_ns for t in samples]
+    for channel, xy in zip(channels, (trace.robot_xy, trace.target_xy), strict=True):
+        for t, ns, data in zip(samples, times, pose_messages(xy[samples], times), strict=True):
+            writer.add_message(channel, ns, data, ns, sequence=t)
 
 
 def _event_blocks(event_steps: np.ndarray, steps: int, block: int):
