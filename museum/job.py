@@ -408,14 +408,23 @@ class RunningJob:
         self.pool: Executor | None = None
 
     def submit(self) -> None:
-        """Queue the episodes not yet done in the worker pool (a job of one worker waits for ``finish``)."""
+        """Queue the episodes not yet done in the worker pool (a job of one worker waits for ``finish``).
+        A pool broken already (a worker of the job before was killed) is left to ``finish``, which
+        replaces it."""
         if not self.in_pool:
             return
+        try:
+            self._queue()
+        except BrokenProcessPool:
+            pass  # what was queued before the break is kept; ``finish`` replaces the pool for the rest
+
+    def _queue(self) -> None:
         target_dir = str(self.job_dir) if self.job_dir is not None else None
         self.pool = _pool(self.n_workers)
         pending = [k for k in self.todo if k not in self.rows]
-        self.futures = {self.pool.submit(run_and_record, self.cfg, k, target_dir, self.config_yaml): k
-                        for k in pending}  # fmt: skip
+        self.futures = {}
+        for k in pending:
+            self.futures[self.pool.submit(run_and_record, self.cfg, k, target_dir, self.config_yaml)] = k
 
     def finish(self) -> list[dict]:
         """Wait for the episodes, write summary.csv and job.json; returns the rows by episode. Raises
@@ -465,9 +474,9 @@ class RunningJob:
             return
         global _POOL
         for _attempt in range(POOL_RESTARTS + 1):
-            if not self.futures:
-                self.submit()
             try:
+                if not self.futures:
+                    self._queue()
                 for future in as_completed(self.futures):
                     self._done(self.futures[future], future.result(), progress)
                 return

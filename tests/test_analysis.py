@@ -36,15 +36,13 @@ def test_rows_hold_the_metrics_of_the_state_and_problems_are_listed(tmp_path, sm
     assert again["row_digest"].tolist() == df["row_digest"].tolist() and df["row_digest"].nunique() == 2
 
 
-def test_a_summary_without_its_metrics_is_a_problem(tmp_path, small_cfg, monkeypatch):
-    import museum.logs.writer as writer
+def test_a_summary_without_its_metrics_is_a_problem(tmp_path, small_cfg):
+    from museum.episode import episode_row
 
     cfg = small_cfg("apf", steps=200)
-    real_row = writer.episode_row
-    monkeypatch.setattr(
-        writer, "episode_row", lambda c, r: {k: v for k, v in real_row(c, r).items() if k != "busy_robots"}
-    )
-    write_episode(tmp_path / "job" / "episodes" / "ep_000.mcap", cfg, run_episode(cfg, 0, record=True))
+    result = run_episode(cfg, 0, record=True)
+    row = {k: v for k, v in episode_row(cfg, result).items() if k != "busy_robots"}
+    write_episode(tmp_path / "job" / "episodes" / "ep_000.mcap", cfg, result, row=row)
     df, problems = load_rows([tmp_path])
     assert df.empty and len(problems) == 1 and "lacks the metrics busy_robots" in problems[0]
 

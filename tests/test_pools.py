@@ -4,6 +4,8 @@ import re
 import threading
 from pathlib import Path
 
+import pytest
+
 from museum.pools import process_pool
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -55,3 +57,32 @@ def test_starting_workers_of_a_pool_already_shut_down_ends_quietly(monkeypatch):
     for thread in set(threading.enumerate()) - before:
         thread.join(timeout=10)
     assert errors == []
+
+
+def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, small_cfg):
+    """In a sweep a job queues its episodes while the job before still runs: when a worker was killed in
+    between, the pool is broken before the job submits anything. The job still starts, and finishing it
+    replaces the pool and runs every episode."""
+    import os
+    import signal
+    from concurrent.futures.process import BrokenProcessPool
+
+    import museum.job as job
+    from museum.logs.reader import read_summary
+
+    cfg = small_cfg("apf", steps=200)
+    cfg.episodes, cfg.workers = 4, 2
+    pool = job._pool(2)
+    assert list(pool.map(abs, [-1, -2])) == [1, 2]  # the workers are up
+    os.kill(next(iter(pool._processes)), signal.SIGKILL)
+    with pytest.raises(BrokenProcessPool):
+        for _ in range(200):  # the pool notices the death within moments
+            pool.submit(abs, -1).result(timeout=10)
+    try:
+        running = job.start_job(cfg, tmp_path / "job")
+        rows = running.finish()
+    finally:
+        job.shutdown_pool()
+    assert [r["episode"] for r in rows] == [0, 1, 2, 3]
+    for k in range(4):
+        read_summary(tmp_path / "job" / "episodes" / f"ep_{k:03d}.mcap")
