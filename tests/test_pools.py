@@ -65,6 +65,7 @@ def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, smal
     replaces the pool and runs every episode."""
     import os
     import signal
+    import time
     from concurrent.futures.process import BrokenProcessPool
 
     import museum.job as job
@@ -72,12 +73,19 @@ def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, smal
 
     cfg = small_cfg("apf", steps=200)
     cfg.episodes, cfg.workers = 4, 2
+    job.shutdown_pool()
     pool = job._pool(2)
-    assert list(pool.map(abs, [-1, -2])) == [1, 2]  # the workers are up
+    # kill a worker mid-task, as the OOM killer does mid-episode: an idle worker can hold the queue's read
+    # lock, and killing it then would leave the other worker blocked on that lock for good
+    busy = [pool.submit(time.sleep, 1.0) for _ in range(2)]
+    deadline = time.monotonic() + 30
+    while not all(f.running() for f in busy) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.2)  # both workers are inside their sleep, past the queue
     os.kill(next(iter(pool._processes)), signal.SIGKILL)
     with pytest.raises(BrokenProcessPool):
-        for _ in range(200):  # the pool notices the death within moments
-            pool.submit(abs, -1).result(timeout=10)
+        busy[0].result(timeout=30)
+        busy[1].result(timeout=30)
     try:
         running = job.start_job(cfg, tmp_path / "job")
         rows = running.finish()
