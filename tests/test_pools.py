@@ -4,8 +4,6 @@ import re
 import threading
 from pathlib import Path
 
-import pytest
-
 from museum.pools import process_pool
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -59,33 +57,24 @@ def test_starting_workers_of_a_pool_already_shut_down_ends_quietly(monkeypatch):
     assert errors == []
 
 
-def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, small_cfg):
+def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, small_cfg, monkeypatch):
     """In a sweep a job queues its episodes while the job before still runs: when a worker was killed in
     between, the pool is broken before the job submits anything. The job still starts, and finishing it
-    replaces the pool and runs every episode."""
-    import os
-    import signal
-    import time
+    replaces the pool and runs every episode. (The broken pool is a stand-in that refuses work as a
+    broken ProcessPoolExecutor does: killing a real worker makes CPython's recovery differ by version.)"""
     from concurrent.futures.process import BrokenProcessPool
 
     import museum.job as job
     from museum.logs.reader import read_summary
 
+    class BrokenPool:
+        def submit(self, *args, **kwargs):
+            raise BrokenProcessPool("A child process terminated abruptly")
+
     cfg = small_cfg("apf", steps=200)
     cfg.episodes, cfg.workers = 4, 2
     job.shutdown_pool()
-    pool = job._pool(2)
-    # kill a worker mid-task, as the OOM killer does mid-episode: an idle worker can hold the queue's read
-    # lock, and killing it then would leave the other worker blocked on that lock for good
-    busy = [pool.submit(time.sleep, 1.0) for _ in range(2)]
-    deadline = time.monotonic() + 30
-    while not all(f.running() for f in busy) and time.monotonic() < deadline:
-        time.sleep(0.01)
-    time.sleep(0.2)  # both workers are inside their sleep, past the queue
-    os.kill(next(iter(pool._processes)), signal.SIGKILL)
-    with pytest.raises(BrokenProcessPool):
-        busy[0].result(timeout=30)
-        busy[1].result(timeout=30)
+    monkeypatch.setattr(job, "_POOL", (2, BrokenPool()))
     try:
         running = job.start_job(cfg, tmp_path / "job")
         rows = running.finish()
