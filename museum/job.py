@@ -380,9 +380,12 @@ def start_job(
         return job
     except OSError as err:
         stop_pool()
-        raise JobError(
-            f"{os_error_text(err)}; complete episode logs already written are kept, rerun to resume."
-        ) from err
+        raise _disk_error(err) from err
+
+
+def _disk_error(err: OSError) -> JobError:
+    """A job's environment fault (full or read-only disk) as the one message a user sees."""
+    return JobError(f"{os_error_text(err)}; complete episode logs already written are kept, rerun to resume.")
 
 
 class RunningJob:
@@ -402,6 +405,8 @@ class RunningJob:
         self.cfg, self.job_dir, self.config_yaml, self.rows = cfg, job_dir, config_yaml, rows
         self.n_workers, self.on_episode, self.started = n_workers, on_episode, started
         self.todo = [k for k in range(cfg.episodes) if k not in rows]
+        self.target_dir = str(job_dir) if job_dir is not None else None
+        """where the workers write the logs (None: no logs)"""
         self.in_pool = n_workers > 1 and len(self.todo) > 1
         """the episodes run in the worker pool (else in this process, one after another, in ``finish``)"""
         self.futures: dict = {}
@@ -419,12 +424,11 @@ class RunningJob:
             pass  # what was queued before the break is kept; ``finish`` replaces the pool for the rest
 
     def _queue(self) -> None:
-        target_dir = str(self.job_dir) if self.job_dir is not None else None
         self.pool = _pool(self.n_workers)
         pending = [k for k in self.todo if k not in self.rows]
         self.futures = {}
         for k in pending:
-            self.futures[self.pool.submit(run_and_record, self.cfg, k, target_dir, self.config_yaml)] = k
+            self.futures[self.pool.submit(run_and_record, self.cfg, k, self.target_dir, self.config_yaml)] = k
 
     def finish(self) -> list[dict]:
         """Wait for the episodes, write summary.csv and job.json; returns the rows by episode. Raises
@@ -446,9 +450,7 @@ class RunningJob:
             return ordered
         except OSError as err:
             stop_pool()
-            raise JobError(
-                f"{os_error_text(err)}; complete episode logs already written are kept, rerun to resume."
-            ) from err
+            raise _disk_error(err) from err
 
     def abandon(self) -> None:
         """Record in job.json that the job stopped, and how many of its episode logs are complete (the
@@ -468,9 +470,8 @@ class RunningJob:
 
     def _collect(self, progress: Progress) -> None:
         if not self.in_pool:
-            target_dir = str(self.job_dir) if self.job_dir is not None else None
             for k in self.todo:
-                self._done(k, run_and_record(self.cfg, k, target_dir, self.config_yaml), progress)
+                self._done(k, run_and_record(self.cfg, k, self.target_dir, self.config_yaml), progress)
             return
         global _POOL
         for _attempt in range(POOL_RESTARTS + 1):

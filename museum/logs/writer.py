@@ -176,7 +176,11 @@ def write_episode(
             _write_decisions(queue, ch, cfg, trace.decisions, dt_ns)
         # the job's own row, so the analysis sees what the job printed (minus wall time: not reproducible)
         ident = identity(cfg) if ident is None else ident
-        row = {k: v for k, v in (row or episode_row(cfg, result, ident)).items() if k != "seconds"}
+        row = {
+            k: v
+            for k, v in (episode_row(cfg, result, ident) if row is None else row).items()
+            if k != "seconds"
+        }
         summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row,
                    "config_hash": identity_hash(ident), "identity": ident}  # fmt: skip
         t_end = (steps - 1) * dt_ns
