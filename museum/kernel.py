@@ -64,7 +64,7 @@ from museum.kernel_data import (
 )
 from museum.metrics import MASK_BITS, SUM_BUSY, SUM_TRACK_FRACTION, SUM_TRACKED, SUM_WASTE_STEPS
 
-compiled = njit(cache=True, inline="always", _nrt=False)
+compiled = njit(cache=True, inline="always", _nrt=False, error_model="numpy")
 """How every function here is compiled. Without reference counting (``_nrt=False``): the loop passes
 NamedTuples of arrays to small functions, and numba would otherwise increment and decrement every array of
 a tuple on every call, an atomic operation each -- 10x the cost of the model itself (measured:
@@ -93,27 +93,29 @@ def grid_side(n_bodies: int, p: KernelParams) -> int:
 
 
 @compiled
-def cell_column(x: float, side: int, p: KernelParams) -> int:
-    """The grid column (or row, for y) of a coordinate; outside the arena, the nearest border one."""
-    return min(max(int(x * side / p.arena), 0), side - 1)
+def cell_column(x: float, side: int, per_metre: float) -> int:
+    """The grid column (or row, for y) of a coordinate, with ``per_metre`` = side / arena (a product, not a
+    division per body: its rounding is far inside the cells' margin); outside the arena, the nearest
+    border one."""
+    return min(max(int(x * per_metre), 0), side - 1)
 
 
 @compiled
-def cell_of(x: float, y: float, side: int, p: KernelParams) -> int:
+def cell_of(x: float, y: float, side: int, per_metre: float) -> int:
     """The grid cell of a point, row by row."""
-    return cell_column(y, side, p) * side + cell_column(x, side, p)
+    return cell_column(y, side, per_metre) * side + cell_column(x, side, per_metre)
 
 
 @compiled
 def bin_bodies(
-    xy: np.ndarray, side: int, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray, p: KernelParams
+    xy: np.ndarray, side: int, per_metre: float, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray
 ) -> None:
     """Counting sort of bodies by grid cell: cell c's bodies, ascending, are by_cell[first[c]:first[c + 1]]."""
     n_cells = side * side
     for c in range(n_cells + 1):
         first[c] = 0
     for b in range(xy.shape[0]):
-        cell[b] = cell_of(xy[b, 0], xy[b, 1], side, p)
+        cell[b] = cell_of(xy[b, 0], xy[b, 1], side, per_metre)
         first[cell[b]] += 1
     end = 0
     for c in range(n_cells):  # first[c] := the end of cell c
@@ -126,71 +128,93 @@ def bin_bodies(
 
 
 @compiled
-def add_to_list(b: int, d: float, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
-    """Body b at distance d as entry n of a list (if it has room); returns the list's new length."""
+def reach_squared(r: float) -> float:
+    """The smallest squared distance whose square root is not below r: ``d2 < reach_squared(r)`` holds
+    exactly when ``sqrt(d2) < r`` (sqrt is correctly rounded and monotonic), so a pair is tested before any
+    square root is taken and the test agrees with the all-pairs loop's ``d < r`` bit for bit."""
+    x = r * r  # within an ulp or two of the threshold
+    while x > 0.0 and math.sqrt(x) >= r:
+        x = math.nextafter(x, 0.0)
+    while math.sqrt(x) < r:
+        x = math.nextafter(x, math.inf)
+    return x
+
+
+@compiled
+def take_roots(out_d: np.ndarray, row: int, n: int) -> None:
+    """The first n squared distances of a row (as far as it has room) replaced by their square roots."""
+    for k in range(min(n, out_d.shape[1])):
+        out_d[row, k] = math.sqrt(out_d[row, k])
+
+
+@compiled
+def add_if(b: int, d2: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
+    """Body b at squared distance d2 as entry n of a list, written always (if it has room) and kept only if
+    ``keep``: no branch on the distance, which would be mispredicted as the bodies move. Returns the list's
+    new length."""
     if n < out.shape[1]:
         out[row, n] = b
-        out_d[row, n] = d
-    return n + 1
+        out_d[row, n] = d2
+    return n + (1 if keep else 0)
 
 
 @compiled
 def consider(
-    b: int, x: float, y: float, reach: float, skip: int, xy: np.ndarray, out: np.ndarray, out_d: np.ndarray,
+    b: int, x: float, y: float, reach2: float, skip: int, xy: np.ndarray, out: np.ndarray, out_d: np.ndarray,
     row: int, n: int,
 ) -> int:  # fmt: skip
-    """Body b as entry n of a list, written always (if it has room) and kept only if within reach of (x, y)
-    and not ``skip``: no branch on the distance, which would be mispredicted as the bodies move. Returns
-    the list's new length."""
+    """Body b as entry n of a list if within reach of (x, y) (its squared distance below ``reach2``, from
+    ``reach_squared``) and not ``skip``, with its squared distance (``take_roots`` takes the roots of those
+    kept). Returns the list's new length."""
     dx = xy[b, 0] - x
     dy = xy[b, 1] - y
-    d = math.sqrt(dx * dx + dy * dy)
-    if n < out.shape[1]:
-        out[row, n] = b
-        out_d[row, n] = d
-    return n + (1 if (d < reach and b != skip) else 0)
+    d2 = dx * dx + dy * dy
+    return add_if(b, d2, d2 < reach2 and b != skip, out, out_d, row, n)
 
 
 @compiled
 def gather(
-    x: float, y: float, reach: float, skip: int, xy: np.ndarray, side: int, first: np.ndarray,
-    by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int, p: KernelParams,
+    x: float, y: float, cx: int, cy: int, reach2: float, skip: int, xy: np.ndarray, side: int,
+    first: np.ndarray, by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int,
 ) -> int:  # fmt: skip
-    """The bodies of ``xy`` within ``reach`` of (x, y) other than ``skip``, from the 3 x 3 cells around its
-    own, into row ``row`` of out (index, ascending) and out_d (distance) as far as it has room. Returns how
-    many there are. The distance is sqrt((b - (x, y))^2), as the all-pairs loop computes it. Each row of
-    three cells is one run of ``by_cell``."""
+    """The bodies of ``xy`` within reach of (x, y) (squared distance below ``reach2``) other than ``skip``,
+    from the 3 x 3 cells around its own (column cx, row cy), into row ``row`` of out (index, ascending) and
+    out_d (distance) as far as it has room. Returns how many there are. The distance is
+    sqrt((b - (x, y))^2), as the all-pairs loop computes it. Each row of three cells is one run of
+    ``by_cell``."""
     n = 0
     if side == 1:  # one cell: every body, already in index order
         for b in range(xy.shape[0]):
-            n = consider(b, x, y, reach, skip, xy, out, out_d, row, n)
+            n = consider(b, x, y, reach2, skip, xy, out, out_d, row, n)
+        take_roots(out_d, row, n)
         return n
-    cx, cy = cell_column(x, side, p), cell_column(y, side, p)
     lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
         for k in range(first[gy * side + lo_x], first[gy * side + hi_x + 1]):
-            n = consider(by_cell[k], x, y, reach, skip, xy, out, out_d, row, n)
+            n = consider(by_cell[k], x, y, reach2, skip, xy, out, out_d, row, n)
+    take_roots(out_d, row, n)
     sort_by_index(out, out_d, row, 0, min(n, out.shape[1]))
     return n
 
 
 @compiled
-def pair_with(i: int, m: int, xy: np.ndarray, sensing: Sensing, p: KernelParams) -> None:
-    """Robots i < m: if within robot_r, each joins the other's near list."""
+def pair_with(i: int, m: int, reach2: float, xy: np.ndarray, sensing: Sensing) -> None:
+    """Robots i < m: if within robot_r (squared distance below ``reach2``), each joins the other's near list
+    with their squared distance (its root is taken once every pair is done)."""
     dx = xy[m, 0] - xy[i, 0]
     dy = xy[m, 1] - xy[i, 1]
-    d = math.sqrt(dx * dx + dy * dy)
-    if d < p.robot_r:
+    d2 = dx * dx + dy * dy
+    if d2 < reach2:
         count = sensing.n_robots
-        count[i] = add_to_list(m, d, sensing.near, sensing.near_d, i, count[i])
-        count[m] = add_to_list(i, d, sensing.near, sensing.near_d, m, count[m])
+        count[i] = add_if(m, d2, True, sensing.near, sensing.near_d, i, count[i])
+        count[m] = add_if(i, d2, True, sensing.near, sensing.near_d, m, count[m])
 
 
 @compiled
-def pair_robots(i: int, world: World, sensing: Sensing, p: KernelParams) -> None:
+def pair_robots(i: int, reach2: float, world: World, sensing: Sensing) -> None:
     """One cell: robot i and every robot m > i, each pair once (so i's list is in index order)."""
     for m in range(i + 1, world.robot_xy.shape[0]):
-        pair_with(i, m, world.robot_xy, sensing, p)
+        pair_with(i, m, reach2, world.robot_xy, sensing)
 
 
 @compiled
@@ -214,32 +238,42 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     robot_xy, target_xy = world.robot_xy, world.target_xy
     n_r, n_t = robot_xy.shape[0], target_xy.shape[0]
     side = grid_side(n_r + n_t, p)
+    per_metre = side / p.arena
+    sense_r2, robot_r2 = reach_squared(p.sense_r), reach_squared(p.robot_r)
     if side > 1:
-        bin_bodies(robot_xy, side, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell, p)
-        bin_bodies(target_xy, side, sensing.target_cell, sensing.target_first, sensing.targets_by_cell, p)
+        bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell)
+        bin_bodies(
+            target_xy, side, per_metre, sensing.target_cell, sensing.target_first, sensing.targets_by_cell
+        )
     else:  # one cell: the all-pairs loop, each robot pair once (gather reads no grid either)
         for i in range(n_r):
             sensing.n_robots[i] = 0
         for i in range(n_r):
-            pair_robots(i, world, sensing, p)
+            pair_robots(i, robot_r2, world, sensing)
+        for i in range(n_r):
+            take_roots(sensing.near_d, i, sensing.n_robots[i])
     need = sensing.need
     need[SEEN] = 0
     need[NEAR] = 0
     for i in range(n_r):
         x, y = robot_xy[i, 0], robot_xy[i, 1]
-        n = gather(x, y, p.sense_r, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,
-                   sensing.seen, sensing.seen_d, i, p)  # fmt: skip
+        cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)  # both gathers' cell
+        n = gather(x, y, cx, cy, sense_r2, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,
+                   sensing.seen, sensing.seen_d, i)  # fmt: skip
         sensing.n_targets[i] = n
         need[SEEN] = max(need[SEEN], n)
         if side > 1:  # each robot pair from both sides: no branch on who is first
-            sensing.n_robots[i] = gather(x, y, p.robot_r, i, robot_xy, side, sensing.robot_first,
-                                         sensing.robots_by_cell, sensing.near, sensing.near_d, i, p)  # fmt: skip
+            sensing.n_robots[i] = gather(x, y, cx, cy, robot_r2, i, robot_xy, side, sensing.robot_first,
+                                         sensing.robots_by_cell, sensing.near, sensing.near_d, i)  # fmt: skip
         need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
+        evade_r2 = reach_squared(p.evade_radius)
         for j in range(n_t):
-            n = gather(target_xy[j, 0], target_xy[j, 1], p.evade_radius, -1, robot_xy, side, sensing.robot_first,
-                       sensing.robots_by_cell, sensing.pursuers, sensing.pursuer_d, j, p)  # fmt: skip
+            x, y = target_xy[j, 0], target_xy[j, 1]
+            cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)
+            n = gather(x, y, cx, cy, evade_r2, -1, robot_xy, side, sensing.robot_first, sensing.robots_by_cell,
+                       sensing.pursuers, sensing.pursuer_d, j)  # fmt: skip
             sensing.n_pursuers[j] = n
             need[PURSUERS] = max(need[PURSUERS], n)
     return (need[SEEN] <= sensing.seen.shape[1] and need[NEAR] <= sensing.near.shape[1]
@@ -926,7 +960,7 @@ def record_step(
         rec.target_xy[t, j, 1] = world.target_xy[j, 1]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, error_model="numpy")
 def run_kernel(
     p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
     state: np.ndarray, sums: np.ndarray, rec: Record,
@@ -960,7 +994,7 @@ def run_kernel(
     return t_end
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, error_model="numpy")
 def env_step(
     p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
     state: np.ndarray, prev_state: np.ndarray, sums: np.ndarray, rec: Record, rewards: np.ndarray,

@@ -5,7 +5,7 @@ import pytest
 
 from museum.config import LearnConfig, TargetsConfig
 from museum.episode import run_episode
-from museum.kernel_data import LEARN
+from museum.kernel_data import EVASIVE, LEARN
 from museum.metrics import episode_metrics
 from museum.reference import episode_twin, run_reference
 from tests.conftest import EXTENDED
@@ -309,9 +309,70 @@ def test_the_grid_by_hand():
     q = p._replace(arena=3.0)
     inside = [(0.1, 0.1), (2.9, 0.1), (0.1, 2.9), (1.5, 1.5)]
     outside = [(-1.0, -1.0), (9.0, 0.1), (0.1, 9.0)]
-    assert [K.cell_of(x, y, 2, q) for x, y in inside + outside] == [0, 1, 2, 3, 0, 1, 2]
+    assert [K.cell_of(x, y, 2, 2 / q.arena) for x, y in inside + outside] == [0, 1, 2, 3, 0, 1, 2]
     xy = np.array([[2.9, 2.9], [0.1, 0.1], [2.0, 0.5], [0.2, 0.2], [2.5, 0.4]])
     cell, first, members = np.zeros(5, np.int64), np.zeros(6, np.int64), np.zeros(5, np.int64)
-    K.bin_bodies(xy, 2, cell, first, members, q)
+    K.bin_bodies(xy, 2, 2 / q.arena, cell, first, members)
     assert cell.tolist() == [3, 0, 1, 0, 1]
     assert first[:5].tolist() == [0, 2, 4, 4, 5] and members.tolist() == [1, 3, 2, 4, 0]
+
+
+def test_the_squared_reach_test_agrees_with_the_root_test_at_every_boundary():
+    """d2 < reach_squared(r) exactly when sqrt(d2) < r: at the threshold and the ulps around it, for radii
+    of every scale, and on random squared distances."""
+    import math
+
+    from museum import kernel as K
+
+    rng = np.random.default_rng(3)
+    radii = [1.0, 1.5, 0.1, 2.0 / 3.0, 1e-5, 1e5, math.pi, *rng.uniform(0.01, 100.0, 200)]
+    for r in radii:
+        t = K.reach_squared(r)
+        near, below, above = [t], t, t
+        for _ in range(4):
+            below, above = math.nextafter(below, 0.0), math.nextafter(above, math.inf)
+            near += [below, above]
+        for d2 in [*near, *rng.uniform(0.0, 4.0 * r * r, 50), r * r]:
+            assert (d2 < t) == (math.sqrt(d2) < r), (r, d2)
+        assert math.sqrt(t) >= r and math.sqrt(math.nextafter(t, 0.0)) < r  # the smallest such value
+
+
+def test_the_benchs_plain_python_step_is_the_apf_models_step_bit_for_bit():
+    """museum.python_step, the bench's yardstick, against the readable twin in apf mode, every position of
+    every step: 12 robots and 3 targets in 3 m, so that pulls (every branch of the profile), pushes, walls
+    and the wander all act."""
+    from museum.config import ApfMode, Config, ScenarioConfig, speed_factors
+    from museum.episode import episode_streams, initial_scene
+    from museum.python_step import PlainWorld, python_steps
+
+    scenario = ScenarioConfig(name="extended", arena=3.0, n_robots=12, n_targets=3)
+    cfg = Config(mode=ApfMode(), scenario=scenario, steps=SHORT)
+    p, world, controller, streams = episode_twin(cfg, 2)
+    xy, txy, observed, _ = run_reference(p, SHORT, world, controller, streams.wander, streams.targets)
+    seen = observed.any(axis=2)
+    assert 0.2 < seen.mean() < 0.9  # robots both see targets (pulls) and wander
+    streams = episode_streams(cfg.seed, 2)
+    scene = initial_scene(cfg, streams)
+    speed = np.asarray(speed_factors(cfg)) * scenario.robot_speed
+    plain = PlainWorld(scene.robot_xy, scene.wander_heading, speed, scene.target_xy, scene.target_heading)
+    for t in range(SHORT):
+        np.testing.assert_array_equal(np.column_stack([plain.rx, plain.ry]), xy[t], err_msg=f"step {t}")
+        np.testing.assert_array_equal(np.column_stack([plain.tx, plain.ty]), txy[t], err_msg=f"step {t}")
+        python_steps(p, 1, plain, streams.wander, streams.targets)
+
+
+def test_the_plain_python_step_refuses_what_it_does_not_model():
+    from museum.config import Config, LearnMode
+    from museum.episode import kernel_params
+    from museum.python_step import PlainWorld, python_steps
+
+    p = kernel_params(Config(mode=LearnMode()))
+    world = PlainWorld(np.ones((2, 2)), np.zeros(2), np.ones(2), np.ones((1, 2)), np.zeros(1))
+    for change in (
+        {"target_motion": EVASIVE},
+        {"max_accel": 0.5},
+        {"max_turn_rate": 1.0},
+        {"contact_push": True},
+    ):
+        with pytest.raises(ValueError, match="random-walk targets"):
+            python_steps(p._replace(**change), 1, world, np.random.default_rng(0), np.random.default_rng(1))
