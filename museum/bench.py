@@ -3,9 +3,9 @@
 Runs whole jobs through ``museum.job.run_job`` (the worker pool a sweep uses), so the numbers are what
 a researcher gets. Usage: ``python -m museum.bench [--episodes N] [--steps S] [--workers W] [--no-logging]``.
 
-After the table, the same model's plain-Python step (the readable twin ``museum.reference``, learn at
-12 robots / 3 targets, one core) is timed in the same run, and the kernel's learn 12/3 rate is printed as
-a multiple of it.
+After the table, the same model's plain-Python potential-field step (``museum.python_step``: apf at
+12 robots / 3 targets, one core) is timed in the same run, and the kernel's learn and apf 12/3 rates are
+printed as multiples of it.
 
 ``--scale`` instead times learn mode on one core without logs at 12, 48, 192, 768 and 3072 robots at the
 extended scenario's density (12 robots on 6 m x 6 m: the arena side scaled with sqrt(n / 12)) and n / 4
@@ -121,15 +121,23 @@ PYTHON_SECONDS = 3.0
 
 
 def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) -> float:
-    """Robot-steps/s of the readable twin (museum.reference) in learn mode on one core: a plain-Python step
-    of the same model, for the kernel's rate to be read against."""
-    from museum.reference import episode_twin, run_reference
+    """Robot-steps/s of the plain-Python potential-field step (``museum.python_step``, apf, one core): the
+    same model's step in plain Python, for the kernel's rate to be read against."""
+    import numpy as np
 
-    p, world, learner, streams = episode_twin(Config(mode=LearnMode(), scenario=scenario), 0)
+    from museum.config import speed_factors
+    from museum.episode import episode_streams, initial_scene, kernel_params
+    from museum.python_step import PlainWorld, python_steps
+
+    cfg = Config(mode=ApfMode(), scenario=scenario)
+    p, streams = kernel_params(cfg), episode_streams(cfg.seed, 0)
+    scene = initial_scene(cfg, streams)
+    speed = np.asarray(speed_factors(cfg)) * scenario.robot_speed
+    world = PlainWorld(scene.robot_xy, scene.wander_heading, speed, scene.target_xy, scene.target_heading)
     steps, chunk = 0, 200
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
-        run_reference(p, chunk, world, learner, streams.wander, streams.targets)
+        python_steps(p, chunk, world, streams.wander, streams.targets)
         steps += chunk
     return steps * scenario.n_robots / (time.perf_counter() - start)
 
@@ -230,8 +238,9 @@ def main(argv: list[str] | None = None) -> None:
             f"all jobs: {totals[0]:.2f} s without logs, {totals[1]:.2f} s with MCAP logs (+{100 * (totals[1] / totals[0] - 1):.0f}%)"
         )
     python = time_python_step(SIZES["12/3"])
-    print(f"plain-Python step (museum.reference, learn 12/3, one core): {python / 1e3:.1f} k robot-steps/s; "
-          f"the kernel's learn 12/3 is {rates['12/3', 'learn'] / python:.0f}x that")  # fmt: skip
+    print(f"plain-Python potential-field step (museum.python_step, apf 12/3, one core): {python / 1e3:.1f} k "
+          f"robot-steps/s; the kernel's learn 12/3 is {rates['12/3', 'learn'] / python:.0f}x that, its apf 12/3 "
+          f"{rates['12/3', 'apf'] / python:.0f}x")  # fmt: skip
     shutdown_pool()
 
 
