@@ -108,9 +108,11 @@ def cell_of(x: float, y: float, side: int, per_metre: float) -> int:
 
 @compiled
 def bin_bodies(
-    xy: np.ndarray, side: int, per_metre: float, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray
-) -> None:
-    """Counting sort of bodies by grid cell: cell c's bodies, ascending, are by_cell[first[c]:first[c + 1]]."""
+    xy: np.ndarray, side: int, per_metre: float, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray,
+    xy_by_cell: np.ndarray,
+) -> None:  # fmt: skip
+    """Counting sort of bodies by grid cell: cell c's bodies, ascending, are by_cell[first[c]:first[c + 1]],
+    and their positions xy_by_cell[first[c]:first[c + 1]]."""
     n_cells = side * side
     for c in range(n_cells + 1):
         first[c] = 0
@@ -125,6 +127,9 @@ def bin_bodies(
     for b in range(xy.shape[0] - 1, -1, -1):  # filled from each end backwards: first[c] ends at its start
         first[cell[b]] -= 1
         by_cell[first[cell[b]]] = b
+    for k in range(xy.shape[0]):
+        xy_by_cell[k, 0] = xy[by_cell[k], 0]
+        xy_by_cell[k, 1] = xy[by_cell[k], 1]
 
 
 @compiled
@@ -160,14 +165,14 @@ def add_if(b: int, d2: float, keep: bool, out: np.ndarray, out_d: np.ndarray, ro
 
 @compiled
 def consider(
-    b: int, x: float, y: float, reach2: float, skip: int, xy: np.ndarray, out: np.ndarray, out_d: np.ndarray,
-    row: int, n: int,
+    b: int, bx: float, by: float, x: float, y: float, reach2: float, skip: int, out: np.ndarray,
+    out_d: np.ndarray, row: int, n: int,
 ) -> int:  # fmt: skip
-    """Body b as entry n of a list if within reach of (x, y) (its squared distance below ``reach2``, from
-    ``reach_squared``) and not ``skip``, with its squared distance (``take_roots`` takes the roots of those
-    kept). Returns the list's new length."""
-    dx = xy[b, 0] - x
-    dy = xy[b, 1] - y
+    """Body b at (bx, by) as entry n of a list if within reach of (x, y) (its squared distance below
+    ``reach2``, from ``reach_squared``) and not ``skip``, with its squared distance (``take_roots`` takes
+    the roots of those kept). Returns the list's new length."""
+    dx = bx - x
+    dy = by - y
     d2 = dx * dx + dy * dy
     return add_if(b, d2, d2 < reach2 and b != skip, out, out_d, row, n)
 
@@ -175,7 +180,8 @@ def consider(
 @compiled
 def gather(
     x: float, y: float, cx: int, cy: int, reach2: float, skip: int, xy: np.ndarray, side: int,
-    first: np.ndarray, by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int,
+    first: np.ndarray, by_cell: np.ndarray, xy_by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray,
+    row: int,
 ) -> int:  # fmt: skip
     """The bodies of ``xy`` within reach of (x, y) (squared distance below ``reach2``) other than ``skip``,
     from the 3 x 3 cells around its own (column cx, row cy), into row ``row`` of out (index, ascending) and
@@ -185,13 +191,15 @@ def gather(
     n = 0
     if side == 1:  # one cell: every body, already in index order
         for b in range(xy.shape[0]):
-            n = consider(b, x, y, reach2, skip, xy, out, out_d, row, n)
+            n = consider(b, xy[b, 0], xy[b, 1], x, y, reach2, skip, out, out_d, row, n)
         take_roots(out_d, row, n)
         return n
     lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
         for k in range(first[gy * side + lo_x], first[gy * side + hi_x + 1]):
-            n = consider(by_cell[k], x, y, reach2, skip, xy, out, out_d, row, n)
+            n = consider(
+                by_cell[k], xy_by_cell[k, 0], xy_by_cell[k, 1], x, y, reach2, skip, out, out_d, row, n
+            )
     take_roots(out_d, row, n)
     sort_by_index(out, out_d, row, 0, min(n, out.shape[1]))
     return n
@@ -218,8 +226,39 @@ def pair_robots(i: int, reach2: float, world: World, sensing: Sensing) -> None:
 
 
 @compiled
+def order_pair(out: np.ndarray, out_d: np.ndarray, row: int, a: int, b: int) -> None:
+    """Entries a < b of a row in index order: a compare-exchange by selection, with no branch to mispredict."""
+    i, j = out[row, a], out[row, b]
+    di, dj = out_d[row, a], out_d[row, b]
+    swap = i > j
+    out[row, a] = j if swap else i
+    out[row, b] = i if swap else j
+    out_d[row, a] = dj if swap else di
+    out_d[row, b] = di if swap else dj
+
+
+@compiled
 def sort_by_index(out: np.ndarray, out_d: np.ndarray, row: int, lo: int, hi: int) -> None:
-    """Insertion sort of entries lo to hi - 1 of a row by index (the lists are short)."""
+    """Entries lo to hi - 1 of a row sorted by index (the lists are short): up to 4 entries by a sorting
+    network of compare-exchanges, longer ones by insertion."""
+    n = hi - lo
+    if n <= 1:
+        return
+    if n == 2:
+        order_pair(out, out_d, row, lo, lo + 1)
+        return
+    if n == 3:
+        order_pair(out, out_d, row, lo, lo + 1)
+        order_pair(out, out_d, row, lo + 1, lo + 2)
+        order_pair(out, out_d, row, lo, lo + 1)
+        return
+    if n == 4:
+        order_pair(out, out_d, row, lo, lo + 1)
+        order_pair(out, out_d, row, lo + 2, lo + 3)
+        order_pair(out, out_d, row, lo, lo + 2)
+        order_pair(out, out_d, row, lo + 1, lo + 3)
+        order_pair(out, out_d, row, lo + 1, lo + 2)
+        return
     for a in range(lo + 1, hi):
         b, d = out[row, a], out_d[row, a]
         k = a - 1
@@ -241,10 +280,10 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     per_metre = side / p.arena
     sense_r2, robot_r2 = reach_squared(p.sense_r), reach_squared(p.robot_r)
     if side > 1:
-        bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell)
-        bin_bodies(
-            target_xy, side, per_metre, sensing.target_cell, sensing.target_first, sensing.targets_by_cell
-        )
+        bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell,
+                   sensing.robot_xy_by_cell)  # fmt: skip
+        bin_bodies(target_xy, side, per_metre, sensing.target_cell, sensing.target_first,
+                   sensing.targets_by_cell, sensing.target_xy_by_cell)  # fmt: skip
     else:  # one cell: the all-pairs loop, each robot pair once (gather reads no grid either)
         for i in range(n_r):
             sensing.n_robots[i] = 0
@@ -259,12 +298,13 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         x, y = robot_xy[i, 0], robot_xy[i, 1]
         cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)  # both gathers' cell
         n = gather(x, y, cx, cy, sense_r2, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,
-                   sensing.seen, sensing.seen_d, i)  # fmt: skip
+                   sensing.target_xy_by_cell, sensing.seen, sensing.seen_d, i)  # fmt: skip
         sensing.n_targets[i] = n
         need[SEEN] = max(need[SEEN], n)
         if side > 1:  # each robot pair from both sides: no branch on who is first
             sensing.n_robots[i] = gather(x, y, cx, cy, robot_r2, i, robot_xy, side, sensing.robot_first,
-                                         sensing.robots_by_cell, sensing.near, sensing.near_d, i)  # fmt: skip
+                                         sensing.robots_by_cell, sensing.robot_xy_by_cell, sensing.near,
+                                         sensing.near_d, i)  # fmt: skip
         need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
@@ -273,7 +313,7 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
             x, y = target_xy[j, 0], target_xy[j, 1]
             cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)
             n = gather(x, y, cx, cy, evade_r2, -1, robot_xy, side, sensing.robot_first, sensing.robots_by_cell,
-                       sensing.pursuers, sensing.pursuer_d, j)  # fmt: skip
+                       sensing.robot_xy_by_cell, sensing.pursuers, sensing.pursuer_d, j)  # fmt: skip
             sensing.n_pursuers[j] = n
             need[PURSUERS] = max(need[PURSUERS], n)
     return (need[SEEN] <= sensing.seen.shape[1] and need[NEAR] <= sensing.near.shape[1]
