@@ -52,14 +52,21 @@ def worker_count(cfg: Config) -> int:
 
 _IN_EPISODE = False
 _STOPPING = False
+_IS_WORKER = False
 
 
 def _stop_episode(signum, frame) -> None:
-    """SIGTERM in a worker: abandon the episode at the next chunk boundary (its temp file is removed) and
-    refuse the episodes already queued to this worker; an idle worker exits when the pool shuts down."""
+    """SIGTERM in a worker -- the job stopping its pool, or CPython ending a pool that broke: an idle worker
+    exits at once; a running episode is abandoned at its next chunk boundary (its temp file is removed) and
+    the worker exits then, taking no more work. (An idle worker that stayed would be left blocked for good
+    on the call queue's lock if a killed peer held it, and the pool's manager thread, joining it, would
+    block the next job's submit on Python 3.12+ and the process's exit on all.)"""
     global _STOPPING
+    first = not _STOPPING
     _STOPPING = True
-    if _IN_EPISODE:
+    if not _IN_EPISODE:
+        os._exit(0)
+    if first:
         raise KeyboardInterrupt(f"signal {signum}")
 
 
@@ -76,6 +83,8 @@ def _die_with_job(job: int) -> None:
 
 
 def _worker_init(job: int) -> None:
+    global _IS_WORKER
+    _IS_WORKER = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the process group; the job decides
     signal.signal(signal.SIGTERM, _stop_episode)
     _die_with_job(job)
@@ -159,6 +168,8 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
         return row
     finally:
         _IN_EPISODE = False
+        if _STOPPING and _IS_WORKER:
+            os._exit(0)  # stopped mid-episode: what it wrote is cleaned up by now; take no more work
 
 
 # --- what is already in the job dir -----------------------------------------------------------------
@@ -483,6 +494,9 @@ class RunningJob:
                 return
             except BrokenProcessPool:
                 # a worker died (kill -9, the OOM killer): keep what finished, replace the pool, redo the rest
+                from museum.pools import end_broken_pool
+
+                end_broken_pool(self.pool)
                 if _POOL is not None and _POOL[1] is self.pool:
                     _POOL = None  # (a job queued after this one may have replaced it already)
                 for future, k in self.futures.items():

@@ -104,3 +104,29 @@ def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None
             pass
 
     threading.Thread(target=start, daemon=True).start()
+
+
+BROKEN_POOL_GRACE = 2.0
+"""seconds the workers left in a broken pool get to end on their own before they are killed"""
+
+
+def end_broken_pool(pool: ProcessPoolExecutor, grace: float = BROKEN_POOL_GRACE) -> None:
+    """Make sure the workers left in a pool that broke (one of them was killed) end. CPython stops them
+    with SIGTERM; a worker that ignores it while idle (``museum.job``'s workers do, so that a stop only
+    abandons running episodes) and is blocked on a queue lock its killed peer held would never exit, and
+    the pool's manager thread, which joins it, would hang the process at exit. Each gets ``grace`` seconds
+    (a running episode stops at its next chunk and removes its temp file), then SIGKILL."""
+    import time
+
+    try:
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+    except RuntimeError:  # the pool's manager thread changed the dict meanwhile
+        procs = []
+    deadline = time.monotonic() + grace
+    for proc in procs:
+        try:
+            proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.exitcode is None:
+                proc.kill()
+        except (OSError, ValueError, AttributeError):  # gone already, or closed
+            pass

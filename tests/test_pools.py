@@ -83,3 +83,46 @@ def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, smal
     assert [r["episode"] for r in rows] == [0, 1, 2, 3]
     for k in range(4):
         read_summary(tmp_path / "job" / "episodes" / f"ep_{k:03d}.mcap")
+
+
+IDLE_WORKER_KILLED = """
+import os, signal, sys, time
+from pathlib import Path
+from museum.config import ApfMode, Config
+import museum.job as job
+
+if __name__ == "__main__":
+    out = Path(sys.argv[1])
+    cfg = Config(mode=ApfMode(), steps=200, episodes=4, workers=2, progress=False)
+    job.run_job(cfg, out / "a")
+    time.sleep(0.5)  # both workers idle: one reads the call queue, holding its read lock; the other waits for it
+    pids = sorted(job._POOL[1]._processes)
+    reader = [pid for pid in pids if "pipe" in Path(f"/proc/{pid}/wchan").read_text()]
+    os.kill(reader[0], signal.SIGKILL)
+    time.sleep(0.5)
+    print("rows", len(job.run_job(cfg, out / "b")), flush=True)
+"""
+
+
+def test_a_worker_killed_while_idle_neither_stops_the_next_job_nor_hangs_the_process_at_exit(tmp_path):
+    """The OOM killer takes an idle worker while it holds the call queue's read lock. The next job replaces
+    the pool and completes; the worker left blocked on that lock (it ignores CPython's SIGTERM while idle)
+    is killed, so the old pool's manager thread, which joins it, lets the process exit."""
+    import subprocess
+    import sys
+
+    import pytest
+
+    if not Path("/proc/self/wchan").exists():
+        pytest.skip("needs /proc/PID/wchan to find the worker holding the lock")
+    script = tmp_path / "idle_kill.py"
+    script.write_text(IDLE_WORKER_KILLED)
+    try:
+        done = subprocess.run(
+            [sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=60, cwd=ROOT
+        )
+    except subprocess.TimeoutExpired as err:
+        raise AssertionError(f"the process did not exit: {err.stdout!r}") from err
+    assert done.returncode == 0, done.stderr
+    assert "rows 4" in done.stdout
+    assert "a worker process died" in done.stderr  # the kill did break the pool
