@@ -146,6 +146,17 @@ def reach_squared(r: float) -> float:
 
 
 @compiled
+def list_reach_squared(k: int, r: float, sensing: Sensing) -> float:
+    """``reach_squared(r)`` for list k (SEEN, NEAR, PURSUERS), kept in the scratch while the radius stays r:
+    it takes a few square roots, too many to spend on every step of a small team."""
+    cache = sensing.reach
+    if cache[k, 0] != r:
+        cache[k, 0] = r
+        cache[k, 1] = reach_squared(r)
+    return cache[k, 1]
+
+
+@compiled
 def take_roots(out_d: np.ndarray, row: int, n: int) -> None:
     """The first n squared distances of a row (as far as it has room) replaced by their square roots."""
     for k in range(min(n, out_d.shape[1])):
@@ -153,13 +164,13 @@ def take_roots(out_d: np.ndarray, row: int, n: int) -> None:
 
 
 @compiled
-def add_if(b: int, d2: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
-    """Body b at squared distance d2 as entry n of a list, written always (if it has room) and kept only if
-    ``keep``: no branch on the distance, which would be mispredicted as the bodies move. Returns the list's
-    new length."""
+def add_if(b: int, d: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
+    """Body b at distance (or squared distance) d as entry n of a list, written always (if it has room) and
+    kept only if ``keep``: no branch on the distance, which would be mispredicted as the bodies move.
+    Returns the list's new length."""
     if n < out.shape[1]:
         out[row, n] = b
-        out_d[row, n] = d2
+        out_d[row, n] = d
     return n + (1 if keep else 0)
 
 
@@ -189,10 +200,12 @@ def gather(
     sqrt((b - (x, y))^2), as the all-pairs loop computes it. Each row of three cells is one run of
     ``by_cell``."""
     n = 0
-    if side == 1:  # one cell: every body, already in index order
+    if side == 1:  # one cell: every body, already in index order (few: each root taken as it is written)
         for b in range(xy.shape[0]):
-            n = consider(b, xy[b, 0], xy[b, 1], x, y, reach2, skip, out, out_d, row, n)
-        take_roots(out_d, row, n)
+            dx = xy[b, 0] - x
+            dy = xy[b, 1] - y
+            d2 = dx * dx + dy * dy
+            n = add_if(b, math.sqrt(d2), d2 < reach2 and b != skip, out, out_d, row, n)
         return n
     lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
@@ -208,14 +221,15 @@ def gather(
 @compiled
 def pair_with(i: int, m: int, reach2: float, xy: np.ndarray, sensing: Sensing) -> None:
     """Robots i < m: if within robot_r (squared distance below ``reach2``), each joins the other's near list
-    with their squared distance (its root is taken once every pair is done)."""
+    with their distance."""
     dx = xy[m, 0] - xy[i, 0]
     dy = xy[m, 1] - xy[i, 1]
     d2 = dx * dx + dy * dy
     if d2 < reach2:
+        d = math.sqrt(d2)
         count = sensing.n_robots
-        count[i] = add_if(m, d2, True, sensing.near, sensing.near_d, i, count[i])
-        count[m] = add_if(i, d2, True, sensing.near, sensing.near_d, m, count[m])
+        count[i] = add_if(m, d, True, sensing.near, sensing.near_d, i, count[i])
+        count[m] = add_if(i, d, True, sensing.near, sensing.near_d, m, count[m])
 
 
 @compiled
@@ -278,7 +292,10 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     n_r, n_t = robot_xy.shape[0], target_xy.shape[0]
     side = grid_side(n_r + n_t, p)
     per_metre = side / p.arena
-    sense_r2, robot_r2 = reach_squared(p.sense_r), reach_squared(p.robot_r)
+    sense_r2, robot_r2 = (
+        list_reach_squared(SEEN, p.sense_r, sensing),
+        list_reach_squared(NEAR, p.robot_r, sensing),
+    )
     if side > 1:
         bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell,
                    sensing.robot_xy_by_cell)  # fmt: skip
@@ -289,8 +306,6 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
             sensing.n_robots[i] = 0
         for i in range(n_r):
             pair_robots(i, robot_r2, world, sensing)
-        for i in range(n_r):
-            take_roots(sensing.near_d, i, sensing.n_robots[i])
     need = sensing.need
     need[SEEN] = 0
     need[NEAR] = 0
@@ -308,7 +323,7 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
-        evade_r2 = reach_squared(p.evade_radius)
+        evade_r2 = list_reach_squared(PURSUERS, p.evade_radius, sensing)
         for j in range(n_t):
             x, y = target_xy[j, 0], target_xy[j, 1]
             cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)

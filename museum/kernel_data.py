@@ -180,6 +180,9 @@ class Sensing(NamedTuple):
     pursuer_d: np.ndarray  # (n_t, capacity) their distances
     n_pursuers: np.ndarray  # (n_t,) int64
     need: np.ndarray  # (3,) int64 the longest seen, near and pursuers list of the step (for ``grown``)
+    reach: (
+        np.ndarray
+    )  # (3, 2) each list's radius and its squared-distance threshold, computed once per radius
     n_targets: np.ndarray  # (n_r,) int64 targets detected (the length of each seen list)
     n_robots: np.ndarray  # (n_r,) int64 robots detected (the length of each near list)
     conflict: np.ndarray  # (n_r,) bool a detected robot observes a target this robot observes
@@ -225,6 +228,7 @@ def sensing_layout(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = N
         "pursuer_d": ((n_t, c_pursuers), f64),
         "n_pursuers": ((n_t,), i64),
         "need": ((3,), i64),
+        "reach": ((3, 2), f64),
         "n_targets": ((n_r,), i64),
         "n_robots": ((n_r,), i64),
         "conflict": ((n_r,), np.bool_),

@@ -184,8 +184,8 @@ def test_memory_estimate_by_hand(small_cfg):
     n_s = 16
     # the sensing scratch of 2 robots and 1 target: cells, cell starts (4 = 2 + 1 + 1 entries), bodies and
     # their positions by cell, the seen and near lists (room 1 each: 1 target, 1 other robot) and pursuers
-    # (room 2), need (3), the counts, the conflict flags, one mask word per robot and the observer count;
-    # then 200 bytes a robot
+    # (room 2), need (3), each list's radius and threshold (3 x 2), the counts, the conflict flags, one mask
+    # word per robot and the observer count; then 200 bytes a robot
     sensing = (
         (16 + 32 + 16 + 32)
         + (8 + 32 + 8 + 16)
@@ -193,6 +193,7 @@ def test_memory_estimate_by_hand(small_cfg):
         + 2 * 16
         + (2 * 8 + 2 * 8 + 8)
         + 24
+        + 48
         + 2 * 16
         + 2 * 2
         + 8
