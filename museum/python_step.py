@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from museum.kernel_data import RANDOM_WALK, KernelParams
+from museum.reference import reflect
 
 
 class PlainWorld:
@@ -117,13 +118,4 @@ def python_steps(
             rx[i], ry[i], heading[i] = x, y, h
         for j in range(n_t):
             h = target_heading[j] + target_sd * target_noise[j]
-            x, y = tx[j] + step * cos(h), ty[j] + step * sin(h)
-            if x < lo:
-                x, h = 2.0 * lo - x, math.pi - h
-            elif x > hi:
-                x, h = 2.0 * hi - x, math.pi - h
-            if y < lo:
-                y, h = 2.0 * lo - y, -h
-            elif y > hi:
-                y, h = 2.0 * hi - y, -h
-            tx[j], ty[j], target_heading[j] = x, y, h
+            tx[j], ty[j], target_heading[j] = reflect(tx[j] + step * cos(h), ty[j] + step * sin(h), h, lo, hi)
