@@ -108,11 +108,9 @@ def cell_of(x: float, y: float, side: int, per_metre: float) -> int:
 
 @compiled
 def bin_bodies(
-    xy: np.ndarray, side: int, per_metre: float, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray,
-    xy_by_cell: np.ndarray,
-) -> None:  # fmt: skip
-    """Counting sort of bodies by grid cell: cell c's bodies, ascending, are by_cell[first[c]:first[c + 1]],
-    and their positions xy_by_cell[first[c]:first[c + 1]]."""
+    xy: np.ndarray, side: int, per_metre: float, cell: np.ndarray, first: np.ndarray, by_cell: np.ndarray
+) -> None:
+    """Counting sort of bodies by grid cell: cell c's bodies, ascending, are by_cell[first[c]:first[c + 1]]."""
     n_cells = side * side
     for c in range(n_cells + 1):
         first[c] = 0
@@ -127,9 +125,6 @@ def bin_bodies(
     for b in range(xy.shape[0] - 1, -1, -1):  # filled from each end backwards: first[c] ends at its start
         first[cell[b]] -= 1
         by_cell[first[cell[b]]] = b
-    for k in range(xy.shape[0]):
-        xy_by_cell[k, 0] = xy[by_cell[k], 0]
-        xy_by_cell[k, 1] = xy[by_cell[k], 1]
 
 
 @compiled
@@ -164,26 +159,26 @@ def take_roots(out_d: np.ndarray, row: int, n: int) -> None:
 
 
 @compiled
-def add_if(b: int, d: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
-    """Body b at distance (or squared distance) d as entry n of a list, written always (if it has room) and
-    kept only if ``keep``: no branch on the distance, which would be mispredicted as the bodies move.
-    Returns the list's new length."""
+def add_if(b: int, d2: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
+    """Body b at squared distance d2 as entry n of a list, written always (if it has room) and kept only if
+    ``keep``: no branch on the distance, which would be mispredicted as the bodies move. Returns the list's
+    new length."""
     if n < out.shape[1]:
         out[row, n] = b
-        out_d[row, n] = d
+        out_d[row, n] = d2
     return n + (1 if keep else 0)
 
 
 @compiled
 def consider(
-    b: int, bx: float, by: float, x: float, y: float, reach2: float, skip: int, out: np.ndarray,
-    out_d: np.ndarray, row: int, n: int,
+    b: int, x: float, y: float, reach2: float, skip: int, xy: np.ndarray, out: np.ndarray, out_d: np.ndarray,
+    row: int, n: int,
 ) -> int:  # fmt: skip
-    """Body b at (bx, by) as entry n of a list if within reach of (x, y) (its squared distance below
-    ``reach2``, from ``reach_squared``) and not ``skip``, with its squared distance (``take_roots`` takes
-    the roots of those kept). Returns the list's new length."""
-    dx = bx - x
-    dy = by - y
+    """Body b as entry n of a list if within reach of (x, y) (its squared distance below ``reach2``, from
+    ``reach_squared``) and not ``skip``, with its squared distance (``take_roots`` takes the roots of those
+    kept). Returns the list's new length."""
+    dx = xy[b, 0] - x
+    dy = xy[b, 1] - y
     d2 = dx * dx + dy * dy
     return add_if(b, d2, d2 < reach2 and b != skip, out, out_d, row, n)
 
@@ -191,8 +186,7 @@ def consider(
 @compiled
 def gather(
     x: float, y: float, cx: int, cy: int, reach2: float, skip: int, xy: np.ndarray, side: int,
-    first: np.ndarray, by_cell: np.ndarray, xy_by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray,
-    row: int,
+    first: np.ndarray, by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int,
 ) -> int:  # fmt: skip
     """The bodies of ``xy`` within reach of (x, y) (squared distance below ``reach2``) other than ``skip``,
     from the 3 x 3 cells around its own (column cx, row cy), into row ``row`` of out (index, ascending) and
@@ -200,19 +194,15 @@ def gather(
     sqrt((b - (x, y))^2), as the all-pairs loop computes it. Each row of three cells is one run of
     ``by_cell``."""
     n = 0
-    if side == 1:  # one cell: every body, already in index order (few: each root taken as it is written)
+    if side == 1:  # one cell: every body, already in index order
         for b in range(xy.shape[0]):
-            dx = xy[b, 0] - x
-            dy = xy[b, 1] - y
-            d2 = dx * dx + dy * dy
-            n = add_if(b, math.sqrt(d2), d2 < reach2 and b != skip, out, out_d, row, n)
+            n = consider(b, x, y, reach2, skip, xy, out, out_d, row, n)
+        take_roots(out_d, row, n)
         return n
     lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
     for gy in range(max(cy - 1, 0), min(cy + 2, side)):
         for k in range(first[gy * side + lo_x], first[gy * side + hi_x + 1]):
-            n = consider(
-                by_cell[k], xy_by_cell[k, 0], xy_by_cell[k, 1], x, y, reach2, skip, out, out_d, row, n
-            )
+            n = consider(by_cell[k], x, y, reach2, skip, xy, out, out_d, row, n)
     take_roots(out_d, row, n)
     sort_by_index(out, out_d, row, 0, min(n, out.shape[1]))
     return n
@@ -221,15 +211,14 @@ def gather(
 @compiled
 def pair_with(i: int, m: int, reach2: float, xy: np.ndarray, sensing: Sensing) -> None:
     """Robots i < m: if within robot_r (squared distance below ``reach2``), each joins the other's near list
-    with their distance."""
+    with their squared distance (its root is taken once every pair is done)."""
     dx = xy[m, 0] - xy[i, 0]
     dy = xy[m, 1] - xy[i, 1]
     d2 = dx * dx + dy * dy
     if d2 < reach2:
-        d = math.sqrt(d2)
         count = sensing.n_robots
-        count[i] = add_if(m, d, True, sensing.near, sensing.near_d, i, count[i])
-        count[m] = add_if(i, d, True, sensing.near, sensing.near_d, m, count[m])
+        count[i] = add_if(m, d2, True, sensing.near, sensing.near_d, i, count[i])
+        count[m] = add_if(i, d2, True, sensing.near, sensing.near_d, m, count[m])
 
 
 @compiled
@@ -240,39 +229,8 @@ def pair_robots(i: int, reach2: float, world: World, sensing: Sensing) -> None:
 
 
 @compiled
-def order_pair(out: np.ndarray, out_d: np.ndarray, row: int, a: int, b: int) -> None:
-    """Entries a < b of a row in index order: a compare-exchange by selection, with no branch to mispredict."""
-    i, j = out[row, a], out[row, b]
-    di, dj = out_d[row, a], out_d[row, b]
-    swap = i > j
-    out[row, a] = j if swap else i
-    out[row, b] = i if swap else j
-    out_d[row, a] = dj if swap else di
-    out_d[row, b] = di if swap else dj
-
-
-@compiled
 def sort_by_index(out: np.ndarray, out_d: np.ndarray, row: int, lo: int, hi: int) -> None:
-    """Entries lo to hi - 1 of a row sorted by index (the lists are short): up to 4 entries by a sorting
-    network of compare-exchanges, longer ones by insertion."""
-    n = hi - lo
-    if n <= 1:
-        return
-    if n == 2:
-        order_pair(out, out_d, row, lo, lo + 1)
-        return
-    if n == 3:
-        order_pair(out, out_d, row, lo, lo + 1)
-        order_pair(out, out_d, row, lo + 1, lo + 2)
-        order_pair(out, out_d, row, lo, lo + 1)
-        return
-    if n == 4:
-        order_pair(out, out_d, row, lo, lo + 1)
-        order_pair(out, out_d, row, lo + 2, lo + 3)
-        order_pair(out, out_d, row, lo, lo + 2)
-        order_pair(out, out_d, row, lo + 1, lo + 3)
-        order_pair(out, out_d, row, lo + 1, lo + 2)
-        return
+    """Insertion sort of entries lo to hi - 1 of a row by index (the lists are short)."""
     for a in range(lo + 1, hi):
         b, d = out[row, a], out_d[row, a]
         k = a - 1
@@ -297,15 +255,17 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         list_reach_squared(NEAR, p.robot_r, sensing),
     )
     if side > 1:
-        bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell,
-                   sensing.robot_xy_by_cell)  # fmt: skip
-        bin_bodies(target_xy, side, per_metre, sensing.target_cell, sensing.target_first,
-                   sensing.targets_by_cell, sensing.target_xy_by_cell)  # fmt: skip
+        bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell)
+        bin_bodies(
+            target_xy, side, per_metre, sensing.target_cell, sensing.target_first, sensing.targets_by_cell
+        )
     else:  # one cell: the all-pairs loop, each robot pair once (gather reads no grid either)
         for i in range(n_r):
             sensing.n_robots[i] = 0
         for i in range(n_r):
             pair_robots(i, robot_r2, world, sensing)
+        for i in range(n_r):
+            take_roots(sensing.near_d, i, sensing.n_robots[i])
     need = sensing.need
     need[SEEN] = 0
     need[NEAR] = 0
@@ -313,13 +273,12 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         x, y = robot_xy[i, 0], robot_xy[i, 1]
         cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)  # both gathers' cell
         n = gather(x, y, cx, cy, sense_r2, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,
-                   sensing.target_xy_by_cell, sensing.seen, sensing.seen_d, i)  # fmt: skip
+                   sensing.seen, sensing.seen_d, i)  # fmt: skip
         sensing.n_targets[i] = n
         need[SEEN] = max(need[SEEN], n)
         if side > 1:  # each robot pair from both sides: no branch on who is first
             sensing.n_robots[i] = gather(x, y, cx, cy, robot_r2, i, robot_xy, side, sensing.robot_first,
-                                         sensing.robots_by_cell, sensing.robot_xy_by_cell, sensing.near,
-                                         sensing.near_d, i)  # fmt: skip
+                                         sensing.robots_by_cell, sensing.near, sensing.near_d, i)  # fmt: skip
         need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
@@ -328,7 +287,7 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
             x, y = target_xy[j, 0], target_xy[j, 1]
             cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)
             n = gather(x, y, cx, cy, evade_r2, -1, robot_xy, side, sensing.robot_first, sensing.robots_by_cell,
-                       sensing.robot_xy_by_cell, sensing.pursuers, sensing.pursuer_d, j)  # fmt: skip
+                       sensing.pursuers, sensing.pursuer_d, j)  # fmt: skip
             sensing.n_pursuers[j] = n
             need[PURSUERS] = max(need[PURSUERS], n)
     return (need[SEEN] <= sensing.seen.shape[1] and need[NEAR] <= sensing.near.shape[1]

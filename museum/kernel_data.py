@@ -167,11 +167,9 @@ class Sensing(NamedTuple):
     robot_cell: np.ndarray  # (n_r,) int64 grid cell of each robot
     robot_first: np.ndarray  # (n_r + n_t + 1,) int64 cell c's robots are robots_by_cell[first[c]:first[c+1]]
     robots_by_cell: np.ndarray  # (n_r,) int64 robot indices, by cell, ascending within a cell
-    robot_xy_by_cell: np.ndarray  # (n_r, 2) their positions in that order (a cell's run read contiguously)
     target_cell: np.ndarray  # (n_t,) int64 grid cell of each target
     target_first: np.ndarray  # (n_r + n_t + 1,) int64 the same for targets
     targets_by_cell: np.ndarray  # (n_t,) int64
-    target_xy_by_cell: np.ndarray  # (n_t, 2)
     seen: np.ndarray  # (n_r, capacity) int64 targets each robot observes (d < sense_r), ascending
     seen_d: np.ndarray  # (n_r, capacity) their distances
     near: np.ndarray  # (n_r, capacity) int64 robots each robot detects (d < robot_r), ascending
@@ -215,11 +213,9 @@ def sensing_layout(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = N
         "robot_cell": ((n_r,), i64),
         "robot_first": ((n_first,), i64),
         "robots_by_cell": ((n_r,), i64),
-        "robot_xy_by_cell": ((n_r, 2), f64),
         "target_cell": ((n_t,), i64),
         "target_first": ((n_first,), i64),
         "targets_by_cell": ((n_t,), i64),
-        "target_xy_by_cell": ((n_t, 2), f64),
         "seen": ((n_r, c_seen), i64),
         "seen_d": ((n_r, c_seen), f64),
         "near": ((n_r, c_near), i64),

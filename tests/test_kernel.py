@@ -182,13 +182,13 @@ def test_memory_estimate_by_hand(small_cfg):
 
     cfg = small_cfg("learn", steps=1000)
     n_s = 16
-    # the sensing scratch of 2 robots and 1 target: cells, cell starts (4 = 2 + 1 + 1 entries), bodies and
-    # their positions by cell, the seen and near lists (room 1 each: 1 target, 1 other robot) and pursuers
+    # the sensing scratch of 2 robots and 1 target: cells, cell starts (4 = 2 + 1 + 1 entries), bodies by
+    # cell, the seen and near lists (room 1 each: 1 target, 1 other robot) and pursuers
     # (room 2), need (3), each list's radius and threshold (3 x 2), the counts, the conflict flags, one mask
     # word per robot and the observer count; then 200 bytes a robot
     sensing = (
-        (16 + 32 + 16 + 32)
-        + (8 + 32 + 8 + 16)
+        (16 + 32 + 16)
+        + (8 + 32 + 8)
         + 2 * 16
         + 2 * 16
         + (2 * 8 + 2 * 8 + 8)
@@ -323,7 +323,7 @@ def test_the_grid_by_hand():
     assert [K.cell_of(x, y, 2, 2 / q.arena) for x, y in inside + outside] == [0, 1, 2, 3, 0, 1, 2]
     xy = np.array([[2.9, 2.9], [0.1, 0.1], [2.0, 0.5], [0.2, 0.2], [2.5, 0.4]])
     cell, first, members = np.zeros(5, np.int64), np.zeros(6, np.int64), np.zeros(5, np.int64)
-    K.bin_bodies(xy, 2, 2 / q.arena, cell, first, members, np.zeros((5, 2)))
+    K.bin_bodies(xy, 2, 2 / q.arena, cell, first, members)
     assert cell.tolist() == [3, 0, 1, 0, 1]
     assert first[:5].tolist() == [0, 2, 4, 4, 5] and members.tolist() == [1, 3, 2, 4, 0]
 
