@@ -4,9 +4,15 @@ It exists for ``museum.pools``: the forkserver imports it once, and every episod
 server starts with the kernel in memory instead of loading it again. Nothing else imports it.
 """
 
-from museum.config import Config, LearnMode, RecordConfig
-from museum.episode import run_episode
-from museum.logs import writer  # noqa: F401  (imported for the workers that write logs)
+import signal
+
+# Ctrl-C reaches the whole process group, the forkserver too, which ignores SIGINT only once this preload
+# is done: a Ctrl-C in the second or two it takes would print a KeyboardInterrupt traceback from the server
+signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+from museum.config import Config, LearnMode, RecordConfig  # noqa: E402
+from museum.episode import run_episode  # noqa: E402
+from museum.logs import writer  # noqa: E402, F401  (imported for the workers that write logs)
 
 # one step of one episode: the kernel has a single signature, so this loads the one every run uses
 run_episode(Config(mode=LearnMode(), steps=1, episodes=1, record=RecordConfig(format="none")), 0, record=True)
