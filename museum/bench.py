@@ -123,21 +123,13 @@ PYTHON_SECONDS = 3.0
 def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) -> float:
     """Robot-steps/s of the plain-Python potential-field step (``museum.python_step``, apf, one core): the
     same model's step in plain Python, for the kernel's rate to be read against."""
-    import numpy as np
+    from museum.python_step import plain_episode, python_steps
 
-    from museum.config import speed_factors
-    from museum.episode import episode_streams, initial_scene, kernel_params
-    from museum.python_step import PlainWorld, python_steps
-
-    cfg = Config(mode=ApfMode(), scenario=scenario)
-    p, streams = kernel_params(cfg), episode_streams(cfg.seed, 0)
-    scene = initial_scene(cfg, streams)
-    speed = np.asarray(speed_factors(cfg)) * scenario.robot_speed
-    world = PlainWorld(scene.robot_xy, scene.wander_heading, speed, scene.target_xy, scene.target_heading)
+    p, world, wander, targets = plain_episode(Config(mode=ApfMode(), scenario=scenario), 0)
     steps, chunk = 0, 200
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
-        python_steps(p, chunk, world, streams.wander, streams.targets)
+        python_steps(p, chunk, world, wander, targets)
         steps += chunk
     return steps * scenario.n_robots / (time.perf_counter() - start)
 

@@ -178,9 +178,7 @@ class Sensing(NamedTuple):
     pursuer_d: np.ndarray  # (n_t, capacity) their distances
     n_pursuers: np.ndarray  # (n_t,) int64
     need: np.ndarray  # (3,) int64 the longest seen, near and pursuers list of the step (for ``grown``)
-    reach: (
-        np.ndarray
-    )  # (3, 2) each list's radius and its squared-distance threshold, computed once per radius
+    reach: np.ndarray  # (3, 2) each list's radius and its squared-distance threshold (once per radius)
     n_targets: np.ndarray  # (n_r,) int64 targets detected (the length of each seen list)
     n_robots: np.ndarray  # (n_r,) int64 robots detected (the length of each near list)
     conflict: np.ndarray  # (n_r,) bool a detected robot observes a target this robot observes

@@ -31,6 +31,21 @@ class PlainWorld:
         self.target_heading = [float(v) for v in target_heading]
 
 
+def plain_episode(
+    cfg, episode: int
+) -> tuple[KernelParams, PlainWorld, np.random.Generator, np.random.Generator]:
+    """Episode ``episode`` of ``cfg`` before step 0, from the same scene and streams as
+    ``museum.episode.run_episode``: (params, world, wander stream, target stream) for ``python_steps``."""
+    from museum.config import speed_factors
+    from museum.episode import episode_streams, initial_scene, kernel_params
+
+    streams = episode_streams(cfg.seed, episode)
+    scene = initial_scene(cfg, streams)
+    speed = np.asarray(speed_factors(cfg)) * cfg.scenario.robot_speed
+    world = PlainWorld(scene.robot_xy, scene.wander_heading, speed, scene.target_xy, scene.target_heading)
+    return kernel_params(cfg), world, streams.wander, streams.targets
+
+
 def check_supported(p: KernelParams) -> None:
     """ValueError unless the step covers these parameters."""
     if p.target_motion != RANDOM_WALK or p.max_accel > 0.0 or p.max_turn_rate > 0.0 or p.contact_push:

@@ -352,9 +352,8 @@ def test_the_benchs_plain_python_step_is_the_apf_models_step_bit_for_bit():
     """museum.python_step, the bench's yardstick, against the readable twin in apf mode, every position of
     every step: 12 robots and 3 targets in 3 m, so that pulls (every branch of the profile), pushes, walls
     and the wander all act."""
-    from museum.config import ApfMode, Config, ScenarioConfig, speed_factors
-    from museum.episode import episode_streams, initial_scene
-    from museum.python_step import PlainWorld, python_steps
+    from museum.config import ApfMode, Config, ScenarioConfig
+    from museum.python_step import plain_episode, python_steps
 
     scenario = ScenarioConfig(name="extended", arena=3.0, n_robots=12, n_targets=3)
     cfg = Config(mode=ApfMode(), scenario=scenario, steps=SHORT)
@@ -362,14 +361,11 @@ def test_the_benchs_plain_python_step_is_the_apf_models_step_bit_for_bit():
     xy, txy, observed, _ = run_reference(p, SHORT, world, controller, streams.wander, streams.targets)
     seen = observed.any(axis=2)
     assert 0.2 < seen.mean() < 0.9  # robots both see targets (pulls) and wander
-    streams = episode_streams(cfg.seed, 2)
-    scene = initial_scene(cfg, streams)
-    speed = np.asarray(speed_factors(cfg)) * scenario.robot_speed
-    plain = PlainWorld(scene.robot_xy, scene.wander_heading, speed, scene.target_xy, scene.target_heading)
+    _, plain, wander, targets = plain_episode(cfg, 2)
     for t in range(SHORT):
         np.testing.assert_array_equal(np.column_stack([plain.rx, plain.ry]), xy[t], err_msg=f"step {t}")
         np.testing.assert_array_equal(np.column_stack([plain.tx, plain.ty]), txy[t], err_msg=f"step {t}")
-        python_steps(p, 1, plain, streams.wander, streams.targets)
+        python_steps(p, 1, plain, wander, targets)
 
 
 def test_the_plain_python_step_refuses_what_it_does_not_model():
