@@ -133,11 +133,17 @@ def stop_pool() -> None:
         return
     pool = _POOL[1]
     _POOL = None
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
         try:
             proc.terminate()
         except (OSError, AttributeError):
             pass
+    for proc in procs:
+        proc.join()  # each abandons its episode and removes its temp file first
+    from museum.pools import end_forkserver
+
+    end_forkserver()  # workers still being started (the server preloading) are never forked
     pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -389,6 +395,9 @@ def start_job(
         job = RunningJob(cfg, job_dir, config_yaml, rows, n_workers, on_episode, started)
         job.submit()
         return job
+    except KeyboardInterrupt:
+        stop_pool()  # a Ctrl-C while the workers start (see museum.pools.end_forkserver)
+        raise
     except OSError as err:
         stop_pool()
         raise _disk_error(err) from err

@@ -92,7 +92,8 @@ class LazyPool:
 
 def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None:
     """Have ``pool`` start its ``workers`` processes from a thread (an executor starts one per task
-    submitted). A pool shut down meanwhile (Ctrl-C) just ends the thread, without a traceback."""
+    submitted). A pool shut down meanwhile (Ctrl-C), or whose forkserver was ended (``end_forkserver``),
+    just ends the thread, without a traceback."""
     import threading
     from concurrent.futures.process import BrokenProcessPool
 
@@ -100,7 +101,7 @@ def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None
         try:
             for _ in range(workers):
                 pool.submit(int)
-        except (RuntimeError, BrokenProcessPool):
+        except (RuntimeError, BrokenProcessPool, EOFError, OSError):  # shut down, or its server ended
             pass
 
     threading.Thread(target=start, daemon=True).start()
@@ -130,3 +131,30 @@ def end_broken_pool(pool: ProcessPoolExecutor, grace: float = BROKEN_POOL_GRACE)
                 proc.kill()
         except (OSError, ValueError, AttributeError):  # gone already, or closed
             pass
+
+
+def end_forkserver() -> None:
+    """End this process's forkserver now, so that it forks none of the workers still asked of it.
+
+    A worker start waits until the server has forked it, and the server forks only once its preload
+    (``museum.warm``: seconds on a slow machine or a cold cache) is done. A Ctrl-C in that time stops the
+    job, the pool goes, and the server would then fork the workers anyway: each fails to open the gone
+    pool's semaphores, prints a traceback and holds the terminal's stderr until the server ends. Call this
+    only once the pool's started workers have ended (they are the server's children and die with it). The
+    next pool starts a new server. Nothing where there is no forkserver."""
+    import os
+    import signal
+
+    if START_METHOD != "forkserver":
+        return
+    from multiprocessing import forkserver
+
+    server = forkserver._forkserver
+    pid = getattr(server, "_forkserver_pid", None)
+    if pid is None:
+        return
+    try:
+        os.kill(pid, signal.SIGKILL)  # it ignores SIGINT, and would finish its preload before SIGTERM's
+        server._stop()  # reaps it and forgets it, so the next pool starts a new one
+    except (OSError, AttributeError):  # gone already (reaped elsewhere), or a Python without _stop
+        pass

@@ -4,6 +4,8 @@ import re
 import threading
 from pathlib import Path
 
+import pytest
+
 from museum.pools import process_pool
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -102,6 +104,60 @@ if __name__ == "__main__":
     time.sleep(0.5)
     print("rows", len(job.run_job(cfg, out / "b")), flush=True)
 """
+
+
+SLOW_PRELOAD = """
+import signal, time
+signal.signal(signal.SIGINT, signal.SIG_IGN)  # as museum.warm does
+time.sleep({seconds})
+"""
+
+STOPPED_WHILE_THE_SERVER_PRELOADS = """
+import os, signal, sys, threading
+from museum import pools
+import museum.job as job
+from museum.config import ApfMode, Config, RecordConfig
+
+if __name__ == "__main__":
+    pools.start_server(preload=("slow_preload",))  # the pools of this process fork from this server
+    cfg = Config(mode=ApfMode(), steps=500_000_000, episodes=4, workers=2, progress=False,
+                 record=RecordConfig(format="none"))
+    if sys.argv[1] == "background":
+        job.start_pool_in_background(2)  # a sweep starts its workers from a thread
+    threading.Timer(0.5, os.killpg, (os.getpgid(0), signal.SIGINT)).start()  # Ctrl-C reaches the group
+    try:
+        job.run_job(cfg, None)
+    except KeyboardInterrupt:
+        print("stopped", flush=True)
+"""
+
+
+@pytest.mark.parametrize("starter", ["job", "background"])
+def test_ctrl_c_while_the_forkserver_preloads_stops_at_once_and_no_worker_starts_after(tmp_path, starter):
+    """A Ctrl-C before the forkserver has finished its preload (a slow machine, a cold cache): the job
+    stops at once, and the server does not fork the workers it was asked for once the pool is gone (each
+    would print a traceback, failing to open the pool's semaphores, and hold the terminal's stderr)."""
+    import subprocess
+    import sys
+    import time
+
+    preload_seconds = 8.0
+    (tmp_path / "slow_preload.py").write_text(SLOW_PRELOAD.format(seconds=preload_seconds))
+    script = tmp_path / "stopped.py"
+    script.write_text(STOPPED_WHILE_THE_SERVER_PRELOADS)
+    t0 = time.monotonic()
+    done = subprocess.run(
+        [sys.executable, str(script), starter],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
+        start_new_session=True,
+    )  # fmt: skip (cwd: the server imports slow_preload from there; it ignores the caller's sys.path)
+    took = time.monotonic() - t0  # until every process holding its stderr has ended
+    assert "stopped" in done.stdout, done.stderr
+    assert "Traceback" not in done.stderr, done.stderr
+    assert took < preload_seconds, f"the output closed after {took:.1f} s: the forkserver outlived the job"
 
 
 def test_a_worker_killed_while_idle_neither_stops_the_next_job_nor_hangs_the_process_at_exit(tmp_path):
