@@ -22,6 +22,30 @@ ROOT = Path(__file__).resolve().parent.parent
 USER_GROUPS = ("mode", "team", "scenario", "targets", "record", "model", "launcher", "experiment")
 
 
+def seed_kernel_cache(checkout: Path, installed: Path) -> None:
+    """Give the installed package the checkout's compiled kernel (numba's cache files), so the wheel's first
+    run loads it instead of compiling it again for a minute. numba takes a cache entry when the source file
+    has the stamp (mtime, size) it was compiled from, so each installed module that has entries gets its
+    checkout twin's mtime; a module whose bytes differ keeps its own size and is compiled as a user's
+    first run would. What the wheel test checks (configs found, every entry point run) does not depend on
+    where the compiled kernel came from."""
+    import shutil
+
+    cache = checkout / "__pycache__"
+    tag = f"py{sys.version_info[0]}{sys.version_info[1]}"
+    entries = list(cache.glob(f"*.{tag}.*nb*")) if cache.is_dir() else []
+    if not entries:
+        return
+    (installed / "__pycache__").mkdir(exist_ok=True)
+    for entry in entries:
+        shutil.copy2(entry, installed / "__pycache__" / entry.name)
+    for module in {entry.name.split(".")[0] for entry in entries}:
+        source, target = checkout / f"{module}.py", installed / f"{module}.py"
+        if source.is_file() and target.is_file() and source.read_bytes() == target.read_bytes():
+            stat = source.stat()
+            os.utime(target, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+
+
 @pytest.fixture(scope="module")
 def wheel_venv(tmp_path_factory):
     import shutil
@@ -44,6 +68,7 @@ def wheel_venv(tmp_path_factory):
     (site / "museum_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     subprocess.run([sys.executable, "-m", "pip", "--python", str(venv / "bin" / "python"), "install", "--no-deps",
                     "-q", str(wheel)], check=True, capture_output=True)  # fmt: skip
+    seed_kernel_cache(ROOT / "museum", site / "museum")
     work = tmp / "elsewhere"
     work.mkdir()
     return venv, work
