@@ -69,6 +69,10 @@ compiled = njit(cache=True, inline="always", _nrt=False, error_model="numpy")
 NamedTuples of arrays to small functions, and numba would otherwise increment and decrement every array of
 a tuple on every call, an atomic operation each -- 10x the cost of the model itself (measured:
 1782 vs 158 ns per step at 2 robots). Nothing here allocates, so nothing needs counting."""
+entry_point = njit(cache=True, _nrt=False, error_model="numpy")
+"""How the functions called from Python are compiled: as ``compiled``, but not inlined where another
+compiled function calls them, so that caller links their one compiled copy instead of compiling it again
+(``env_step`` calls ``run_kernel`` and ``observe``: inlined, it compiled the sensing a second time)."""
 # the state formula's one home is museum.states; the kernel compiles those very functions
 state_index = compiled(states.state_index)
 state_counts = compiled(states.state_counts)
@@ -922,7 +926,7 @@ def move_targets(world: World, sensing: Sensing, p: KernelParams) -> None:
 # --- observations for museum.env -------------------------------------------------------------------------
 
 
-@compiled
+@entry_point
 def observe(world: World, sensing: Sensing, state: np.ndarray, p: KernelParams) -> bool:
     """Sense at the current positions and write each robot's learning state (the env's 'paper' view);
     False if a sensing list outgrew its room (see ``grown``)."""
@@ -974,7 +978,7 @@ def record_step(
         rec.target_xy[t, j, 1] = world.target_xy[j, 1]
 
 
-@njit(cache=True, _nrt=False, error_model="numpy")
+@entry_point
 def run_kernel(
     p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
     state: np.ndarray, sums: np.ndarray, rec: Record,
@@ -1008,7 +1012,7 @@ def run_kernel(
     return t_end
 
 
-@njit(cache=True, _nrt=False, error_model="numpy")
+@entry_point
 def env_step(
     p: KernelParams, t_start: int, t_end: int, world: World, sensing: Sensing, memory: Memory,
     state: np.ndarray, prev_state: np.ndarray, sums: np.ndarray, rec: Record, rewards: np.ndarray,
