@@ -26,8 +26,11 @@ sweep: $(STAMP)
 	$(BIN)/python -m museum.run -m mode=learn,apf,all,selective hydra.sweep.dir=outputs/sweep
 	$(BIN)/python -m analysis.report outputs/sweep --out outputs/sweep/report
 
+# The whole suite: everything but the deadline cases on every core (pytest-xdist), then those alone, on a
+# quiet machine (`timed`: a stop within 1 s; a loaded machine would be measured, not museum).
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto -m "not timed"
+	$(BIN)/python -m pytest -m timed
 
 # The suite without the slow tests (fault cases, wheel build, Ray), for the other interpreters in CI:
 # make test-fast PYTHON=python3.13 VENV=.venv-3.13 EXTRAS=test

@@ -32,16 +32,18 @@ class Case:
     item: int
     expected: str
     run: Callable[[Path], tuple[bool | None, str]]  # scratch dir -> (held? None = skipped, observed)
+    timed: bool = False
+    """the case holds museum to a deadline (a stop within 1 s): the test suite runs it on a quiet machine"""
 
 
 CASES: list[Case] = []
 
 
-def case(item: int, expected: str):
+def case(item: int, expected: str, timed: bool = False):
     """Register a case: the function takes a scratch dir and returns (held, observed)."""
 
     def register(fn):
-        CASES.append(Case(fn.__name__, item, expected, fn))
+        CASES.append(Case(fn.__name__, item, expected, fn, timed))
         return fn
 
     return register
@@ -357,7 +359,11 @@ def dead_worker_is_replaced(tmp: Path):
 # --- 4. orphans and stale temp files -------------------------------------------------------------------
 
 
-@case(4, "kill -9 of museum.run: its workers, forkserver and helpers exit within 2 s; its stdout closes")
+@case(
+    4,
+    "kill -9 of museum.run: its workers, forkserver and helpers exit within 2 s; its stdout closes",
+    timed=True,
+)
 def workers_exit_with_their_parent(tmp: Path):
     proc = start(
         RUN, *run_cmd(str(tmp / "D"), "workers=2", "episodes=20", "steps=50000000", "record=none"), cwd=tmp
@@ -376,7 +382,7 @@ def workers_exit_with_their_parent(tmp: Path):
     )
 
 
-@case(4, "kill -9 of pipelines.paper: its child run and the run's workers exit within 3 s")
+@case(4, "kill -9 of pipelines.paper: its child run and the run's workers exit within 3 s", timed=True)
 def pipeline_child_exits_with_the_pipeline(tmp: Path):
     proc = start("pipelines.paper", "--out", "P", "episodes=4", "steps=50000000", "record=none", cwd=tmp)
 
@@ -425,7 +431,11 @@ def _stop_time(tmp: Path, sig: int, *overrides: str) -> tuple[subprocess.Popen, 
     return proc, time.monotonic() - t0, err, d
 
 
-@case(5, "SIGTERM mid-episode (workers=1, 5e8 steps): stops within 1 s, no traceback, job.json interrupted")
+@case(
+    5,
+    "SIGTERM mid-episode (workers=1, 5e8 steps): stops within 1 s, no traceback, job.json interrupted",
+    timed=True,
+)
 def sigterm_stops_mid_episode(tmp: Path):
     proc, took, err, d = _stop_time(tmp, signal.SIGTERM, "workers=1", "steps=500000000", "record=none")
     info = json.loads((d / "job.json").read_text()) if (d / "job.json").exists() else {}
@@ -433,7 +443,11 @@ def sigterm_stops_mid_episode(tmp: Path):
     return held, f"stopped in {took:.2f} s, exit {proc.returncode}, job.json {info.get('status')}"
 
 
-@case(5, "Ctrl-C (SIGINT to the process group) mid-episode with 2 workers: stops within 1 s, no traceback")
+@case(
+    5,
+    "Ctrl-C (SIGINT to the process group) mid-episode with 2 workers: stops within 1 s, no traceback",
+    timed=True,
+)
 def ctrl_c_stops_a_pool_mid_episode(tmp: Path):
     proc, took, err, _ = _stop_time(
         tmp, signal.SIGINT, "workers=2", "episodes=4", "steps=500000000", "record=none"
