@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from museum import states
+from museum.jit_cache import flush_if_changed
 from museum.kernel_data import (
     ALL,
     APF,
@@ -1059,3 +1060,8 @@ def observe_grown(world: World, sensing: Sensing, state: np.ndarray, p: KernelPa
     while not observe(world, sensing, state, p):
         sensing = grown(sensing)
     return sensing
+
+
+# last, after every compiled function: the values above are frozen into the compiled code, and numba's
+# cache would keep old ones when another file changes them (museum.jit_cache)
+flush_if_changed(globals())

@@ -27,13 +27,14 @@ def seed_kernel_cache(checkout: Path, installed: Path) -> None:
     run loads it instead of compiling it again for a minute. numba takes a cache entry when the source file
     has the stamp (mtime, size) it was compiled from, so each installed module that has entries gets its
     checkout twin's mtime; a module whose bytes differ keeps its own size and is compiled as a user's
-    first run would. What the wheel test checks (configs found, every entry point run) does not depend on
-    where the compiled kernel came from."""
+    first run would. The stamp of the values the kernel was built with goes too (``museum.jit_cache``).
+    What the wheel test checks (configs found, every entry point run) does not depend on where the
+    compiled kernel came from."""
     import shutil
 
     cache = checkout / "__pycache__"
     tag = f"py{sys.version_info[0]}{sys.version_info[1]}"
-    entries = list(cache.glob(f"*.{tag}.*nb*")) if cache.is_dir() else []
+    entries = [*cache.glob(f"*.{tag}.*nb*"), *cache.glob(f"*.values.{tag}.sha256")] if cache.is_dir() else []
     if not entries:
         return
     (installed / "__pycache__").mkdir(exist_ok=True)

@@ -1,0 +1,66 @@
+"""numba's on-disk cache, kept to the values the compiled code was built with.
+
+numba keys a cached function by its own source file (its mtime and size) and its bytecode. The module-level
+values that function reads -- museum's mode and motion codes (their order is ``museum.config``'s), the
+grid's bodies per cell and the metric slots (``museum.kernel_data``, ``museum.metrics``) -- are frozen into
+the compiled code as constants, yet a change to them, made in another file, leaves the cached code as it
+was: the kernel would go on running the old codes, silently. ``flush_if_changed`` gives each module a
+digest of those values beside its cache and empties the module's cache entries when the digest differs,
+so numba compiles again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from pathlib import Path
+
+_PLAIN = (bool, int, float, str, type(None))
+
+
+def _plain(value: object) -> bool:
+    if isinstance(value, _PLAIN):
+        return True
+    return isinstance(value, tuple) and all(_plain(v) for v in value)
+
+
+def frozen_values(namespace: dict) -> dict[str, object]:
+    """The module-level plain values (numbers, strings, tuples of them) a module's compiled functions
+    may read, by name."""
+    return {k: v for k, v in namespace.items() if not k.startswith("__") and _plain(v)}
+
+
+def digest(namespace: dict) -> str:
+    return hashlib.sha256(repr(sorted(frozen_values(namespace).items())).encode()).hexdigest()
+
+
+def dispatchers(namespace: dict) -> list:
+    """The cached numba functions of a module's namespace."""
+    return [v for v in namespace.values() if getattr(v, "_cache", None) is not None and hasattr(v, "py_func")]
+
+
+def flush_if_changed(namespace: dict) -> bool:
+    """Empty the cache entries of every compiled function in ``namespace`` (a module's ``globals()``) when
+    the values they may read differ from those recorded at the last flush, and record them; True if it
+    flushed. Cheap when nothing changed (one small file read). A cache folder museum cannot write (numba
+    then caches nothing there either) is left alone."""
+    found = [d for d in dispatchers(namespace) if d._cache.cache_path]
+    if not found:
+        return False
+    tag = f"py{sys.version_info[0]}{sys.version_info[1]}"
+    stamp = Path(found[0]._cache.cache_path) / f"{namespace['__name__']}.values.{tag}.sha256"
+    want = digest(namespace)
+    try:
+        if stamp.read_text() == want:
+            return False
+    except OSError:  # no stamp yet (a fresh cache), or unreadable: flush, as for a change
+        pass
+    from museum.atomic import write_atomic
+
+    try:
+        for d in found:
+            d._cache.flush()
+        write_atomic(stamp, want)
+    except OSError:
+        return False
+    return True

@@ -1,0 +1,64 @@
+"""numba's cache follows the values compiled code reads from other modules (museum.jit_cache)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+CODES = "MODE_CODE = {code}\n"
+COMPILED = """
+from numba import njit
+from codes import MODE_CODE
+
+@njit(cache=True)
+def mode_code():
+    return MODE_CODE
+
+if {guarded}:
+    from museum.jit_cache import flush_if_changed
+    flush_if_changed(globals())
+"""
+
+
+def _run(folder: Path) -> str:
+    done = subprocess.run(
+        [sys.executable, "-c", "import compiled; print(compiled.mode_code())"],
+        cwd=folder, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+def _module_pair(folder: Path, guarded: bool) -> None:
+    folder.mkdir()
+    (folder / "codes.py").write_text(CODES.format(code=1))
+    (folder / "compiled.py").write_text(COMPILED.format(guarded=guarded))
+
+
+def test_a_value_changed_in_another_module_reaches_the_cached_compiled_code(tmp_path):
+    """The kernel reads mode codes and layout sizes from museum.config and museum.kernel_data; numba
+    caches by the kernel's own file. Unguarded, the cached code keeps the old value (the hazard); guarded
+    by flush_if_changed, it is compiled again with the new one, and a second run loads the cache."""
+    bare, guarded = tmp_path / "bare", tmp_path / "guarded"
+    _module_pair(bare, guarded=False)
+    _module_pair(guarded, guarded=True)
+    for folder in (bare, guarded):
+        assert _run(folder) == "1"
+        (folder / "codes.py").write_text(CODES.format(code=2))
+    assert _run(bare) == "1"  # numba's own cache: stale
+    assert _run(guarded) == "2"
+    stamps = list((guarded / "__pycache__").glob("compiled.values.*.sha256"))
+    assert len(stamps) == 1
+    before = {p.name: p.stat().st_mtime_ns for p in (guarded / "__pycache__").glob("compiled.*.nb*")}
+    assert _run(guarded) == "2"
+    after = {p.name: p.stat().st_mtime_ns for p in (guarded / "__pycache__").glob("compiled.*.nb*")}
+    assert after == before  # unchanged values: nothing flushed, nothing compiled again
+
+
+def test_the_kernel_flushes_its_cache_on_a_changed_value():
+    """The kernel module is guarded (the call is at its end, after every compiled function)."""
+    from museum import jit_cache, kernel
+
+    found = jit_cache.dispatchers(vars(kernel))
+    assert kernel.run_kernel in found and kernel.env_step in found and kernel.observe in found
+    assert "BODIES_PER_CELL" in jit_cache.frozen_values(vars(kernel))
+    assert "flush_if_changed(globals())" in Path(kernel.__file__).read_text().rstrip().splitlines()[-1]
