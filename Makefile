@@ -29,9 +29,11 @@ sweep: $(STAMP)
 	$(BIN)/python -m analysis.report outputs/sweep --out outputs/sweep/report
 
 # The whole suite: everything but the deadline cases on every core (pytest-xdist), then those alone, on a
-# quiet machine (`timed`: a stop within 1 s; a loaded machine would be measured, not museum).
+# quiet machine (`timed`: a stop within 1 s; a loaded machine would be measured, not museum). Each worker
+# takes the next test as it frees up (--maxschedchunk 1), and the slow tests come first (tests/conftest.py),
+# so no worker is left alone with a minute-long test at the end.
 test: $(STAMP)
-	$(BIN)/python -m pytest -n auto -m "not timed"
+	$(BIN)/python -m pytest -n auto --maxschedchunk 1 -m "not timed"
 	$(BIN)/python -m pytest -m timed
 
 # The suite without the slow tests (fault cases, wheel build, Ray), for the other interpreters in CI:
