@@ -133,16 +133,14 @@ def stop_pool() -> None:
         return
     pool = _POOL[1]
     _POOL = None
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    for proc in procs:
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
         try:
             proc.terminate()
         except (OSError, AttributeError):
             pass
-    for proc in procs:
-        proc.join()  # each abandons its episode and removes its temp file first
-    from museum.pools import end_forkserver
+    from museum.pools import end_forkserver, end_workers
 
+    end_workers(pool)  # each abandons its episode and removes its temp file first
     end_forkserver()  # workers still being started (the server preloading) are never forked
     pool.shutdown(wait=True, cancel_futures=True)
 
@@ -503,9 +501,9 @@ class RunningJob:
                 return
             except BrokenProcessPool:
                 # a worker died (kill -9, the OOM killer): keep what finished, replace the pool, redo the rest
-                from museum.pools import end_broken_pool
+                from museum.pools import end_workers
 
-                end_broken_pool(self.pool)
+                end_workers(self.pool)
                 if _POOL is not None and _POOL[1] is self.pool:
                     _POOL = None  # (a job queued after this one may have replaced it already)
                 for future, k in self.futures.items():

@@ -71,9 +71,10 @@ NamedTuples of arrays to small functions, and numba would otherwise increment an
 a tuple on every call, an atomic operation each -- 10x the cost of the model itself (measured:
 1782 vs 158 ns per step at 2 robots). Nothing here allocates, so nothing needs counting."""
 entry_point = njit(cache=True, _nrt=False, error_model="numpy")
-"""How the functions called from Python are compiled: as ``compiled``, but not inlined where another
-compiled function calls them, so that caller links their one compiled copy instead of compiling it again
-(``env_step`` calls ``run_kernel`` and ``observe``: inlined, it compiled the sensing a second time)."""
+"""How the loop's entry points (``run_kernel``, ``env_step``, ``observe``) are compiled: as ``compiled``,
+but not inlined where another compiled function calls them, so that caller links their one compiled copy
+instead of compiling it again (``env_step`` calls ``run_kernel`` and ``observe``: inlined, it compiled
+the sensing a second time)."""
 # the state formula's one home is museum.states; the kernel compiles those very functions
 state_index = compiled(states.state_index)
 state_counts = compiled(states.state_counts)

@@ -107,16 +107,16 @@ def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None
     threading.Thread(target=start, daemon=True).start()
 
 
-BROKEN_POOL_GRACE = 2.0
-"""seconds the workers left in a broken pool get to end on their own before they are killed"""
+WORKER_GRACE = 2.0
+"""seconds a stopping pool's workers get to end on their own before they are killed"""
 
 
-def end_broken_pool(pool: ProcessPoolExecutor, grace: float = BROKEN_POOL_GRACE) -> None:
-    """Make sure the workers left in a pool that broke (one of them was killed) end. CPython stops them
-    with SIGTERM; a worker that ignores it while idle (``museum.job``'s workers do, so that a stop only
-    abandons running episodes) and is blocked on a queue lock its killed peer held would never exit, and
-    the pool's manager thread, which joins it, would hang the process at exit. Each gets ``grace`` seconds
-    (a running episode stops at its next chunk and removes its temp file), then SIGKILL."""
+def end_workers(pool: ProcessPoolExecutor, grace: float = WORKER_GRACE) -> None:
+    """Wait for the workers of a pool that is stopping to end -- SIGTERMed by ``museum.job.stop_pool``, or
+    by CPython when the pool broke (one of them was killed) -- and SIGKILL those still alive after
+    ``grace`` seconds. A running episode stops at its next chunk and removes its temp file well inside
+    that; a worker wedged in C code, or blocked on a queue lock its killed peer held, would otherwise be
+    joined for ever (by the pool's manager thread at exit, or by the stop)."""
     import time
 
     try:
