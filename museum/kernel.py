@@ -181,12 +181,20 @@ def consider(
     row: int, n: int,
 ) -> int:  # fmt: skip
     """Body b as entry n of a list if within reach of (x, y) (its squared distance below ``reach2``, from
-    ``reach_squared``) and not ``skip``, with its squared distance (``take_roots`` takes the roots of those
+    ``reach_squared``) and not ``skip``, with its squared distance (the caller takes the roots of those
     kept). Returns the list's new length."""
     dx = xy[b, 0] - x
     dy = xy[b, 1] - y
     d2 = dx * dx + dy * dy
     return add_if(b, d2, d2 < reach2 and b != skip, out, out_d, row, n)
+
+
+@compiled
+def row_run(gy: int, lo_x: int, hi_x: int, side: int, first: np.ndarray) -> tuple[int, int]:
+    """The run of by_cell that holds row gy's cells lo_x to hi_x; an empty one outside the grid."""
+    if gy < 0 or gy >= side:
+        return 0, 0
+    return first[gy * side + lo_x], first[gy * side + hi_x + 1]
 
 
 @compiled
@@ -206,11 +214,16 @@ def gather(
         take_roots(out_d, row, n)
         return n
     lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
-    for gy in range(max(cy - 1, 0), min(cy + 2, side)):
-        for k in range(first[gy * side + lo_x], first[gy * side + hi_x + 1]):
-            n = consider(by_cell[k], x, y, reach2, skip, xy, out, out_d, row, n)
-    take_roots(out_d, row, n)
-    sort_by_index(out, out_d, row, 0, min(n, out.shape[1]))
+    # the three rows' runs of by_cell walked as one loop: its exit is mispredicted once, not three times
+    s0, e0 = row_run(cy - 1, lo_x, hi_x, side, first)
+    s1, e1 = row_run(cy, lo_x, hi_x, side, first)
+    s2, e2 = row_run(cy + 1, lo_x, hi_x, side, first)
+    l0 = e0 - s0
+    l01 = l0 + e1 - s1
+    for q in range(l01 + e2 - s2):
+        k = s0 + q + (s1 - e0 if q >= l0 else 0) + (s2 - e1 if q >= l01 else 0)
+        n = consider(by_cell[k], x, y, reach2, skip, xy, out, out_d, row, n)
+    sort_by_index_taking_roots(out, out_d, row, min(n, out.shape[1]))
     return n
 
 
@@ -235,12 +248,14 @@ def pair_robots(i: int, reach2: float, world: World, sensing: Sensing) -> None:
 
 
 @compiled
-def sort_by_index(out: np.ndarray, out_d: np.ndarray, row: int, lo: int, hi: int) -> None:
-    """Insertion sort of entries lo to hi - 1 of a row by index (the lists are short)."""
-    for a in range(lo + 1, hi):
-        b, d = out[row, a], out_d[row, a]
+def sort_by_index_taking_roots(out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> None:
+    """Insertion sort of a row's first n entries by index (the lists are short), each squared distance
+    replaced by its square root on the way (``take_roots`` in the same pass: one loop exit less to
+    mispredict)."""
+    for a in range(n):
+        b, d = out[row, a], math.sqrt(out_d[row, a])
         k = a - 1
-        while k >= lo and out[row, k] > b:
+        while k >= 0 and out[row, k] > b:
             out[row, k + 1] = out[row, k]
             out_d[row, k + 1] = out_d[row, k]
             k -= 1
