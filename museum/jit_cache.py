@@ -4,9 +4,11 @@ numba keys a cached function by its own source file (its mtime and size) and its
 values that function reads -- museum's mode and motion codes (their order is ``museum.config``'s), the
 grid's bodies per cell and the metric slots (``museum.kernel_data``, ``museum.metrics``) -- are frozen into
 the compiled code as constants, yet a change to them, made in another file, leaves the cached code as it
-was: the kernel would go on running the old codes, silently. ``flush_if_changed`` gives each module a
-digest of those values beside its cache and empties the module's cache entries when the digest differs,
-so numba compiles again.
+was: the kernel would go on running the old codes, silently. The same holds for code: the kernel compiles
+``museum.states``' functions into itself, and an edit to states.py alone leaves the cache as it was.
+``flush_if_changed`` gives each module a digest of those values and of the source files of its compiled
+functions beside its cache, and empties the module's cache entries when the digest differs, so numba
+compiles again.
 """
 
 from __future__ import annotations
@@ -31,7 +33,16 @@ def frozen_values(namespace: dict) -> dict[str, object]:
 
 
 def digest(namespace: dict) -> str:
-    return hashlib.sha256(repr(sorted(frozen_values(namespace).items())).encode()).hexdigest()
+    """A digest of what a module's compiled code is built from beyond numba's own key: its plain values
+    and the source of every file its compiled functions come from (``museum.states`` for the kernel)."""
+    h = hashlib.sha256(repr(sorted(frozen_values(namespace).items())).encode())
+    for source in sorted({Path(d.py_func.__code__.co_filename) for d in dispatchers(namespace)}):
+        h.update(source.name.encode() + b"\0")  # the name, not the path: an installed copy keeps its stamp
+        try:
+            h.update(source.read_bytes())
+        except OSError:  # numba caches nothing without the source file either
+            h.update(b"\0")
+    return h.hexdigest()
 
 
 def dispatchers(namespace: dict) -> list:

@@ -62,3 +62,31 @@ def test_the_kernel_flushes_its_cache_on_a_changed_value():
     assert kernel.run_kernel in found and kernel.env_step in found and kernel.observe in found
     assert "BODIES_PER_CELL" in jit_cache.frozen_values(vars(kernel))
     assert "flush_if_changed(globals())" in Path(kernel.__file__).read_text().rstrip().splitlines()[-1]
+
+
+HELPER = "def formula(x):\n    return x * {factor}\n"
+USES_HELPER = """
+from numba import njit
+import helper
+
+formula = njit(cache=True)(helper.formula)  # as the kernel compiles museum.states' functions
+
+@njit(cache=True)
+def mode_code():
+    return formula(1)
+
+from museum.jit_cache import flush_if_changed
+flush_if_changed(globals())
+"""
+
+
+def test_code_changed_in_another_module_reaches_the_cached_compiled_code(tmp_path):
+    """The kernel compiles functions of museum.states into itself (the state formula's one home); numba
+    keys the cache by the kernel's file, so an edit to states.py alone must still be compiled again."""
+    folder = tmp_path / "m"
+    folder.mkdir()
+    (folder / "helper.py").write_text(HELPER.format(factor=3))
+    (folder / "compiled.py").write_text(USES_HELPER)
+    assert _run(folder) == "3"
+    (folder / "helper.py").write_text(HELPER.format(factor=5))
+    assert _run(folder) == "5"
