@@ -149,6 +149,48 @@ def hydra_error_text(err: Exception, sep: str = "\n") -> str:
     return f"{err}{sep}{cause}" if cause is not None and str(cause) not in str(err) else str(err)
 
 
+# what to do about a launcher error the launcher's own words do not say; keyed by launcher, then by a phrase
+# of its message
+LAUNCHER_HINTS = {
+    "ray": {
+        "existing cluster": (
+            "Ray joins the cluster at RAY_ADDRESS, else the one `ray start` left running on this machine, and "
+            "takes resource settings (num_cpus, num_gpus, object_store_memory, resources) only for a Ray it "
+            "starts itself: drop those overrides, or add hydra.launcher.ray.init.address=local to start a new "
+            "local Ray."
+        ),
+    },
+}
+
+
+def launcher_error_text(err: BaseException) -> str | None:
+    """One paragraph for an error raised inside a Hydra launcher plugin (a Ray that cannot start or be joined,
+    a submitit that cannot submit), or None when no launcher raised it. A file-system fault (an OSError with
+    an errno) is left to the writable-dir message."""
+    import traceback
+
+    if not isinstance(err, Exception) or (isinstance(err, OSError) and err.errno is not None):
+        return None
+    plugins = [
+        frame.f_globals.get("__name__", "")
+        for frame, _ in traceback.walk_tb(err.__traceback__)
+        if frame.f_globals.get("__name__", "").startswith("hydra_plugins.")
+    ]
+    if not plugins:
+        return None
+    launcher = plugins[-1].split(".")[1].removeprefix("hydra_").removesuffix("_launcher")
+    hints = [hint for phrase, hint in LAUNCHER_HINTS.get(launcher, {}).items() if phrase in str(err)]
+    what = f"the {launcher} launcher failed before its jobs ran: {type(err).__name__}: {err}".rstrip()
+    return " ".join(
+        [
+            what if what.endswith((".", "!", "?")) else what + ".",
+            *hints,
+            "Its settings are under hydra.launcher (the launcher=... presets are in conf/launcher/); "
+            "HYDRA_FULL_ERROR=1 shows the trace.",
+        ]
+    )
+
+
 def _stop_with_parent() -> None:
     """When started by a pipeline (PARENT_ENV), SIGTERM ourselves once it dies, even by kill -9."""
     import os
@@ -162,8 +204,9 @@ def _stop_with_parent() -> None:
 
 
 def cli() -> None:
-    """Entry point: Hydra's main, with Ctrl-C, SIGTERM, a bad override and an environment fault (a full,
-    read-only or missing disk, met by Hydra itself while it makes the run dir) each ending in one line."""
+    """Entry point: Hydra's main, with Ctrl-C, SIGTERM, a bad override, a launcher that fails (Ray that cannot
+    start or be joined) and an environment fault (a full, read-only or missing disk, met by Hydra itself while
+    it makes the run dir) each ending in one paragraph."""
     import os
 
     from hydra.errors import HydraException
@@ -191,8 +234,14 @@ def cli() -> None:
             raise
         print(f"museum.run: {hydra_error_text(err)}", file=sys.stderr)
         sys.exit(2)
-    except OSError as err:
+    except Exception as err:  # before OSError: Ray's ConnectionError is one, and no disk's fault
         if user_wants_traces:
+            raise
+        launcher_text = launcher_error_text(err)
+        if launcher_text is not None:
+            print(f"museum.run: {launcher_text}", file=sys.stderr)
+            sys.exit(1)
+        if not isinstance(err, OSError):
             raise
         print(f"museum.run: {os_error_text(err)}; give a writable run or sweep dir (hydra.run.dir=..., "
               "hydra.sweep.dir=...).", file=sys.stderr)  # fmt: skip

@@ -81,3 +81,47 @@ def test_resume_never_overwrites_a_file_museum_did_not_write(tmp_path, small_cfg
     with pytest.raises(JobError, match="not a museum episode log"):
         run_job(cfg, tmp_path)
     assert episode_path(tmp_path, 1).read_bytes() == b"someone else's notes"
+
+
+def raise_inside(module: str, err: Exception) -> Exception:
+    """``err`` as raised by code of ``module`` (a launcher plugin's module name), with its traceback."""
+    scope = {"__name__": module, "err": err}
+    exec(compile("def start():\n    raise err\n", f"<{module}>", "exec"), scope)
+    try:
+        scope["start"]()
+    except Exception as raised:
+        return raised
+    raise AssertionError("start() did not raise")
+
+
+def test_a_launcher_that_fails_is_one_paragraph_naming_the_launcher_and_what_to_change():
+    from museum.run import launcher_error_text
+
+    err = raise_inside(
+        "hydra_plugins.hydra_ray_launcher._launcher_util",
+        ValueError("When connecting to an existing cluster, num_cpus and num_gpus must not be provided."),
+    )
+    text = launcher_error_text(err)
+    assert text.startswith(
+        "the ray launcher failed before its jobs ran: ValueError: When connecting to an existing cluster, "
+        "num_cpus and num_gpus must not be provided. Ray joins the cluster at RAY_ADDRESS"
+    )
+    assert "hydra.launcher.ray.init.address=local" in text and "\n" not in text
+    # Ray's ConnectionError is an OSError without an errno: the launcher's, not the disk's
+    err = raise_inside(
+        "hydra_plugins.hydra_ray_launcher._core", ConnectionError("Could not find any running Ray")
+    )
+    assert launcher_error_text(err).startswith(
+        "the ray launcher failed before its jobs ran: ConnectionError:"
+    )
+    err = raise_inside(
+        "hydra_plugins.hydra_submitit_launcher.submitit_launcher", RuntimeError("sbatch: not found")
+    )
+    assert launcher_error_text(err) == (
+        "the submitit launcher failed before its jobs ran: RuntimeError: sbatch: not found. Its settings are "
+        "under hydra.launcher (the launcher=... presets are in conf/launcher/); HYDRA_FULL_ERROR=1 shows the trace."
+    )
+    # not a launcher's: our own code, or a full disk met inside a plugin (the writable-dir message says that)
+    assert launcher_error_text(raise_inside("museum.job", ValueError("x"))) is None
+    full = OSError(28, "No space left on device", "/out/sweep.json")
+    assert launcher_error_text(raise_inside("hydra_plugins.hydra_joblib_launcher._core", full)) is None
