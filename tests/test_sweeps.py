@@ -103,9 +103,12 @@ RAY = importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None
 @pytest.mark.slow
 @pytest.mark.skipif(RAY, reason='the Ray launcher is an extra: pip install -e ".[ray]"')
 def test_ray_launcher_on_a_local_ray(tmp_path):
+    """address=local: a Ray of its own, even beside a running cluster (another test's, or the user's), which
+    Ray would join otherwise and then refuse num_cpus."""
     proc = multirun(
         tmp_path,
         "launcher=ray",
+        "hydra.launcher.ray.init.address=local",
         "+hydra.launcher.ray.init.num_cpus=2",
         "+hydra.launcher.ray.init.include_dashboard=false",
         "hydra.launcher.ray.init.object_store_memory=100000000",
@@ -122,10 +125,16 @@ def test_ray_launcher_on_a_local_ray(tmp_path):
 @pytest.mark.slow
 @pytest.mark.skipif(RAY, reason='the Ray launcher is an extra: pip install -e ".[ray]"')
 def test_ray_launcher_on_an_existing_cluster(tmp_path):
-    """`ray start --head`, then RAY_ADDRESS: the preset must not pass resource settings to ray.init."""
+    """`ray start --head`, then RAY_ADDRESS: the preset must not pass resource settings to ray.init, and one
+    given by hand is one paragraph saying what to do.
+
+    The cluster is this test's alone: its own temp dir (so Ray's "last cluster started" file, which a bare
+    ray.init joins, stays untouched) and `--block`, stopped by its own SIGTERM -- `ray stop` would kill
+    every Ray on the machine, a concurrent test's or the user's."""
     import os
+    import shutil
     import socket
-    import sys
+    import tempfile
     from pathlib import Path
 
     ray = str(Path(sys.executable).parent / "ray")
@@ -133,10 +142,18 @@ def test_ray_launcher_on_an_existing_cluster(tmp_path):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     env = {**os.environ, "RAY_ADDRESS": f"127.0.0.1:{port}"}
-    start = subprocess.run([ray, "start", "--head", f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
-                            "--disable-usage-stats"], capture_output=True, text=True, timeout=180)  # fmt: skip
+    temp_dir = tempfile.mkdtemp(prefix="museum-ray-")  # short: Ray's socket paths must fit 107 characters
+    head = subprocess.Popen([ray, "start", "--head", "--block", f"--port={port}", "--num-cpus=2",
+                             "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp_dir}"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
-        assert start.returncode == 0, start.stderr
+        deadline = time.time() + 180
+        while head.poll() is None and time.time() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.2)
+        assert head.poll() is None, head.stderr.read()
         proc = run_module("museum.run", "-m", "launcher=ray", "mode=apf,learn", "episodes=2", "steps=2000",
                           f"hydra.sweep.dir={tmp_path}/sweep", "progress=false", cwd=tmp_path, timeout=600,
                           env=env)  # fmt: skip
@@ -146,8 +163,16 @@ def test_ray_launcher_on_an_existing_cluster(tmp_path):
         )
         assert len(list((tmp_path / "sweep").glob("*/episodes/ep_001.mcap"))) == 2
         assert _summary_is_last(proc)
+        refused = run_module("museum.run", "-m", "launcher=ray", "+hydra.launcher.ray.init.num_cpus=2",
+                             "mode=apf", "episodes=1", "steps=200", f"hydra.sweep.dir={tmp_path}/refused",
+                             "progress=false", cwd=tmp_path, timeout=300, env=env)  # fmt: skip
+        assert refused.returncode == 1 and "Traceback" not in refused.stderr
+        assert "museum.run: the ray launcher failed before its jobs ran: ValueError:" in refused.stderr
+        assert "hydra.launcher.ray.init.address=local" in refused.stderr
     finally:
-        subprocess.run([ray, "stop", "--force"], capture_output=True, timeout=120)
+        head.terminate()
+        head.communicate(timeout=120)
+        shutil.rmtree(temp_dir, ignore_errors=True)
 
 
 def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):

@@ -31,7 +31,7 @@ template: |
     record      mcap (default), mcap_rerun (also a native .rrd), none (no logs)
     model       calibrated (default), literal (the base model of docs/spec.md)
     launcher    local (default), joblib (parallel processes), submitit_local (SLURM's code path here),
-                slurm (submitit), ray (RAY_ADDRESS or a local Ray)
+                slurm (submitit), ray (RAY_ADDRESS, a running `ray start`, or a local Ray)
     experiment  paper_simplest, paper_extended (the paper's sweeps), sensitivity (one parameter at a time),
                 extended_large (12-96 robots, beyond the paper)
 
