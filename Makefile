@@ -7,24 +7,33 @@ EXTRAS ?= test,slurm,ray
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup paper sweep test test-fast faults lint bench clean
+.PHONY: setup bytecode paper sweep test test-fast faults lint bench clean
 
 # The install goes through uv, which resolves and fetches in parallel (26 s against pip's 120 s for this
 # venv here); pip does it where uv cannot be installed. The launcher extras too: their tests run in CI.
+# --compile-bytecode, as pip does by default: where PYTHONDONTWRITEBYTECODE is set (this CI machine), a
+# venv without .pyc files compiles every module it imports from source in every process -- numba's alone
+# took 2.1 s of a 2.5 s kernel import, against 0.7 s with them (docs/performance.md).
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	($(BIN)/pip install --quiet "uv>=0.5,<1" && $(BIN)/uv pip install --quiet --python $(BIN)/python -e ".[$(EXTRAS)]") \
+	($(BIN)/pip install --quiet "uv>=0.5,<1" && \
+	  $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -e ".[$(EXTRAS)]") \
 	  || $(BIN)/pip install --quiet -e ".[$(EXTRAS)]"
 	touch $(STAMP)
+
+# The checkout's own modules as .pyc (an editable install compiles none), for the same reason; compileall
+# skips every file whose .pyc is current, and Python ignores a .pyc older than its source.
+bytecode: $(STAMP)
+	$(BIN)/python -m compileall -q museum analysis pipelines
 
 setup: $(STAMP)
 
 # The main job: both paper presets (30 x 20000 steps per cell, MCAP logs), then the report.
-paper: $(STAMP)
+paper: $(STAMP) bytecode
 	$(BIN)/python -m pipelines.paper --out outputs/paper
 
 # The four-mode sweep of the default configuration, with its report.
-sweep: $(STAMP)
+sweep: $(STAMP) bytecode
 	$(BIN)/python -m museum.run -m mode=learn,apf,all,selective hydra.sweep.dir=outputs/sweep
 	$(BIN)/python -m analysis.report outputs/sweep --out outputs/sweep/report
 
@@ -32,13 +41,13 @@ sweep: $(STAMP)
 # quiet machine (`timed`: a stop within 1 s; a loaded machine would be measured, not museum). Each worker
 # takes the next test as it frees up (--maxschedchunk 1), and the slow tests come first (tests/conftest.py),
 # so no worker is left alone with a minute-long test at the end.
-test: $(STAMP)
+test: $(STAMP) bytecode
 	$(BIN)/python -m pytest -n auto --maxschedchunk 1 -m "not timed"
 	$(BIN)/python -m pytest -m timed
 
 # The suite without the slow tests (fault cases, wheel build, Ray), for the other interpreters in CI:
 # make test-fast PYTHON=python3.13 VENV=.venv-3.13 EXTRAS=test
-test-fast: $(STAMP)
+test-fast: $(STAMP) bytecode
 	$(BIN)/python -m pytest -m "not slow"
 
 # The fault-injection cases of docs/reliability.md, one line each (also part of `make test`).
