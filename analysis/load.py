@@ -145,8 +145,14 @@ def learning_curves(
     dec = events.get("/robots/decision")
     n_a = dec["q"].shape[1] if dec is not None else len(ACTION_NAMES)
     # one mean per slice for all robots: each robot's row is contiguous, so each mean is the one numpy
-    # gives that robot's slice alone (the same pairwise sum, the same bits)
-    slice_means = np.array([weight[:, a:b].mean(axis=1) for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    # gives that robot's slice alone (the same pairwise sum, the same bits); an episode shorter than
+    # CURVE_BINS steps has empty slices, NaN (no data) without numpy's warning
+    slice_means = np.array(
+        [
+            weight[:, a:b].mean(axis=1) if b > a else np.full(n_r, np.nan)
+            for a, b in zip(edges[:-1], edges[1:], strict=True)
+        ]
+    )
     for i in range(n_r):
         out[f"curve_weight_r{i}"] = slice_means[:, i].tolist()
         if dec is None:

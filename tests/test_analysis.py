@@ -386,3 +386,23 @@ def test_the_os_is_asked_to_read_ahead_each_logs_head_and_tail_by_hand(tmp_path,
     load.ask_to_read_ahead([small, tmp_path / "gone.mcap", big])  # a missing log is the worker's to report
     head, tail = load.READ_AHEAD_HEAD, load.READ_AHEAD_TAIL
     assert asked == [(0, 1000), (0, 1000), (0, head), (200 * 1024 - tail, tail)]
+
+
+def test_an_episode_shorter_than_the_learning_curve_bins_reads_without_numpy_warnings(tmp_path, small_cfg):
+    """5 steps in 20 bins: the empty bins are NaN (no data), not a 'Mean of empty slice' on the user's
+    screen; the others are the mean weight of their steps."""
+    import warnings
+
+    from analysis.load import CURVE_BINS
+
+    run_job(small_cfg("learn", steps=5), tmp_path / "job")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        df, problems = load_rows([tmp_path])
+    assert not problems and len(df) == 2
+    edges = np.linspace(0, 5, CURVE_BINS + 1).astype(int)
+    empty = edges[:-1] == edges[1:]
+    for curve in df["curve_weight_r0"]:
+        curve = np.array(curve)
+        assert len(curve) == CURVE_BINS and empty.sum() == 15
+        assert np.isnan(curve[empty]).all() and np.isfinite(curve[~empty]).all()
