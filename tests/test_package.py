@@ -170,3 +170,20 @@ def test_planning_and_checking_jobs_never_loads_the_compiler():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["[]", "True"]
+
+
+@pytest.mark.skipif(
+    not (Path(sys.prefix) / ".installed").exists(), reason="the venv was not made by `make setup`"
+)
+def test_make_setup_leaves_bytecode_for_what_every_process_imports():
+    """Where PYTHONDONTWRITEBYTECODE is set (this CI machine), a module without a .pyc is compiled from
+    source in every process that imports it: numba alone cost 2.1 s per start, not 0.5 s. pip compiles at
+    install by default; uv only with --compile-bytecode, which `make setup` passes."""
+    import importlib.util
+
+    missing = []
+    for name in ("numba", "numpy", "scipy.stats", "pandas", "matplotlib.pyplot", "hydra", "mcap.reader"):
+        origin = importlib.util.find_spec(name).origin
+        if not Path(importlib.util.cache_from_source(origin)).is_file():
+            missing.append(name)
+    assert not missing, f"no bytecode for {missing}: reinstall with `make clean setup`"
