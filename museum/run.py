@@ -180,7 +180,7 @@ def launcher_error_text(err: BaseException) -> str | None:
         return None
     launcher = plugins[-1].split(".")[1].removeprefix("hydra_").removesuffix("_launcher")
     hints = [hint for phrase, hint in LAUNCHER_HINTS.get(launcher, {}).items() if phrase in str(err)]
-    what = f"the {launcher} launcher failed before its jobs ran: {type(err).__name__}: {err}".rstrip()
+    what = f"the {launcher} launcher stopped the sweep: {type(err).__name__}: {err}".rstrip()
     return " ".join(
         [
             what if what.endswith((".", "!", "?")) else what + ".",

@@ -103,7 +103,7 @@ def test_a_launcher_that_fails_is_one_paragraph_naming_the_launcher_and_what_to_
     )
     text = launcher_error_text(err)
     assert text.startswith(
-        "the ray launcher failed before its jobs ran: ValueError: When connecting to an existing cluster, "
+        "the ray launcher stopped the sweep: ValueError: When connecting to an existing cluster, "
         "num_cpus and num_gpus must not be provided. Ray joins the cluster at RAY_ADDRESS"
     )
     assert "hydra.launcher.ray.init.address=local" in text and "\n" not in text
@@ -111,14 +111,12 @@ def test_a_launcher_that_fails_is_one_paragraph_naming_the_launcher_and_what_to_
     err = raise_inside(
         "hydra_plugins.hydra_ray_launcher._core", ConnectionError("Could not find any running Ray")
     )
-    assert launcher_error_text(err).startswith(
-        "the ray launcher failed before its jobs ran: ConnectionError:"
-    )
+    assert launcher_error_text(err).startswith("the ray launcher stopped the sweep: ConnectionError:")
     err = raise_inside(
         "hydra_plugins.hydra_submitit_launcher.submitit_launcher", RuntimeError("sbatch: not found")
     )
     assert launcher_error_text(err) == (
-        "the submitit launcher failed before its jobs ran: RuntimeError: sbatch: not found. Its settings are "
+        "the submitit launcher stopped the sweep: RuntimeError: sbatch: not found. Its settings are "
         "under hydra.launcher (the launcher=... presets are in conf/launcher/); HYDRA_FULL_ERROR=1 shows the trace."
     )
     # not a launcher's: our own code, or a full disk met inside a plugin (the writable-dir message says that)

@@ -167,7 +167,7 @@ def test_ray_launcher_on_an_existing_cluster(tmp_path):
                              "mode=apf", "episodes=1", "steps=200", f"hydra.sweep.dir={tmp_path}/refused",
                              "progress=false", cwd=tmp_path, timeout=300, env=env)  # fmt: skip
         assert refused.returncode == 1 and "Traceback" not in refused.stderr
-        assert "museum.run: the ray launcher failed before its jobs ran: ValueError:" in refused.stderr
+        assert "museum.run: the ray launcher stopped the sweep: ValueError:" in refused.stderr
         assert "hydra.launcher.ray.init.address=local" in refused.stderr
     finally:
         head.terminate()
