@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 
 # The install goes through uv, which resolves and fetches in parallel (26 s against pip's 120 s for this
 # venv here); pip does it where uv cannot be installed. The launcher extras too: their tests run in CI.
-# --compile-bytecode, as pip does by default: where PYTHONDONTWRITEBYTECODE is set (this CI machine), a
+# --compile-bytecode, as pip does by default: where PYTHONDONTWRITEBYTECODE is set (as on this machine), a
 # venv without .pyc files compiles every module it imports from source in every process -- numba's alone
 # took 2.1 s of a 2.5 s kernel import, against 0.7 s with them (docs/performance.md).
 $(STAMP): pyproject.toml

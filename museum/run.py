@@ -234,7 +234,7 @@ def cli() -> None:
             raise
         print(f"museum.run: {hydra_error_text(err)}", file=sys.stderr)
         sys.exit(2)
-    except Exception as err:  # before OSError: Ray's ConnectionError is one, and no disk's fault
+    except Exception as err:  # a launcher's first: Ray's ConnectionError is an OSError but no disk's fault
         if user_wants_traces:
             raise
         launcher_text = launcher_error_text(err)

@@ -176,7 +176,7 @@ def test_planning_and_checking_jobs_never_loads_the_compiler():
     not (Path(sys.prefix) / ".installed").exists(), reason="the venv was not made by `make setup`"
 )
 def test_make_setup_leaves_bytecode_for_what_every_process_imports():
-    """Where PYTHONDONTWRITEBYTECODE is set (this CI machine), a module without a .pyc is compiled from
+    """Where PYTHONDONTWRITEBYTECODE is set (as on this machine), a module without a .pyc is compiled from
     source in every process that imports it: numba alone cost 2.1 s per start, not 0.5 s. pip compiles at
     install by default; uv only with --compile-bytecode, which `make setup` passes."""
     import importlib.util
