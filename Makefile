@@ -22,9 +22,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The checkout's own modules as .pyc (an editable install compiles none), for the same reason; compileall
-# skips every file whose .pyc is current, and Python ignores a .pyc older than its source.
+# skips every file whose .pyc is current, and Python ignores a .pyc older than its source. Only a speed-up:
+# a checkout where it cannot write (-) still runs.
 bytecode: $(STAMP)
-	$(BIN)/python -m compileall -q museum analysis pipelines
+	-$(BIN)/python -m compileall -q museum analysis pipelines
 
 setup: $(STAMP)
 
