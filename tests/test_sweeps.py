@@ -138,13 +138,16 @@ def test_ray_launcher_on_an_existing_cluster(tmp_path):
     from pathlib import Path
 
     ray = str(Path(sys.executable).parent / "ray")
-    with socket.socket() as s:
+    with socket.socket() as s, socket.socket() as a:
         s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+        a.bind(("", 0))
+        port, agent_port = s.getsockname()[1], a.getsockname()[1]
     env = {**os.environ, "RAY_ADDRESS": f"127.0.0.1:{port}"}
     temp_dir = tempfile.mkdtemp(prefix="museum-ray-")  # short: Ray's socket paths must fit 107 characters
+    # its agent off Ray's fixed default port (52365), which the local-Ray test's agent takes
     head = subprocess.Popen([ray, "start", "--head", "--block", f"--port={port}", "--num-cpus=2",
-                             "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp_dir}"],
+                             "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp_dir}",
+                             f"--dashboard-agent-listen-port={agent_port}"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
         deadline = time.time() + 180
