@@ -52,9 +52,10 @@ def dispatchers(namespace: dict) -> list:
 
 def flush_if_changed(namespace: dict) -> bool:
     """Empty the cache entries of every compiled function in ``namespace`` (a module's ``globals()``) when
-    the values they may read differ from those recorded at the last flush, and record them; True if it
-    flushed. Cheap when nothing changed (one small file read). A cache folder museum cannot write (numba
-    then caches nothing there either) is left alone."""
+    the values and source files they are built from differ from those recorded at the last flush, and
+    record them; True if it flushed. Cheap when nothing changed (the stamp and those source files read,
+    about 1 ms). A cache folder museum cannot write (numba then caches nothing there either) is left
+    alone."""
     found = [d for d in dispatchers(namespace) if d._cache.cache_path]
     if not found:
         return False

@@ -163,19 +163,16 @@ LAUNCHER_HINTS = {
 }
 
 
-def launcher_error_text(err: BaseException) -> str | None:
+def launcher_error_text(err: Exception) -> str | None:
     """One paragraph for an error raised inside a Hydra launcher plugin (a Ray that cannot start or be joined,
     a submitit that cannot submit), or None when no launcher raised it. A file-system fault (an OSError with
     an errno) is left to the writable-dir message."""
     import traceback
 
-    if not isinstance(err, Exception) or (isinstance(err, OSError) and err.errno is not None):
+    if isinstance(err, OSError) and err.errno is not None:
         return None
-    plugins = [
-        frame.f_globals.get("__name__", "")
-        for frame, _ in traceback.walk_tb(err.__traceback__)
-        if frame.f_globals.get("__name__", "").startswith("hydra_plugins.")
-    ]
+    modules = [frame.f_globals.get("__name__", "") for frame, _ in traceback.walk_tb(err.__traceback__)]
+    plugins = [name for name in modules if name.startswith("hydra_plugins.")]
     if not plugins:
         return None
     launcher = plugins[-1].split(".")[1].removeprefix("hydra_").removesuffix("_launcher")

@@ -14,6 +14,7 @@ from hydra import compose, initialize_config_dir
 from museum.config import CONF_DIR, from_dict, register_configs
 from museum.layout import episode_path
 from museum.logs.reader import read_summary
+from pipelines.faults import wait_for
 from pipelines.paper import preset_jobs
 from tests.conftest import run_module
 
@@ -149,13 +150,13 @@ def test_ray_launcher_on_an_existing_cluster(tmp_path):
                              "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp_dir}",
                              f"--dashboard-agent-listen-port={agent_port}"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+
+    def listening() -> bool:
+        with socket.socket() as s:
+            return s.connect_ex(("127.0.0.1", port)) == 0
+
     try:
-        deadline = time.time() + 180
-        while head.poll() is None and time.time() < deadline:
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", port)) == 0:
-                    break
-            time.sleep(0.2)
+        wait_for(lambda: head.poll() is not None or listening(), 180)
         assert head.poll() is None, head.stderr.read()
         proc = run_module("museum.run", "-m", "launcher=ray", "mode=apf,learn", "episodes=2", "steps=2000",
                           f"hydra.sweep.dir={tmp_path}/sweep", "progress=false", cwd=tmp_path, timeout=600,
