@@ -40,8 +40,9 @@ BASIC_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
 
 class SweepReport(Callback):
     """At the start of a multirun on the local launcher, start the episode workers while Hydra composes
-    the jobs, and let each job return once its episodes are queued (``museum.run.PIPELINE``); at its end,
-    finish the last job, list the failed jobs with their errors and write ``sweep.json``."""
+    the jobs, compose each job once (``museum.compose_once``), and let each job return once its episodes are
+    queued (``museum.run.PIPELINE``); at its end, finish the last job, list the failed jobs with their errors
+    and write ``sweep.json``."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         # other launchers run each job in a process of their own, which makes its own pool
@@ -50,9 +51,11 @@ class SweepReport(Callback):
         from omegaconf import OmegaConf
 
         from museum import run
+        from museum.compose_once import keep_checked_configs
         from museum.config import from_dict
         from museum.job import start_pool_in_background, worker_count
 
+        keep_checked_configs()
         try:
             tree = OmegaConf.to_container(config, resolve=False)
             tree.pop("hydra", None)
@@ -64,7 +67,9 @@ class SweepReport(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from museum import run
+        from museum.compose_once import compose_every_time
 
+        compose_every_time()
         run.finish_running_job()
         run.PIPELINE = False
         sweep_dir = Path(config.hydra.sweep.dir)

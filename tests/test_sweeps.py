@@ -288,9 +288,11 @@ def test_a_job_times_the_logging_of_each_episode_apart_from_its_simulation(tmp_p
 @pytest.mark.parametrize("launcher, started", [(None, [2]), ("launcher=joblib", [])])
 def test_a_local_sweep_starts_its_workers_while_hydra_composes_the_jobs(monkeypatch, launcher, started):
     """The local launcher runs every job in this process, so the episode pool is started at the sweep's
-    start; other launchers run jobs elsewhere and get none. One worker per core, at most the episodes."""
+    start, and each job's config is composed once; other launchers run jobs elsewhere and get neither. One
+    worker per core, at most the episodes."""
     import museum.job
     import museum.run
+    from museum import compose_once
     from museum.callbacks import SweepReport
 
     calls = []
@@ -301,9 +303,13 @@ def test_a_local_sweep_starts_its_workers_while_hydra_composes_the_jobs(monkeypa
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         overrides = ["episodes=2", *([launcher] if launcher else [])]
         cfg = compose("config", overrides=overrides, return_hydra_config=True)
-    SweepReport().on_multirun_start(cfg)
-    assert calls == started
-    assert museum.run.PIPELINE == bool(started)  # each job finishes the one before: only in this process
+    try:
+        SweepReport().on_multirun_start(cfg)
+        assert calls == started
+        assert museum.run.PIPELINE == bool(started)  # each job finishes the one before: only in this process
+        assert compose_once.in_effect() == bool(started)  # other launchers compose in their own processes
+    finally:
+        compose_once.compose_every_time()
 
 
 def _launch_lines_and_tables(output: str) -> list[str]:
@@ -404,3 +410,48 @@ def test_a_failure_finishing_the_job_before_is_recorded_against_that_job(tmp_pat
     error = json.loads(museum.run.failure_path(before).read_text())["error"]
     assert error == "JobError: No space left on device: summary.csv"
     assert not museum.run.failure_path(current).exists()
+
+
+COUNTING_SWEEP = """
+import atexit, sys
+from hydra._internal.config_loader_impl import ConfigLoaderImpl
+import museum.compose_once
+composed = []
+load = ConfigLoaderImpl.load_configuration
+def counted(self, *args, **kwargs):
+    composed.append(1)
+    return load(self, *args, **kwargs)
+ConfigLoaderImpl.load_configuration = counted
+museum.compose_once.KEPT_AT_MOST = int(sys.argv.pop(1))
+atexit.register(lambda: print(f"composed {len(composed)} times", flush=True))
+from museum.run import cli
+cli()
+"""
+
+
+def _counting_sweep(tmp_path, kept_at_most: int) -> int:
+    """Composes of a 4-job local sweep (two pairs of identical jobs) into tmp_path/kept<kept_at_most>."""
+    out = tmp_path / f"kept{kept_at_most}"
+    proc = subprocess.run(
+        [sys.executable, "-c", COUNTING_SWEEP, str(kept_at_most), "-m", f"hydra.sweep.dir={out}", "progress=false",
+         "mode=apf,learn", "seed=3,3", "episodes=1", "steps=40", "workers=1"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=240, stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    return int(re.search(r"composed (\d+) times", proc.stdout).group(1))
+
+
+def test_a_local_sweep_composes_each_job_once_and_the_same_as_hydra_does(tmp_path):
+    """Hydra composes every job of a batch to check it, then again to launch it. museum.compose_once hands the
+    check's config to the launch: 4 jobs compose 2 (Hydra's primary config) + 4 times, not 2 + 4 + 4; past
+    the configs it keeps (2 here), jobs compose again. Every saved config and log is what Hydra alone gives."""
+    assert _counting_sweep(tmp_path, 0) == 2 + 4 + 4  # nothing kept: Hydra's own count
+    assert _counting_sweep(tmp_path, 2) == 2 + 4 + 2
+    jobs = sorted(p.name for p in (tmp_path / "kept0").iterdir() if p.is_dir() and not p.name.startswith("."))
+    assert len(jobs) == 4
+    for job in jobs:
+        alone, kept = tmp_path / "kept0" / job, tmp_path / "kept2" / job
+        for name in ("config.yaml", "overrides.yaml", "hydra.yaml"):
+            text = (alone / ".hydra" / name).read_text().replace(str(tmp_path / "kept0"), "SWEEP")
+            assert (kept / ".hydra" / name).read_text().replace(str(tmp_path / "kept2"), "SWEEP") == text
+        assert episode_path(kept, 0).read_bytes() == episode_path(alone, 0).read_bytes()
