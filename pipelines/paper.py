@@ -133,14 +133,14 @@ def foreign_entries(folder: Path, kind: str = "out") -> list[Path]:
     return out
 
 
-def clear_for_fresh(out: Path) -> None:
-    """Delete museum's earlier results in ``out``; refuse, deleting nothing, if it holds anything else."""
+def refuse_fresh_unless_ours(out: Path) -> None:
+    """Raise PipelineError, naming what, if ``--fresh`` may not empty ``out``: it holds anything museum did
+    not write, or is not a folder."""
     if not out.exists():
         return
     if not out.is_dir():
         raise PipelineError(f"--out {out} exists and is not a directory; give a folder for the results.")
-    entries = list(out.iterdir())
-    if not entries:
+    if not any(out.iterdir()):
         return
     if not (out / MARKER).is_file():
         raise PipelineError(
@@ -156,7 +156,12 @@ def clear_for_fresh(out: Path) -> None:
             f"--fresh refuses to empty {out}: it holds files museum did not write ({shown}); nothing was "
             "deleted. Move them elsewhere, or give another --out folder."
         )
-    for entry in entries:
+
+
+def clear_for_fresh(out: Path) -> None:
+    """Delete museum's earlier results in ``out``; refuse, deleting nothing, if it holds anything else."""
+    refuse_fresh_unless_ours(out)
+    for entry in list(out.iterdir()) if out.is_dir() else []:
         if entry.name == MARKER:
             continue
         shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
@@ -288,6 +293,8 @@ def main(argv: list[str] | None = None) -> int:
     stages = {}
     start = time.perf_counter()
     try:
+        if args.fresh:
+            refuse_fresh_unless_ours(args.out)  # at once, not after composing every job (0.2 s each)
         if args.overrides or args.fresh:
             total = check_overrides(args.overrides)  # before anything is deleted or written
             stages["checking every job's config"] = time.perf_counter() - start
