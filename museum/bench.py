@@ -5,7 +5,9 @@ a researcher gets. Usage: ``python -m museum.bench [--episodes N] [--steps S] [-
 
 After the table, the same model's plain-Python potential-field step (``museum.python_step``: apf at
 12 robots / 3 targets, one core) is timed in the same run, and the kernel's learn and apf 12/3 rates are
-printed as multiples of it.
+printed as multiples of it: the median over ``RATIO_ROUNDS`` rounds, each timing the two kernel jobs and
+then the plain step, so that the machine's speed, which drifts by half here within a minute, cancels out
+of each round's multiple.
 
 ``--scale`` instead times learn mode on one core without logs at 12, 48, 192, 768 and 3072 robots at the
 extended scenario's density (12 robots on 6 m x 6 m: the arena side scaled with sqrt(n / 12)) and n / 4
@@ -116,8 +118,10 @@ def time_mpe(python: str, seconds: float = ENV_SECONDS) -> float | None:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-PYTHON_SECONDS = 3.0
-"""the plain-Python step is timed for about this long"""
+PYTHON_SECONDS = 0.6
+"""each round times the plain-Python step for about this long"""
+RATIO_ROUNDS = 5
+"""rounds of (kernel learn 12/3, kernel apf 12/3, plain-Python step) behind the printed multiples"""
 
 
 def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) -> float:
@@ -210,13 +214,11 @@ def main(argv: list[str] | None = None) -> None:
     run_job(Config(mode=LearnMode(), record=RecordConfig(format="none"), **{**base, "episodes": 2}), None)
     print(f"{'size':<6}{'mode':<11}{'robot-steps/s':>15}{'logged':>15}{'overhead':>10}")
     totals = [0.0, 0.0]
-    rates = {}
     for size, scenario in SIZES.items():
         for name, mode in MODES.items():
             cfg = Config(mode=mode, scenario=scenario, record=RecordConfig(format="none"), **base)
             robot_steps = args.episodes * args.steps * scenario.n_robots
             bare = measure(cfg, None)
-            rates[size, name] = robot_steps / bare
             line = f"{size:<6}{name:<11}{robot_steps / bare / 1e6:>13.2f} M"
             if not args.no_logging:
                 with tempfile.TemporaryDirectory() as tmp:
@@ -229,11 +231,32 @@ def main(argv: list[str] | None = None) -> None:
         print(
             f"all jobs: {totals[0]:.2f} s without logs, {totals[1]:.2f} s with MCAP logs (+{100 * (totals[1] / totals[0] - 1):.0f}%)"
         )
-    python = time_python_step(SIZES["12/3"])
-    print(f"plain-Python potential-field step (museum.python_step, apf 12/3, one core): {python / 1e3:.1f} k "
-          f"robot-steps/s; the kernel's learn 12/3 is {rates['12/3', 'learn'] / python:.0f}x that, its apf 12/3 "
-          f"{rates['12/3', 'apf'] / python:.0f}x")  # fmt: skip
+    print(multiples_line(base), flush=True)
     shutdown_pool()
+
+
+def multiples_line(base: dict) -> str:
+    """The kernel's learn and apf 12/3 rates (2 cores, the bench's jobs) as multiples of the plain-Python
+    step, each the median of RATIO_ROUNDS rounds that time the three one after the other."""
+    import statistics
+
+    scenario = SIZES["12/3"]
+    robot_steps = base["episodes"] * base["steps"] * scenario.n_robots
+    rounds = []
+    for _ in range(RATIO_ROUNDS):
+        kernel = {
+            name: robot_steps / measure(Config(mode=MODES[name], scenario=scenario,
+                                               record=RecordConfig(format="none"), **base), None)
+            for name in ("learn", "apf")
+        }  # fmt: skip
+        python = time_python_step(scenario)
+        rounds.append((python, kernel["learn"] / python, kernel["apf"] / python))
+    python, learn, apf = (statistics.median(column) for column in zip(*rounds, strict=True))
+    spread = lambda k: f"{min(r[k] for r in rounds):.0f}-{max(r[k] for r in rounds):.0f}"  # noqa: E731
+    return (f"plain-Python potential-field step (museum.python_step, apf 12/3, one core): {python / 1e3:.1f} k "
+            f"robot-steps/s; the kernel's learn 12/3 is {learn:.0f}x that (rounds: {spread(1)}), its apf 12/3 "
+            f"{apf:.0f}x ({spread(2)}); medians of {RATIO_ROUNDS} rounds, each timing the kernel's two jobs "
+            f"and the plain step one after the other")  # fmt: skip
 
 
 if __name__ == "__main__":
