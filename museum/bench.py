@@ -5,9 +5,10 @@ a researcher gets. Usage: ``python -m museum.bench [--episodes N] [--steps S] [-
 
 After the table, the same model's plain-Python potential-field step (``museum.python_step``: apf at
 12 robots / 3 targets, one core) is timed in the same run, and the kernel's learn and apf 12/3 rates are
-printed as multiples of it: the median over ``RATIO_ROUNDS`` rounds, each timing the two kernel jobs and
-then the plain step, so that the machine's speed, which drifts by half here within a minute, cancels out
-of each round's multiple.
+printed as multiples of it. ``RATIO_ROUNDS`` rounds each time the two kernel jobs and then the plain step;
+the multiple is the kernel's fastest round over the plain step's fastest (as ``timeit`` and ``--scale``
+take the fastest: on this machine a 0.2 s job swings by a third or more from one second to the next, and
+only ever slower), then each round's own multiple, their median and range.
 
 ``--scale`` instead times learn mode on one core without logs at 12, 48, 192, 768 and 3072 robots at the
 extended scenario's density (12 robots on 6 m x 6 m: the arena side scaled with sqrt(n / 12)) and n / 4
@@ -237,7 +238,8 @@ def main(argv: list[str] | None = None) -> None:
 
 def multiples_line(base: dict) -> str:
     """The kernel's learn and apf 12/3 rates (2 cores, the bench's jobs) as multiples of the plain-Python
-    step, each the median of RATIO_ROUNDS rounds that time the three one after the other."""
+    step: over RATIO_ROUNDS rounds that time the three one after the other, fastest over fastest, and the
+    median and range of the rounds' own multiples."""
     import statistics
 
     scenario = SIZES["12/3"]
@@ -250,13 +252,17 @@ def multiples_line(base: dict) -> str:
             for name in ("learn", "apf")
         }  # fmt: skip
         python = time_python_step(scenario)
-        rounds.append((python, kernel["learn"] / python, kernel["apf"] / python))
-    python, learn, apf = (statistics.median(column) for column in zip(*rounds, strict=True))
-    spread = lambda k: f"{min(r[k] for r in rounds):.0f}-{max(r[k] for r in rounds):.0f}"  # noqa: E731
+        rounds.append((python, kernel["learn"], kernel["apf"]))
+    python, learn, apf = (max(column) for column in zip(*rounds, strict=True))
+
+    def per_round(k: int) -> str:
+        own = [r[k] / r[0] for r in rounds]
+        return f"{statistics.median(own):.0f}x ({min(own):.0f}-{max(own):.0f})"
+
     return (f"plain-Python potential-field step (museum.python_step, apf 12/3, one core): {python / 1e3:.1f} k "
-            f"robot-steps/s; the kernel's learn 12/3 is {learn:.0f}x that (rounds: {spread(1)}), its apf 12/3 "
-            f"{apf:.0f}x ({spread(2)}); medians of {RATIO_ROUNDS} rounds, each timing the kernel's two jobs "
-            f"and the plain step one after the other")  # fmt: skip
+            f"robot-steps/s, the fastest of {RATIO_ROUNDS} rounds; the kernel's learn 12/3 at its fastest is "
+            f"{learn / python:.0f}x that, its apf 12/3 {apf / python:.0f}x; round by round (the kernel's two "
+            f"jobs, then the plain step), the median and range: learn {per_round(1)}, apf {per_round(2)}")  # fmt: skip
 
 
 if __name__ == "__main__":

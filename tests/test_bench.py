@@ -3,10 +3,10 @@
 import museum.bench as bench
 
 
-def test_the_multiple_is_the_median_of_each_rounds_own_ratio(monkeypatch):
-    """Each round times the kernel's learn and apf 12/3 jobs, then the plain step; the printed multiple is
-    the median of the rounds' own ratios (learn 80-120 here: median 100), with their range. The median
-    kernel rate over the median plain rate would be 90: the machine's speed differs between rounds."""
+def test_the_multiple_is_fastest_over_fastest_and_each_rounds_own_ratio_is_shown(monkeypatch):
+    """Each round times the kernel's learn and apf 12/3 jobs, then the plain step. The multiple is the
+    kernel's fastest round over the plain step's fastest (learn 32 M / 400 k = 80 here, apf 40); then the
+    median and range of each round's own ratio (learn 80-120, median 100; apf 40-60, median 50)."""
     base = dict(episodes=2, steps=1000, workers=0, progress=False, resume=False)
     robot_steps = 2 * 1000 * 12
     plain = [100e3, 50e3, 200e3, 25e3, 400e3]
@@ -20,6 +20,10 @@ def test_the_multiple_is_the_median_of_each_rounds_own_ratio(monkeypatch):
     monkeypatch.setattr(bench, "measure", lambda cfg, job_dir: next(jobs))
     monkeypatch.setattr(bench, "time_python_step", lambda scenario: next(rates))
     line = bench.multiples_line(base)
-    assert ": 100.0 k robot-steps/s; the kernel's learn 12/3 is 100x that (rounds: 80-120)" in line
-    assert "its apf 12/3 50x (40-60)" in line
+    assert (
+        ": 400.0 k robot-steps/s, the fastest of 5 rounds; the kernel's learn 12/3 at its fastest is 80x"
+        in line
+    )
+    assert "its apf 12/3 40x;" in line
+    assert line.endswith("the median and range: learn 100x (80-120), apf 50x (40-60)")
     assert bench.RATIO_ROUNDS == len(plain)
