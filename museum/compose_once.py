@@ -20,8 +20,11 @@ KEPT_AT_MOST = 256
 """configs kept between the check and the launch (about 0.16 MB each); the jobs beyond compose again"""
 
 _kept: dict[tuple[int, tuple[str, ...]], collections.deque] = {}
-_checking = [False]
+"""(id of the master config, the job's overrides) -> the configs composed for it by the check, oldest first"""
+_checking = False
+"""True while the sweeper checks a batch: the configs composed then are kept"""
 _originals: dict[str, Any] = {}
+"""Hydra's two methods while they are replaced (empty otherwise)"""
 
 
 def _key(master_config: Any, sweep_overrides: list[str]) -> tuple[int, tuple[str, ...]]:
@@ -30,23 +33,24 @@ def _key(master_config: Any, sweep_overrides: list[str]) -> tuple[int, tuple[str
 
 def _load_sweep_config(self: Any, master_config: Any, sweep_overrides: list[str]) -> Any:
     key = _key(master_config, sweep_overrides)
-    if not _checking[0] and _kept.get(key):
+    if not _checking and _kept.get(key):
         config = _kept[key].popleft()
         if not _kept[key]:
             del _kept[key]
         return config
     config = _originals["load_sweep_config"](self, master_config, sweep_overrides)
-    if _checking[0] and sum(len(q) for q in _kept.values()) < KEPT_AT_MOST:
+    if _checking and sum(len(q) for q in _kept.values()) < KEPT_AT_MOST:
         _kept.setdefault(key, collections.deque()).append(config)
     return config
 
 
 def _validate_batch_is_legal(self: Any, batch: Any) -> None:
-    _checking[0] = True
+    global _checking
+    _checking = True
     try:
         _originals["validate_batch_is_legal"](self, batch)
     finally:
-        _checking[0] = False
+        _checking = False
 
 
 def keep_checked_configs() -> None:
