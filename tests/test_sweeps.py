@@ -197,13 +197,15 @@ def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):
     while time.time() < deadline and len(list(episodes.glob("ep_*.mcap"))) < 3:
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
-    proc.communicate(timeout=60)  # reads and closes the stderr pipe
-    assert proc.returncode != 0
+    _, stderr = proc.communicate(timeout=60)  # reads and closes the stderr pipe
+    said = f"exit {proc.returncode}, stderr: {stderr[-3000:]}"  # what the run said, should an assert fail
+    assert proc.returncode != 0, said
     done = sorted(episodes.glob("ep_*.mcap"))
-    assert 3 <= len(done) < 400
-    assert not list(episodes.glob(".*"))  # no temporary file left behind
+    assert 3 <= len(done) < 400, said
+    assert not list(episodes.glob(".*")), said  # no temporary file left behind
     for path in done:
         read_summary(path)  # every file that exists is complete
+    assert (tmp_path / "run" / "job.json").is_file(), said
     assert json.loads((tmp_path / "run" / "job.json").read_text())["status"] == "interrupted"
     kept = {p.name: p.stat().st_mtime_ns for p in done}
     rerun = run_module(
