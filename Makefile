@@ -52,13 +52,13 @@ test-fast: $(STAMP) bytecode
 	$(BIN)/python -m pytest -m "not slow"
 
 # The fault-injection cases of docs/reliability.md, one line each (also part of `make test`).
-faults: $(STAMP)
+faults: $(STAMP) bytecode
 	$(BIN)/python -m pipelines.faults
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
-bench: $(STAMP)
+bench: $(STAMP) bytecode
 	$(BIN)/python -m museum.bench
 
 clean:

@@ -53,6 +53,11 @@ MODES = {
 }
 
 
+def bare(mode: ApfMode | AdjustMode | LearnMode, scenario: ScenarioConfig, base: dict) -> Config:
+    """The bench's job of ``mode`` at ``scenario`` without logs."""
+    return Config(mode=mode, scenario=scenario, record=RecordConfig(format="none"), **base)
+
+
 def measure(cfg: Config, job_dir: Path | None) -> float:
     """Wall seconds of one job."""
     start = time.perf_counter()
@@ -217,15 +222,14 @@ def main(argv: list[str] | None = None) -> None:
     totals = [0.0, 0.0]
     for size, scenario in SIZES.items():
         for name, mode in MODES.items():
-            cfg = Config(mode=mode, scenario=scenario, record=RecordConfig(format="none"), **base)
             robot_steps = args.episodes * args.steps * scenario.n_robots
-            bare = measure(cfg, None)
-            line = f"{size:<6}{name:<11}{robot_steps / bare / 1e6:>13.2f} M"
+            seconds = measure(bare(mode, scenario, base), None)
+            line = f"{size:<6}{name:<11}{robot_steps / seconds / 1e6:>13.2f} M"
             if not args.no_logging:
                 with tempfile.TemporaryDirectory() as tmp:
                     logged = measure(Config(mode=mode, scenario=scenario, **base), Path(tmp))
-                line += f"{robot_steps / logged / 1e6:>13.2f} M{100 * (logged / bare - 1):>9.0f}%"
-                totals[0] += bare
+                line += f"{robot_steps / logged / 1e6:>13.2f} M{100 * (logged / seconds - 1):>9.0f}%"
+                totals[0] += seconds
                 totals[1] += logged
             print(line, flush=True)
     if not args.no_logging:
@@ -247,10 +251,8 @@ def multiples_line(base: dict) -> str:
     rounds = []
     for _ in range(RATIO_ROUNDS):
         kernel = {
-            name: robot_steps / measure(Config(mode=MODES[name], scenario=scenario,
-                                               record=RecordConfig(format="none"), **base), None)
-            for name in ("learn", "apf")
-        }  # fmt: skip
+            name: robot_steps / measure(bare(MODES[name], scenario, base), None) for name in ("learn", "apf")
+        }
         python = time_python_step(scenario)
         rounds.append((python, kernel["learn"], kernel["apf"]))
     python, learn, apf = (max(column) for column in zip(*rounds, strict=True))

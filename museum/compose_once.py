@@ -27,12 +27,8 @@ _originals: dict[str, Any] = {}
 """Hydra's two methods while they are replaced (empty otherwise)"""
 
 
-def _key(master_config: Any, sweep_overrides: list[str]) -> tuple[int, tuple[str, ...]]:
-    return id(master_config), tuple(sweep_overrides)
-
-
 def _load_sweep_config(self: Any, master_config: Any, sweep_overrides: list[str]) -> Any:
-    key = _key(master_config, sweep_overrides)
+    key = (id(master_config), tuple(sweep_overrides))
     if not _checking and _kept.get(key):
         config = _kept[key].popleft()
         if not _kept[key]:

@@ -200,13 +200,19 @@ def report(tmp: Path, *dirs: Path, out: str = "report"):
 # --- 1. --fresh deletes only what museum wrote ---------------------------------------------------------
 
 
+def _fresh_with_bad_override(tmp: Path, inside: str):
+    """``paper --fresh mode=bogus`` on D, a folder museum's pipeline made, holding the file ``inside``.
+    Returns the run and whether that file is still there."""
+    (tmp / "D" / inside).parent.mkdir(parents=True)
+    (tmp / "D" / ".museum-paper").write_text("{}")
+    (tmp / "D" / inside).write_text("x")
+    proc = run_module("pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
+    return proc, (tmp / "D" / inside).is_file()
+
+
 @case(1, "paper --fresh with a bad override on a folder of museum's: exit 2, nothing deleted")
 def fresh_with_bad_override_keeps_files(tmp: Path):
-    (tmp / "D" / "report").mkdir(parents=True)
-    (tmp / "D" / ".museum-paper").write_text("{}")
-    (tmp / "D" / "report" / "report.md").write_text("x")  # museum's: --fresh would delete it
-    proc = run_module("pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
-    kept = (tmp / "D" / "report" / "report.md").is_file()
+    proc, kept = _fresh_with_bad_override(tmp, "report/report.md")  # museum's: --fresh would delete it
     return proc.returncode == 2 and kept and clean(
         proc
     ) and "bogus" in proc.stderr, f"{summary_of(proc)}; report.md kept: {kept}"
@@ -214,11 +220,7 @@ def fresh_with_bad_override_keeps_files(tmp: Path):
 
 @case(1, "paper --fresh on a folder with a user's file, and a bad override: refused at once, naming the file")
 def fresh_refuses_a_users_file_before_composing_any_job(tmp: Path):
-    (tmp / "D" / "notes").mkdir(parents=True)
-    (tmp / "D" / ".museum-paper").write_text("{}")
-    (tmp / "D" / "notes" / "a.txt").write_text("x")
-    proc = run_module("pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
-    kept = (tmp / "D" / "notes" / "a.txt").is_file()
+    proc, kept = _fresh_with_bad_override(tmp, "notes/a.txt")
     named = "D/notes" in proc.stderr and "bogus" not in proc.stderr  # the jobs were not composed
     return proc.returncode == 2 and kept and named and clean(proc), f"{summary_of(proc)}; a.txt kept: {kept}"
 

@@ -160,8 +160,10 @@ def refuse_fresh_unless_ours(out: Path) -> None:
 
 def clear_for_fresh(out: Path) -> None:
     """Delete museum's earlier results in ``out``; refuse, deleting nothing, if it holds anything else."""
-    refuse_fresh_unless_ours(out)
-    for entry in list(out.iterdir()) if out.is_dir() else []:
+    refuse_fresh_unless_ours(out)  # again, right before deleting: the folder may have changed meanwhile
+    if not out.exists():
+        return
+    for entry in list(out.iterdir()):
         if entry.name == MARKER:
             continue
         shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
