@@ -28,6 +28,7 @@ from museum.kernel_data import (
     World,
     new_sensing,
     sensing_layout,
+    stream_state,
 )
 from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, mask_words, metrics_from_sums
 
@@ -257,8 +258,8 @@ def new_world(scene: Scene, streams: Streams, speed: np.ndarray) -> World:
         target_goal=scene.target_goal,
         target_dwell=np.zeros(scene.target_xy.shape[0], dtype=np.int64),
         exhibits=scene.exhibits,
-        rng_targets=streams.targets,
-        rng_wander=streams.wander,
+        rng_targets=stream_state(streams.targets),
+        rng_wander=stream_state(streams.wander),
     )
 
 
@@ -293,7 +294,7 @@ def new_memory(
         speed_factor=np.asarray(speed_factor, dtype=np.float64),
         decisions=decisions,
         n_decisions=np.zeros(1, dtype=np.int64),
-        rng_explore=rng_explore,
+        rng_explore=stream_state(rng_explore),
     )
 
 

@@ -1,4 +1,5 @@
-"""numba's on-disk cache, kept to the values the compiled code was built with.
+"""How museum's code is compiled (``compiled``, ``entry_point``), and numba's on-disk cache, kept to the
+values the compiled code was built with.
 
 numba keys a cached function by its own source file (its mtime and size) and its bytecode. The module-level
 values that function reads -- museum's mode and motion codes (their order is ``museum.config``'s), the
@@ -16,6 +17,19 @@ from __future__ import annotations
 import hashlib
 import sys
 from pathlib import Path
+
+from numba import njit
+
+compiled = njit(cache=True, inline="always", _nrt=False, error_model="numpy")
+"""How every function of the kernel (``museum.kernel``, ``museum.pcg64``) is compiled. Without reference counting (``_nrt=False``): the loop passes
+NamedTuples of arrays to small functions, and numba would otherwise increment and decrement every array of
+a tuple on every call, an atomic operation each -- 10x the cost of the model itself (measured:
+1782 vs 158 ns per step at 2 robots). Nothing here allocates, so nothing needs counting."""
+entry_point = njit(cache=True, _nrt=False, error_model="numpy")
+"""How the loop's entry points (``run_kernel``, ``env_step``, ``observe``) are compiled: as ``compiled``,
+but not inlined where another compiled function calls them, so that caller links their one compiled copy
+instead of compiling it again (``env_step`` calls ``run_kernel`` and ``observe``: inlined, it compiled
+the sensing a second time). So is the ziggurat's rare slow path (``museum.pcg64``), called from four draws."""
 
 _PLAIN = (bool, int, float, str, type(None))
 

@@ -20,10 +20,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from museum import states
-from museum.jit_cache import flush_if_changed
+from museum.jit_cache import compiled, entry_point, flush_if_changed
 from museum.kernel_data import (
     ALL,
     APF,
@@ -64,17 +63,8 @@ from museum.kernel_data import (
     grown,
 )
 from museum.metrics import MASK_BITS, SUM_BUSY, SUM_TRACK_FRACTION, SUM_TRACKED, SUM_WASTE_STEPS
+from museum.pcg64 import next_double, standard_normal, uniform
 
-compiled = njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-"""How every function here is compiled. Without reference counting (``_nrt=False``): the loop passes
-NamedTuples of arrays to small functions, and numba would otherwise increment and decrement every array of
-a tuple on every call, an atomic operation each -- 10x the cost of the model itself (measured:
-1782 vs 158 ns per step at 2 robots). Nothing here allocates, so nothing needs counting."""
-entry_point = njit(cache=True, _nrt=False, error_model="numpy")
-"""How the loop's entry points (``run_kernel``, ``env_step``, ``observe``) are compiled: as ``compiled``,
-but not inlined where another compiled function calls them, so that caller links their one compiled copy
-instead of compiling it again (``env_step`` calls ``run_kernel`` and ``observe``: inlined, it compiled
-the sensing a second time)."""
 # the state formula's one home is museum.states; the kernel compiles those very functions
 state_index = compiled(states.state_index)
 state_counts = compiled(states.state_counts)
@@ -536,7 +526,7 @@ def q_update(
 
 
 @compiled
-def select_action(q: np.ndarray, frozen: bool, explore: float, rng) -> tuple[int, bool]:
+def select_action(q: np.ndarray, frozen: bool, explore: float, rng: np.ndarray) -> tuple[int, bool]:
     """argmax of Q plus uniform noise (never stored); greedy in a frozen state. Returns (action, explored)."""
     greedy = 0
     for a in range(q.shape[0]):
@@ -547,7 +537,7 @@ def select_action(q: np.ndarray, frozen: bool, explore: float, rng) -> tuple[int
     chosen = 0
     best = -np.inf
     for a in range(q.shape[0]):
-        v = q[a] + rng.uniform(-explore, explore)
+        v = q[a] + uniform(rng, -explore, explore)
         if v > best:
             best = v
             chosen = a
@@ -789,7 +779,7 @@ def move_robot(i: int, vx: float, vy: float, world: World, p: KernelParams) -> N
     lo, hi = p.radius, p.arena - p.radius
     x = world.robot_xy[i, 0] + vx * p.dt
     y = world.robot_xy[i, 1] + vy * p.dt
-    h = world.wander_heading[i] + p.wander_noise * world.rng_wander.standard_normal()
+    h = world.wander_heading[i] + p.wander_noise * standard_normal(world.rng_wander)
     if x < lo or x > hi:
         x = min(max(x, lo), hi)
         h = math.pi - h
@@ -864,7 +854,7 @@ def advance_target(j: int, h: float, speed: float, world: World, p: KernelParams
 @compiled
 def random_walk_target(j: int, world: World, p: KernelParams) -> None:
     """random_walk: Gaussian heading noise at constant speed."""
-    h = world.target_heading[j] + p.target_noise * world.rng_targets.standard_normal()
+    h = world.target_heading[j] + p.target_noise * standard_normal(world.rng_targets)
     advance_target(j, h, p.target_speed, world, p)
 
 
@@ -893,7 +883,7 @@ def evasion(j: int, world: World, sensing: Sensing, p: KernelParams) -> tuple[fl
 def evasive_target(j: int, world: World, sensing: Sensing, p: KernelParams) -> None:
     """evasive: away from the sensed robots at up to evade_speed (|F| >= 1: full); otherwise random walk.
     The heading noise is drawn every step, so the target stream stays aligned across modes."""
-    noise = p.target_noise * world.rng_targets.standard_normal()
+    noise = p.target_noise * standard_normal(world.rng_targets)
     fx, fy = evasion(j, world, sensing, p)
     norm = math.sqrt(fx * fx + fy * fy)
     if norm > 1e-12:
@@ -921,9 +911,9 @@ def waypoint_target(j: int, world: World, p: KernelParams) -> None:
         return
     world.target_xy[j, 0] = world.exhibits[g, 0]
     world.target_xy[j, 1] = world.exhibits[g, 1]
-    world.target_dwell[j] = int(world.rng_targets.uniform(0.0, 2.0 * p.dwell_mean) / p.dt)
+    world.target_dwell[j] = int(uniform(world.rng_targets, 0.0, 2.0 * p.dwell_mean) / p.dt)
     n_e = world.exhibits.shape[0]
-    world.target_goal[j] = (g + 1 + int(world.rng_targets.random() * (n_e - 1))) % n_e
+    world.target_goal[j] = (g + 1 + int(next_double(world.rng_targets) * (n_e - 1))) % n_e
 
 
 @compiled

@@ -104,6 +104,29 @@ class KernelParams(NamedTuple):
     cap_r: int
 
 
+STREAM_STATE_HI, STREAM_STATE_LO, STREAM_INC_HI, STREAM_INC_LO = range(4)
+"""a random stream in the kernel: the (4,) uint64 state of a PCG64 bit generator (``museum.pcg64``), its
+128-bit state and increment as high and low halves"""
+
+
+def stream_state(rng: np.random.Generator | None) -> np.ndarray:
+    """A copy of a numpy PCG64 Generator's state as the kernel's stream: the kernel then draws what the
+    Generator would, and the Generator itself stays where it was. (The kernel draws 64 bits at a time, which
+    numpy draws past a half-used 32-bit buffer, so that buffer is not carried.) None (a stream that is never
+    drawn from): zeros."""
+    stream = np.zeros(4, dtype=np.uint64)
+    if rng is None:
+        return stream
+    state = rng.bit_generator.state
+    if state["bit_generator"] != "PCG64":
+        raise ValueError(f"the kernel draws as numpy's PCG64, not {state['bit_generator']}")
+    low = (1 << 64) - 1
+    inner = state["state"]
+    stream[STREAM_STATE_HI], stream[STREAM_STATE_LO] = inner["state"] >> 64, inner["state"] & low
+    stream[STREAM_INC_HI], stream[STREAM_INC_LO] = inner["inc"] >> 64, inner["inc"] & low
+    return stream
+
+
 class World(NamedTuple):
     """The bodies, their motion memory and the two motion streams (arrays updated in place)."""
 
@@ -117,8 +140,8 @@ class World(NamedTuple):
     target_goal: np.ndarray  # (n_t,) int64 exhibit a waypoint target walks to
     target_dwell: np.ndarray  # (n_t,) int64 steps a waypoint target still stays at its exhibit
     exhibits: np.ndarray  # (n_e, 2) the waypoint model's fixed points (0 rows otherwise)
-    rng_targets: np.random.Generator
-    rng_wander: np.random.Generator
+    rng_targets: np.ndarray  # (4,) uint64 the targets' random stream (stream_state)
+    rng_wander: np.ndarray  # (4,) uint64 the robots' wander stream
 
 
 class Memory(NamedTuple):
@@ -141,7 +164,7 @@ class Memory(NamedTuple):
     speed_factor: np.ndarray  # (n_r,) each robot's speed factor (its decision timing under M4)
     decisions: np.ndarray  # (capacity or 0, N_DECISION_FIELDS + n_a) decision record
     n_decisions: np.ndarray  # (1,) int64 rows of the decision record written
-    rng_explore: np.random.Generator
+    rng_explore: np.ndarray  # (4,) uint64 the learners' exploration stream (stream_state)
 
 
 class Record(NamedTuple):

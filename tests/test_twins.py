@@ -12,7 +12,7 @@ from museum import kernel as K
 from museum import reference as R
 from museum.config import AdjustMode, ApfMode, Config, LearnConfig, LearnMode, TargetsConfig
 from museum.episode import Scene, Streams, kernel_params, new_memory, new_world
-from museum.kernel_data import new_sensing
+from museum.kernel_data import new_sensing, stream_state
 from museum.states import n_states
 
 TRIG = 1e-12
@@ -114,7 +114,7 @@ def test_select_action_and_state_change_reward_on_random_inputs():
     for k in range(500):
         q = rng.normal(0, 1, 3)
         frozen = bool(rng.integers(2))
-        a = K.select_action(q, frozen, 0.5, np.random.default_rng(k))
+        a = K.select_action(q, frozen, 0.5, stream_state(np.random.default_rng(k)))
         assert a == R.select_action(q, frozen, 0.5, np.random.default_rng(k))
         s0, s1 = rng.integers(0, n_states(p.cap_t, p.cap_r), 2)
         assert K.state_change_reward(s0, s1, p) == R.state_change_reward(s0, s1, p)
