@@ -6,7 +6,8 @@ values that function reads -- museum's mode and motion codes (their order is ``m
 grid's bodies per cell and the metric slots (``museum.kernel_data``, ``museum.metrics``) -- are frozen into
 the compiled code as constants, yet a change to them, made in another file, leaves the cached code as it
 was: the kernel would go on running the old codes, silently. The same holds for code: the kernel compiles
-``museum.states``' functions into itself, and an edit to states.py alone leaves the cache as it was.
+``museum.states``' functions into itself, and an edit to states.py alone leaves the cache as it was; and for
+the values those functions read (``museum.pcg64``'s draws read the stream layout of ``museum.kernel_data``).
 ``flush_if_changed`` gives each module a digest of those values and of the source files of its compiled
 functions beside its cache, and empties the module's cache entries when the digest differs, so numba
 compiles again.
@@ -47,9 +48,17 @@ def frozen_values(namespace: dict) -> dict[str, object]:
 
 
 def digest(namespace: dict) -> str:
-    """A digest of what a module's compiled code is built from beyond numba's own key: its plain values
-    and the source of every file its compiled functions come from (``museum.states`` for the kernel)."""
-    h = hashlib.sha256(repr(sorted(frozen_values(namespace).items())).encode())
+    """A digest of what a module's compiled code is built from beyond numba's own key: its plain values and
+    those of every module its compiled functions come from (``museum.pcg64``'s, which reads the stream layout
+    of ``museum.kernel_data``, for the kernel), and the source of each of those files (``museum.states``)."""
+    modules = {namespace["__name__"]: namespace}
+    for d in dispatchers(namespace):
+        modules.setdefault(d.py_func.__globals__.get("__name__"), d.py_func.__globals__)
+    values = [
+        (name, sorted(frozen_values(g).items()))
+        for name, g in sorted(modules.items(), key=lambda item: str(item[0]))
+    ]
+    h = hashlib.sha256(repr(values).encode())
     for source in sorted({Path(d.py_func.__code__.co_filename) for d in dispatchers(namespace)}):
         h.update(source.name.encode() + b"\0")  # the name, not the path: an installed copy keeps its stamp
         try:

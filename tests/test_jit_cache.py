@@ -90,3 +90,40 @@ def test_code_changed_in_another_module_reaches_the_cached_compiled_code(tmp_pat
     assert _run(folder) == "3"
     (folder / "helper.py").write_text(HELPER.format(factor=5))
     assert _run(folder) == "5"
+
+
+LAYOUT = "SLOT = {slot}\n"
+DRAWS = """
+from numba import njit
+from layout import SLOT
+
+@njit(cache=True)
+def slot_of(a):
+    return a[SLOT]
+"""
+USES_DRAWS = """
+import numpy as np
+from numba import njit
+from draws import slot_of  # as the kernel compiles museum.pcg64's draws, which read kernel_data's layout
+
+@njit(cache=True)
+def mode_code():
+    return slot_of(np.arange(10, 20))
+
+from museum.jit_cache import flush_if_changed
+flush_if_changed(globals())
+"""
+
+
+def test_a_value_read_by_a_compiled_function_from_another_module_reaches_the_cached_code(tmp_path):
+    """The kernel calls museum.pcg64's draws, which read the stream layout from museum.kernel_data: a change
+    there changes neither the kernel's file nor pcg64's, and the kernel's cached code (which compiled the
+    draws into itself) must still be compiled again."""
+    folder = tmp_path / "m"
+    folder.mkdir()
+    (folder / "layout.py").write_text(LAYOUT.format(slot=1))
+    (folder / "draws.py").write_text(DRAWS)
+    (folder / "compiled.py").write_text(USES_DRAWS)
+    assert _run(folder) == "11"
+    (folder / "layout.py").write_text(LAYOUT.format(slot=2))
+    assert _run(folder) == "12"
