@@ -1,10 +1,10 @@
 """Find episode logs under run, sweep or pipeline dirs and turn each into one tidy row.
 
 A row is read from a log's light channels alone (``museum.logs.reader.read_events``: the summary, the
-config metadata and the weight and decision events), never from its full-rate ``/world/state`` and pose
-chunks, which the writer keeps apart: the metrics and the learning outcome come from the summary message,
-the learning curves from the events. Rows are cached beside the logs in ``.museum_rows.json``, keyed by
-file size and modification time, so a changed log is read again.
+config metadata and the weight and decision events, ``ROW_TOPICS``), never from its full-rate
+``/world/state`` and pose chunks, which the writer keeps apart: the metrics and the learning outcome come
+from the summary message, the learning curves from the events. Rows are cached beside the logs in
+``.museum_rows.json``, keyed by file size and modification time, so a changed log is read again.
 """
 
 from __future__ import annotations
@@ -24,6 +24,9 @@ from museum.config import ACTION_NAMES, PARAMETER_SECTIONS, section_columns
 from museum.metrics import METRIC_NAMES
 
 CACHE = ".museum_rows.json"
+ROW_TOPICS = ("/episode/summary", "/robots/weight", "/robots/decision")
+"""the channels a row is read from; not the rewards, which share the decisions' chunks but no column of a
+row (their blocks are as large as the decisions')"""
 
 
 ROWS_VERSION = 3
@@ -75,7 +78,7 @@ def _row_from_log(path: Path) -> dict:
     from museum.config import IDENTITY_EXCLUDES, config_columns, flatten, identity_hash
     from museum.logs.reader import LogError, read_events
 
-    log = read_events(path)
+    log = read_events(path, ROW_TOPICS)
     row = dict(log.summary["row"])
     missing = [name for name in METRIC_NAMES if name not in row]
     if missing:

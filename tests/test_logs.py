@@ -275,6 +275,28 @@ def test_read_events_skips_the_full_rate_chunks_and_matches_the_whole_log(learn_
     assert read_events(bad).summary == events.summary
 
 
+def test_a_row_parses_no_reward_block_and_equals_the_row_from_every_light_channel(learn_log, monkeypatch):
+    """The rewards share the decisions' chunks but no column of a row: a row never decodes their blocks,
+    and it is the row read from every light channel."""
+    import analysis.load as load
+    import museum.logs.reader as reader
+    from museum.logs.schemas import LIGHT_TOPICS
+
+    cfg, result, path = learn_log
+    decoded = []
+    columns = reader._columns
+    monkeypatch.setattr(
+        reader, "_columns", lambda msg: decoded.append(msg.DESCRIPTOR.full_name) or columns(msg)
+    )
+    row = load.row_from_log(path)
+    assert "museum.Decisions" in decoded and "museum.RobotWeightChanges" in decoded
+    assert "museum.Rewards" not in decoded
+    monkeypatch.setattr(load, "ROW_TOPICS", LIGHT_TOPICS)
+    decoded.clear()
+    assert load.row_from_log(path) == row
+    assert "museum.Rewards" in decoded
+
+
 def test_logs_of_the_old_layout_read_the_same(learn_log, tmp_path, monkeypatch):
     """Logs written before the light channels had chunks of their own (every chunk held every topic, in
     time order) give the same events, summary and rows: only slower, since every chunk is read."""

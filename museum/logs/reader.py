@@ -175,11 +175,12 @@ def _concatenate(blocks: list[tuple[int, dict]]) -> dict[str, np.ndarray]:
     return {k: v[order] for k, v in cols.items()}
 
 
-def read_events(path: str | Path) -> EpisodeEvents:
-    """The summary, metadata and events of a log, without its full-rate chunks (what the analysis needs).
-    Raises LogError when what it reads is truncated, corrupt or not a museum log."""
+def read_events(path: str | Path, topics: tuple[str, ...] = LIGHT_TOPICS) -> EpisodeEvents:
+    """The summary, metadata and events of a log, without its full-rate chunks: of every light channel, or
+    of ``topics`` (which must include the summary). Raises LogError when what it reads is truncated,
+    corrupt or not a museum log."""
     path = Path(path)
-    meta, summary, _, events, seen, _ = _read(path, LIGHT_TOPICS)
+    meta, summary, _, events, seen, _ = _read(path, topics)
     return EpisodeEvents(
         path=path,
         summary=summary,
