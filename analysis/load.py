@@ -94,8 +94,7 @@ def _row_from_log(path: Path) -> dict:
         row["identity"] = json.dumps(ident, sort_keys=True)
     row["seed"] = str(row["seed"])  # seeds go up to 2**128: text fits every output (CSV, parquet, JSON)
     row["steps"] = int(log.summary["steps"])
-    row["job"] = str(path.parent.parent)
-    row["path"] = str(path)
+    row.update(placed(path))
     # every config field as a column, from the log's identity; a log without one: from its config
     source = full if isinstance(full, dict) else flatten(tree if isinstance(tree, dict) else {})
     fields = config_columns({k: v for k, v in source.items() if k not in IDENTITY_EXCLUDES and k != "seed"})
@@ -200,6 +199,22 @@ def _valid_hit(hit, st) -> bool:
     )
 
 
+def placed(path: Path) -> dict[str, str]:
+    """The columns of a row that say where its log is (its job is the folder above ``episodes/``): the only
+    ones not read from the log's contents, so a copied or moved log keeps every other column."""
+    return {"job": str(path.parent.parent), "path": str(path)}
+
+
+def moved(row: dict, path: Path) -> dict:
+    """A cached row of the log now at ``path``: the same row if it is where it was read, else the row with
+    this place and the digest of that (a folder copied or moved with its row cache and file times)."""
+    if row.get("path") == str(path):
+        return row
+    out = {k: v for k, v in row.items() if k != "row_digest"} | placed(path)
+    out["row_digest"] = row_digest(out)
+    return out
+
+
 def row_digest(row: dict) -> str:
     """A digest of a row's content: the report reuses a stage's result while its rows' digests stay the
     same (``analysis.stage_cache``)."""
@@ -251,6 +266,7 @@ def load_rows(
     ``workers`` processes (0: one per CPU) made here; ``while_starting`` runs while its workers start."""
     logs, problems = find_logs(dirs)
     caches: dict[Path, dict] = {}
+    changed: set[Path] = set()  # the caches to write back
     rows: list[dict] = []
     todo: list[Path] = []
     for path in logs:
@@ -264,7 +280,11 @@ def load_rows(
             continue
         hit = caches[cache_path].get(path.name)
         if _valid_hit(hit, st) and isinstance(hit["row"].get("row_digest"), str):
-            rows.append(hit["row"])
+            row = moved(hit["row"], path)
+            if row is not hit["row"]:
+                hit["row"] = row
+                changed.add(cache_path)
+            rows.append(row)
         else:
             todo.append(path)
     from museum.pools import cpu_count
@@ -297,11 +317,12 @@ def load_rows(
                 "mtime_ns": st.st_mtime_ns,
                 "row": row,
             }
-        for cache_path, content in caches.items():
-            try:
-                write_atomic(cache_path, json.dumps(content))
-            except OSError:
-                pass  # a read-only log dir still gets its report, just without a cache
+            changed.add(path.parent / CACHE)
+    for cache_path in sorted(changed):
+        try:
+            write_atomic(cache_path, json.dumps(caches[cache_path]))
+        except OSError:
+            pass  # a read-only log dir still gets its report, just without a cache
     frame = pd.DataFrame(rows)
     for column in COLUMNS:
         if column not in frame:

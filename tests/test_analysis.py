@@ -71,6 +71,30 @@ def test_report_holds_figures_and_escapes(tmp_path, small_cfg):
     assert "Fig. 4" in (tmp_path / "out" / "report.md").read_text().split("## Missing")[1]
 
 
+def test_rows_of_a_copied_job_name_the_copy_as_rows_read_afresh_do(tmp_path, small_cfg):
+    """A job copied with its row cache and file times (``cp -a``, ``rsync -a``, ``shutil.copytree``): the
+    cached rows of the copy are the rows its logs give read afresh -- its own paths and job, and a digest
+    of those -- not the original's, which would pool or label the copy as the original."""
+    import os
+    import shutil
+
+    from analysis.load import CACHE
+
+    run_job(small_cfg("apf", steps=300), tmp_path / "a" / "job")
+    original, _ = load_rows([tmp_path / "a"])  # writes the row cache beside the logs
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    cache = tmp_path / "b" / "job" / "episodes" / CACHE
+    assert cache.is_file()
+    cached, _ = load_rows([tmp_path / "b"])
+    cache.unlink()
+    afresh, _ = load_rows([tmp_path / "b"])
+    pd.testing.assert_frame_equal(cached, afresh)
+    assert set(afresh["job"]) == {os.path.realpath(tmp_path / "b" / "job")}
+    assert set(afresh["row_digest"]).isdisjoint(original["row_digest"])
+    again, _ = load_rows([tmp_path / "b"])  # and the copy's own cache, written by now, gives them too
+    pd.testing.assert_frame_equal(again, afresh)
+
+
 def test_learning_history_from_the_log(tmp_path, small_cfg):
     cfg = small_cfg("learn", steps=4000)
     result = run_episode(cfg, 0, record=True)
