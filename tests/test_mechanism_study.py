@@ -27,9 +27,14 @@ def test_an_unknown_row_or_a_bad_override_is_named_before_anything_runs(tmp_path
 
 
 @pytest.mark.slow
-def test_two_rows_run_and_tabulate(tmp_path):
-    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "baseline", "M4", "--learn-episodes",
-                   "4", "episodes=2", "steps=400", "record.block_steps=100", timeout=600)  # fmt: skip
+def test_a_row_runs_and_the_table_holds_every_row_run(tmp_path):
+    """One row is run (a row is the paper's two sweeps: a second one would double the test's minute for the
+    same code); a copy of its folder stands in for the baseline, so the table has two rows, in ROWS order,
+    the second against the first's verdicts (the same logs: nothing changed)."""
+    import shutil
+
+    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "--learn-episodes", "4",
+                   "episodes=2", "steps=400", "record.block_steps=100", timeout=600)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
     df, problems = load_rows([tmp_path / "M4" / "simplest"])
     assert not problems
@@ -38,6 +43,10 @@ def test_two_rows_run_and_tabulate(tmp_path):
     assert (df["reselect_speed_exponent"] == 1.0).all()
     assert learn.groupby("job").size().tolist() == [4, 4, 4, 4]
     assert (df[df["mode"] != "learn"].groupby("job").size() == 2).all()
+    assert (tmp_path / "M4" / "claims.md").read_text().startswith("2 episodes")  # the smallest job
+    shutil.copytree(tmp_path / "M4", tmp_path / "baseline")
+    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--table-only")
+    assert r.returncode == 0, r.stderr[-3000:]
     table = (tmp_path / "mechanisms.md").read_text().splitlines()
     assert [line.split(" | ")[0] for line in table[2:]] == ["| baseline", "| M4"]
-    assert (tmp_path / "M4" / "claims.md").read_text().startswith("2 episodes")  # the smallest job
+    assert table[3].endswith("| - |")  # no verdict changed from the baseline's
