@@ -47,11 +47,9 @@ test: $(STAMP) bytecode
 	$(BIN)/python -m pytest -m timed
 
 # The suite without the slow tests (fault cases, wheel build, Ray), for the other interpreters in CI:
-# make test-fast PYTHON=python3.13 VENV=.venv-3.13 EXTRAS=test. On every core as `test`: run one at a time,
-# CI's two background interpreters left a core idle whenever a test waited on the processes it started
-# (a cold run alone: 316 s of wall for 247 s of CPU), and ended two minutes after `make test`.
+# make test-fast PYTHON=python3.13 VENV=.venv-3.13 EXTRAS=test; PYTEST_ARGS adds pytest options.
 test-fast: $(STAMP) bytecode
-	$(BIN)/python -m pytest -n auto --maxschedchunk 1 -m "not slow"
+	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
 # The fault-injection cases of docs/reliability.md, one line each (also part of `make test`).
 faults: $(STAMP) bytecode
