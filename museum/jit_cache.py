@@ -22,10 +22,11 @@ from pathlib import Path
 from numba import njit
 
 compiled = njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-"""How every function of the kernel (``museum.kernel``, ``museum.pcg64``) is compiled. Without reference counting (``_nrt=False``): the loop passes
-NamedTuples of arrays to small functions, and numba would otherwise increment and decrement every array of
-a tuple on every call, an atomic operation each -- 10x the cost of the model itself (measured:
-1782 vs 158 ns per step at 2 robots). Nothing here allocates, so nothing needs counting."""
+"""How every function of the kernel (``museum.kernel``, ``museum.pcg64``) is compiled. Without reference
+counting (``_nrt=False``): the loop passes NamedTuples of arrays to small functions, and numba would
+otherwise increment and decrement every array of a tuple on every call, an atomic operation each -- 10x the
+cost of the model itself (measured: 1782 vs 158 ns per step at 2 robots). Nothing here allocates, so
+nothing needs counting."""
 entry_point = njit(cache=True, _nrt=False, error_model="numpy")
 """How the loop's entry points (``run_kernel``, ``env_step``, ``observe``) are compiled: as ``compiled``,
 but not inlined where another compiled function calls them, so that caller links their one compiled copy
@@ -51,15 +52,16 @@ def digest(namespace: dict) -> str:
     """A digest of what a module's compiled code is built from beyond numba's own key: its plain values and
     those of every module its compiled functions come from (``museum.pcg64``'s, which reads the stream layout
     of ``museum.kernel_data``, for the kernel), and the source of each of those files (``museum.states``)."""
+    found = dispatchers(namespace)
     modules = {namespace["__name__"]: namespace}
-    for d in dispatchers(namespace):
+    for d in found:
         modules.setdefault(d.py_func.__globals__.get("__name__"), d.py_func.__globals__)
     values = [
         (name, sorted(frozen_values(g).items()))
         for name, g in sorted(modules.items(), key=lambda item: str(item[0]))
     ]
     h = hashlib.sha256(repr(values).encode())
-    for source in sorted({Path(d.py_func.__code__.co_filename) for d in dispatchers(namespace)}):
+    for source in sorted({Path(d.py_func.__code__.co_filename) for d in found}):
         h.update(source.name.encode() + b"\0")  # the name, not the path: an installed copy keeps its stamp
         try:
             h.update(source.read_bytes())

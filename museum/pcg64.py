@@ -26,10 +26,12 @@ from museum.kernel_data import STREAM_INC_HI, STREAM_INC_LO, STREAM_STATE_HI, ST
 MULTIPLIER_HI = np.uint64(2549297995355413924)
 MULTIPLIER_LO = np.uint64(4865540595714422341)
 """PCG's default 128-bit multiplier, as its high and low 64 bits"""
+ZERO = np.uint64(0)
 ONE = np.uint64(1)
 WORD = np.uint64(64)
 ROTATION = np.uint64(58)
 """the output rotation is the state's top 6 bits"""
+LOW_6 = np.uint64(63)
 DOUBLE_SCALE = 1.0 / 9007199254740992.0
 """2**-53: a double in [0, 1) from the top 53 bits of a draw"""
 LOW_8 = np.uint64(0xFF)
@@ -59,13 +61,13 @@ def next_uint64(stream: np.ndarray) -> np.uint64:
     product_lo = lo * MULTIPLIER_LO
     product_hi = high_product(lo, MULTIPLIER_LO) + lo * MULTIPLIER_HI + hi * MULTIPLIER_LO
     lo = product_lo + stream[STREAM_INC_LO]
-    carry = ONE if lo < product_lo else np.uint64(0)
+    carry = ONE if lo < product_lo else ZERO
     hi = product_hi + stream[STREAM_INC_HI] + carry
     stream[STREAM_STATE_HI] = hi
     stream[STREAM_STATE_LO] = lo
     mixed = hi ^ lo
     rotation = hi >> ROTATION
-    return (mixed >> rotation) | (mixed << ((WORD - rotation) & np.uint64(63)))
+    return (mixed >> rotation) | (mixed << ((WORD - rotation) & LOW_6))
 
 
 @compiled

@@ -5,7 +5,7 @@ import pytest
 from numba import njit
 
 from museum.kernel_data import stream_state
-from museum.pcg64 import next_double, next_uint64, standard_normal, uniform
+from museum.pcg64 import next_double, next_uint64, standard_normal, uniform, ziggurat_nor_r
 
 DRAWS = 400_000
 """enough normals that both slow paths of the ziggurat run hundreds of times (tail: about 1 in 4000)"""
@@ -45,8 +45,8 @@ def test_normals_are_numpys_bit_for_bit_and_leave_the_same_state(seed):
     theirs = rng.standard_normal(DRAWS)
     assert np.array_equal(bits(ours), bits(theirs))
     assert np.array_equal(stream, stream_state(rng)), "the stream must end where numpy's generator ends"
-    # the slow paths ran: draws beyond the ziggurat's base strip (|x| > 3.6541528853610088) come from the tail
-    assert (np.abs(ours) > 3.6541528853610088).sum() > 20
+    # the slow paths ran: draws beyond the ziggurat's base strip (|x| > ziggurat_nor_r) come from the tail
+    assert (np.abs(ours) > ziggurat_nor_r).sum() > 20
     assert (ours == 0.0).sum() == (theirs == 0.0).sum()
 
 
