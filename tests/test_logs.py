@@ -284,9 +284,9 @@ def test_a_row_parses_no_reward_block_and_equals_the_row_from_every_light_channe
 
     cfg, result, path = learn_log
     decoded = []
-    columns = reader._columns
+    columns = reader._event_columns
     monkeypatch.setattr(
-        reader, "_columns", lambda msg: decoded.append(msg.DESCRIPTOR.full_name) or columns(msg)
+        reader, "_event_columns", lambda name, blocks: decoded.append(name) or columns(name, blocks)
     )
     row = load.row_from_log(path)
     assert "museum.Decisions" in decoded and "museum.RobotWeightChanges" in decoded
@@ -295,6 +295,70 @@ def test_a_row_parses_no_reward_block_and_equals_the_row_from_every_light_channe
     decoded.clear()
     assert load.row_from_log(path) == row
     assert "museum.Rewards" in decoded
+
+
+def test_a_row_of_a_log_that_did_not_learn_decodes_no_event_block(tmp_path, small_cfg, monkeypatch):
+    """Only learning curves need events: the row of an adjusting team's log (thousands of weight changes)
+    decodes none of its blocks, and is the row it was when every block was decoded."""
+    import analysis.load as load
+    import museum.logs.reader as reader
+
+    cfg = small_cfg("all", steps=1500)
+    path = tmp_path / "job" / "episodes" / "ep_000.mcap"
+    write_episode(path, cfg, run_episode(cfg, 0, record=True), config_yaml="mode:\n  name: all\n")
+    decoded = []
+    columns = reader._event_columns
+    monkeypatch.setattr(
+        reader, "_event_columns", lambda name, blocks: decoded.append(name) or columns(name, blocks)
+    )
+    row = load.row_from_log(path)
+    assert decoded == []
+    assert reader.read_events(path).events["/robots/weight"]["step"].size > 100  # there were events
+    assert decoded == ["museum.RobotWeightChanges"]
+    lazy = reader.read_events
+    monkeypatch.setattr(reader, "read_events", lambda *a: (log := lazy(*a)).events and log)  # eager
+    assert load.row_from_log(path) == row
+    assert decoded.count("museum.RobotWeightChanges") == 2
+
+
+def test_an_event_block_that_does_not_parse_is_a_clear_error(learn_log, tmp_path):
+    """A block whose chunk CRC holds but whose bytes are not a message (another writer's bug): the events,
+    the whole log and the row each fail with a LogError naming the file, decoded early or late."""
+    from mcap.writer import Writer
+
+    from analysis.load import row_from_log
+    from museum.logs.reader import read_events
+
+    cfg, result, good = learn_log
+    path = tmp_path / "job" / "episodes" / "broken_block.mcap"
+    path.parent.mkdir(parents=True)
+    with open(good, "rb") as f:
+        reader = make_reader(f)
+        messages = [(s, c, m) for s, c, m in reader.iter_messages(log_time_order=False)]
+        metadata = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
+    with open(path, "wb") as stream:
+        w = Writer(stream)
+        w.start(profile="museum", library="another")
+        for name, meta in metadata:
+            w.add_metadata(name, meta)
+        ids = {}
+        for schema, channel, message in messages:
+            if channel.topic not in ids:
+                sid = w.register_schema(schema.name, schema.encoding, schema.data)
+                ids[channel.topic] = w.register_channel(channel.topic, channel.message_encoding, sid)
+            data = message.data
+            if channel.topic == "/robots/decision" and message.log_time == 0:
+                data = data[:-3] + b"\x80\x80\x80"  # the last column's last varint never ends
+            w.add_message(ids[channel.topic], message.log_time, data, message.publish_time)
+        w.finish()
+    events = read_events(path)
+    assert events.summary["episode"] == 0  # the summary reads; the events fail when decoded
+    with pytest.raises(LogError, match="broken_block.mcap"):
+        events.events  # noqa: B018
+    with pytest.raises(LogError, match="broken_block.mcap"):
+        read_episode(path)
+    with pytest.raises(LogError, match="broken_block.mcap"):
+        row_from_log(path)
 
 
 def test_logs_of_the_old_layout_read_the_same(learn_log, tmp_path, monkeypatch):

@@ -5,6 +5,7 @@ Every failure (truncated, corrupt, not an MCAP file, not one of ours) raises ``L
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ from museum.logs.schemas import (
     message_class,
     world_state_class,
 )
+from museum.logs.wire import decode_blocks
 from museum.metrics import mask_words
 
 
@@ -110,22 +112,35 @@ def read_summary(path: str | Path) -> dict:
 class EpisodeEvents:
     """The light channels of an episode log: its summary, metadata and event blocks -- everything but the
     full-rate state and poses. ``events[topic]`` holds one numpy array per repeated field, in step order
-    (``q`` as an (events, n_actions) array)."""
+    (``q`` as an (events, n_actions) array), decoded from ``blocks`` on first use: a row of a log that
+    did not learn needs none of them."""
 
     path: Path
     summary: dict
     config_yaml: str
     episode_meta: dict
-    events: dict[str, dict[str, np.ndarray]]
     topics: dict[str, str]  # topic -> schema name, of the channels read
+    blocks: dict[str, list[bytes]] = field(repr=False)  # topic -> its event blocks as stored
+
+    @functools.cached_property
+    def events(self) -> dict[str, dict[str, np.ndarray]]:
+        """Every event topic read, as columns; LogError when a block does not parse."""
+        return _decoded(self.path, self.blocks)
+
+
+def _decoded(path: Path, blocks: dict[str, list[bytes]]) -> dict[str, dict[str, np.ndarray]]:
+    try:
+        return {topic: _event_columns(TOPICS[topic], found) for topic, found in blocks.items() if found}
+    except Exception as err:
+        raise _fail(path, err) from err
 
 
 def _read(path: Path, topics: tuple[str, ...] | None):
     """Header check, metadata, and every message of ``topics`` (None: all) through the chunk index; CRCs
-    of every chunk read are checked. Returns (meta, summary, state blocks, event columns, topics, poses)."""
+    of every chunk read are checked. Returns (meta, summary, state blocks, event blocks per topic, topics, poses)."""
     stream, reader = _open(path)
     blocks: list = []
-    events: dict[str, list] = {topic: [] for topic in EVENT_TOPICS}
+    events: dict[str, list[bytes]] = {topic: [] for topic in EVENT_TOPICS}
     summary = None
     seen: dict[str, str] = {}
     pose_messages = 0
@@ -149,8 +164,7 @@ def _read(path: Path, topics: tuple[str, ...] | None):
                         raise LogError(
                             f"{path}: {channel.topic} has schema {schema.name!r}, not {TOPICS[channel.topic]}"
                         )
-                    block = message_class(schema.name).FromString(message.data)
-                    events[channel.topic].append((block.first_step, _columns(block)))
+                    events[channel.topic].append(message.data)
                 elif channel.topic == "/episode/summary":
                     summary = json.loads(message.data)
                 elif channel.topic in ("/robots/pose", "/targets/pose"):
@@ -161,14 +175,17 @@ def _read(path: Path, topics: tuple[str, ...] | None):
         raise _fail(path, err) from err
     if summary is None or "episode" not in meta:
         raise LogError(f"{path}: incomplete museum episode log (no summary or metadata)")
-    columns = {topic: _concatenate(found) for topic, found in events.items() if found}
-    return meta, summary, blocks, columns, seen, pose_messages
+    return meta, summary, blocks, events, seen, pose_messages
 
 
-def _concatenate(blocks: list[tuple[int, dict]]) -> dict[str, np.ndarray]:
-    """One topic's event blocks as one set of columns, in step order (stable: robot order is kept)."""
-    blocks = sorted(blocks, key=lambda b: b[0])
-    cols = {k: np.concatenate([b[k] for _, b in blocks]) for k in blocks[0][1]}
+def _event_columns(name: str, blocks: list[bytes]) -> dict[str, np.ndarray]:
+    """One topic's event blocks (messages ``name``) as one set of columns, in step order (stable: robot
+    order is kept); decoded from the wire at once, or by protobuf where the wire form is not the usual."""
+    cols = decode_blocks(name, blocks)
+    if cols is None:
+        parsed = sorted(map(message_class(name).FromString, blocks), key=lambda b: b.first_step)
+        per_block = [_columns(b) for b in parsed]
+        cols = {k: np.concatenate([b[k] for b in per_block]) for k in per_block[0]}
     if np.all(cols["step"][1:] >= cols["step"][:-1]):  # as the writer writes them
         return cols
     order = np.argsort(cols["step"], kind="stable")
@@ -178,7 +195,7 @@ def _concatenate(blocks: list[tuple[int, dict]]) -> dict[str, np.ndarray]:
 def read_events(path: str | Path, topics: tuple[str, ...] = LIGHT_TOPICS) -> EpisodeEvents:
     """The summary, metadata and events of a log, without its full-rate chunks: of every light channel, or
     of ``topics`` (which must include the summary). Raises LogError when what it reads is truncated,
-    corrupt or not a museum log."""
+    corrupt or not a museum log (CRCs here; an event block that does not parse, when ``events`` decodes it)."""
     path = Path(path)
     meta, summary, _, events, seen, _ = _read(path, topics)
     return EpisodeEvents(
@@ -186,7 +203,7 @@ def read_events(path: str | Path, topics: tuple[str, ...] = LIGHT_TOPICS) -> Epi
         summary=summary,
         config_yaml=meta.get("config", {}).get("yaml", ""),
         episode_meta=meta["episode"],
-        events=events,
+        blocks=events,
         topics=seen,
     )
 
@@ -200,7 +217,8 @@ def _frame(columns: dict[str, np.ndarray] | None) -> pd.DataFrame:
 def read_episode(path: str | Path) -> EpisodeLog:
     """Read a whole episode log. Raises LogError when it is truncated, corrupt or not a museum log."""
     path = Path(path)
-    meta, summary, blocks, events, topics, pose_messages = _read(path, None)
+    meta, summary, blocks, event_blocks, topics, pose_messages = _read(path, None)
+    events = _decoded(path, event_blocks)
     if not blocks:
         raise LogError(f"{path}: incomplete museum episode log (no state blocks)")
     blocks.sort(key=lambda b: b.first_step)

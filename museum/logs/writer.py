@@ -6,7 +6,6 @@ Log time of every message is simulated time (step * dt), so the same seed gives 
 from __future__ import annotations
 
 import json
-import struct
 import subprocess
 from contextlib import contextmanager
 from functools import cache
@@ -25,13 +24,13 @@ from museum.episode import EpisodeResult, episode_row
 from museum.kernel_data import DECISION_FIELDS, N_DECISION_FIELDS
 from museum.logs.schemas import (
     FULL_RATE_TOPICS,
-    MESSAGES,
     SUMMARY_SCHEMA,
     TOPICS,
     WORLD_STATE,
     message_class,
     world_state_class,
 )
+from museum.logs.wire import encode_block
 from museum.states import state_counts
 
 PROFILE = "museum"
@@ -266,97 +265,10 @@ def _event_blocks(event_steps: np.ndarray, steps: int, block: int):
             yield first, min(first + block, steps), edges[b], edges[b + 1]
 
 
-_WIRE_VARINT, _WIRE_64, _WIRE_LENGTH = 0, 1, 2
-_PACKED_DTYPES = {"float": "<f4", "double": "<f8", "bool": "u1"}
-"""the packed columns whose wire form is their values' little-endian bytes"""
-
-
-_VARINT_LIMITS = np.array([1 << (7 * k) for k in range(1, 10)], dtype=np.uint64)
-"""the smallest value of 2, 3, ... 10 varint bytes"""
 FEW_EVENTS = 400
 """a block of this many events or fewer is filled through protobuf itself, where numpy's cost per call
 outweighs the work (measured, weights / decisions blocks: 50 events 8 / 25 us that way against 29 / 114 us
 through encode_block; 500 events 42 / 175 against 37 / 138; 10000 events 786 / 4223 against 217 / 1138)"""
-
-
-def _varints(values: np.ndarray) -> bytes:
-    """Protobuf varints of non-negative integers below 2**64 (an int32's negative value is its 64-bit
-    two's complement: ten bytes), all at once: seven bits a byte, low bits first, the top bit set on every
-    byte but a value's last."""
-    v = values.astype(np.uint64)
-    if not len(v) or v.max() < 0x80:
-        return v.astype(np.uint8).tobytes()
-    n = 1 + np.searchsorted(_VARINT_LIMITS, v, side="right")
-    out = np.empty(int(n.sum()), np.uint8)
-    starts = np.cumsum(n) - n
-    for j in range(int(n.max())):
-        has = n > j
-        low = (v[has] >> np.uint64(7 * j)) & np.uint64(0x7F)
-        out[starts[has] + j] = low.astype(np.uint8) | np.where(n[has] > j + 1, 0x80, 0).astype(np.uint8)
-    return out.tobytes()
-
-
-def _varint(value: int) -> bytes:
-    """One protobuf varint of a non-negative int (keys, lengths, scalars)."""
-    out = bytearray()
-    while value >= 0x80:
-        out.append(value & 0x7F | 0x80)
-        value >>= 7
-    out.append(value)
-    return bytes(out)
-
-
-def _wire_type(kind: str) -> int:
-    if kind.startswith("repeated ") or kind == "bytes":
-        return _WIRE_LENGTH
-    return _WIRE_64 if kind == "double" else _WIRE_VARINT
-
-
-@cache
-def _fields(name: str) -> tuple[tuple[str, str, bytes], ...]:
-    """(field, type, key) for each field of ``name``, in field-number order."""
-    return tuple(
-        (field, kind, _varint(number << 3 | _wire_type(kind)))
-        for number, (field, kind) in enumerate(MESSAGES[name], start=1)
-    )
-
-
-def encode_block(name: str, **values) -> bytes:
-    """The serialized protobuf of block ``name`` (``museum.logs.schemas.MESSAGES``), byte for byte what
-    ``message_class(name)(**values).SerializeToString()`` gives, built from numpy arrays without a Python
-    object per value and without copying the state's bytes into a message and out again: filling repeated
-    fields through protobuf cost more than the rest of a learning log. A ``bytes`` field takes any
-    contiguous buffer (a numpy array of its dtype). Proto3: a scalar of 0 and an empty field are left out;
-    columns are packed."""
-    out = []
-    for field, kind, key in _fields(name):
-        value = values.get(field)
-        if value is None:
-            continue
-        if kind == "uint32":
-            if value:
-                out += [key, _varint(int(value))]
-        elif kind == "double":
-            packed = struct.pack("<d", value)
-            if packed != bytes(8):  # proto3 leaves out +0.0 only
-                out += [key, packed]
-        elif kind == "bytes":
-            payload = memoryview(value)
-            if payload.nbytes:
-                out += [key, _varint(payload.nbytes), payload.cast("B")]
-        else:
-            column = np.asarray(value)
-            if not len(column):
-                continue
-            element = kind.removeprefix("repeated ")
-            if element in _PACKED_DTYPES:
-                payload = column.astype(_PACKED_DTYPES[element]).tobytes()
-            elif element in ("uint32", "int32"):
-                payload = _varints(column.astype(np.int64).astype(np.uint64))
-            else:
-                raise TypeError(f"encode_block cannot write {field}: {kind}")
-            out += [key, _varint(len(payload)), payload]
-    return b"".join(out)
 
 
 def _write_columns(
