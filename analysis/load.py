@@ -155,6 +155,7 @@ def learning_curves(
             for a, b in zip(edges[:-1], edges[1:], strict=True)
         ]
     )
+    in_s11 = dec["state"] == s11 if dec is not None else None
     for i in range(n_r):
         out[f"curve_weight_r{i}"] = slice_means[:, i].tolist()
         if dec is None:
@@ -164,10 +165,10 @@ def learning_curves(
         robot = dec["robot"] == i
         froze = np.flatnonzero(robot & (dec["prev_state"] == s11) & dec["froze_prev"])
         out[f"freeze11_r{i}"] = int(dec["step"][froze[0]]) if len(froze) else -1
-        mine = robot & (dec["state"] == s11)
-        q_rows = dec["q"][mine].tolist()
+        mine = np.flatnonzero(robot & in_s11)
         at = np.searchsorted(dec["step"][mine], edges[1:], side="left") - 1
-        out[f"curve_q11_r{i}"] = [q_rows[k] if k >= 0 else [q_init] * n_a for k in at.tolist()]
+        q_rows = dec["q"][mine[np.maximum(at, 0)]].tolist() if len(mine) else []  # the rows it reports
+        out[f"curve_q11_r{i}"] = [q_rows[b] if k >= 0 else [q_init] * n_a for b, k in enumerate(at.tolist())]
     return out
 
 
