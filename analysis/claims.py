@@ -13,7 +13,6 @@ Each detail also names the test and its p-value (Welch's t-test or a binomial te
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -21,7 +20,16 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from analysis.stats import MIN_EPISODES, difference_interval, has_interval, mean_interval, share_interval
+from analysis.stats import (
+    MIN_EPISODES,
+    binomial_test,
+    difference_interval,
+    has_interval,
+    mean_interval,
+    one_sample_t_test,
+    share_interval,
+    welch_t_test,
+)
 
 AGREES, DIFFERS, UNDECIDED = "agrees", "differs", "undecided"
 
@@ -163,33 +171,23 @@ def _p(p: float) -> str:
 
 def welch_p(a, b, offset: float = 0.0) -> float:
     """Two-sided p of Welch's t-test of mean(a) - mean(b) = offset."""
-    from scipy import stats
-
     a, b = np.asarray(a, float), np.asarray(b, float)
     if min(a.size, b.size) < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
         return math.nan
-    with warnings.catch_warnings():  # one constant sample (every episode tracked 100%) is still a test
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return float(stats.ttest_ind(a, b + offset, equal_var=False).pvalue)
+    return welch_t_test(a, b + offset)  # one constant sample (every episode tracked 100%) is still a test
 
 
 def one_sample_p(values, bound: float) -> float:
     """Two-sided p of the one-sample t-test of mean = bound."""
-    from scipy import stats
-
     v = np.asarray(values, float)
     if v.size < 2 or np.ptp(v) == 0:
         return math.nan
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return float(stats.ttest_1samp(v, bound).pvalue)
+    return one_sample_t_test(v, bound)
 
 
 def binomial_p(successes: int, n: int, share: float) -> float:
     """Two-sided p of the exact binomial test of the share = ``share``."""
-    from scipy import stats
-
-    return float(stats.binomtest(successes, n, share).pvalue) if n else math.nan
+    return binomial_test(successes, n, share) if n else math.nan
 
 
 def _interval(mean: float, low: float, high: float, digits: int = 1, scale: float = 1.0) -> str:

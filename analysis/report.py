@@ -35,7 +35,7 @@ from analysis.figures import (
 from analysis.load import load_rows
 from analysis.models import models_line
 from analysis.stage_cache import StageCache, png_digest, read_file, rows_key
-from analysis.stats import fmt_interval, mean_interval, share_interval
+from analysis.stats import fmt_interval, mean_interval, paired_t_test, share_interval
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
 
@@ -118,8 +118,6 @@ def motion_table(df: pd.DataFrame) -> pd.DataFrame:
 
 def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     """Track %, tracker share and paired mode differences, each with a 95% CI."""
-    from scipy import stats
-
     out = []
     rows = []
     for (scen, team, n, a), g in df.groupby(["scenario", "team", "n_robots", "arm"]):
@@ -178,7 +176,7 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
             if len(common) < 2:
                 continue
             d = base[common] - other[common]
-            p = float(stats.ttest_rel(base[common], other[common]).pvalue) if d.std() > 0 else float("nan")
+            p = paired_t_test(base[common], other[common]) if d.std() > 0 else float("nan")
             rows.append(
                 {
                     "team": team,
@@ -372,8 +370,9 @@ def prepare(dirs: list[Path]) -> None:
 
 
 def _prepare_claims() -> None:
-    """Import and compose what the claims stage needs (scipy's tests, the model presets), ahead of it."""
-    import scipy.stats  # noqa: F401
+    """Import and compose what the claims stage needs (scipy's distribution functions, the model presets),
+    ahead of it."""
+    import scipy.special  # noqa: F401
 
     from analysis.models import presets
 

@@ -90,3 +90,77 @@ def error_bars(stats: list[tuple[float, float, float]]) -> np.ndarray:
     lows = [m - lo if has_interval(lo) else 0.0 for m, lo, _ in stats]
     highs = [hi - m if has_interval(lo) else 0.0 for m, lo, hi in stats]
     return np.maximum(0.0, np.array([lows, highs], dtype=float))
+
+
+# The report's tests. scipy.stats takes 0.8-1.4 s to import here, more than the claims it serves; these
+# are its computations on scipy.special's distribution functions (0.3 s), held to scipy.stats' own
+# p-values by tests/test_stats.py.
+
+
+def _t_p(t: float, df: float) -> float:
+    """Two-sided p of Student's t statistic ``t`` with ``df`` degrees of freedom."""
+    from scipy.special import stdtr
+
+    return float(2 * stdtr(df, -abs(t)))
+
+
+def welch_t_test(a, b) -> float:
+    """Two-sided p of Welch's t-test of mean(a) = mean(b) (scipy's ``ttest_ind(equal_var=False)``)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
+        t = (a.mean() - b.mean()) / np.sqrt(va + vb)
+    return _t_p(t, 1.0 if math.isnan(df) else df)
+
+
+def one_sample_t_test(values, mean: float) -> float:
+    """Two-sided p of the one-sample t-test of mean(values) = ``mean`` (scipy's ``ttest_1samp``)."""
+    v = np.asarray(values, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (v.mean() - mean) / np.sqrt(v.var(ddof=1) / v.size)
+    return _t_p(t, v.size - 1)
+
+
+def paired_t_test(a, b) -> float:
+    """Two-sided p of the paired t-test of mean(a - b) = 0 (scipy's ``ttest_rel``)."""
+    return one_sample_t_test(np.asarray(a, float) - np.asarray(b, float), 0.0)
+
+
+def binomial_test(successes: int, n: int, share: float) -> float:
+    """Two-sided p of the exact binomial test of ``successes`` in ``n`` at ``share`` (scipy's
+    ``binomtest``): the probability of every outcome no more likely than the one seen."""
+    from scipy.special import bdtr, bdtrc
+    from scipy.special import binom as choose
+
+    k, p = int(successes), float(share)
+
+    def pmf(x: int) -> float:
+        return float(choose(n, x) * p**x * (1 - p) ** (n - x))
+
+    def cdf(x: int) -> float:
+        return 0.0 if x < 0 else 1.0 if x >= n else float(bdtr(x, n, p))
+
+    def sf(x: int) -> float:
+        return 1.0 if x < 0 else 0.0 if x >= n else float(bdtrc(x, n, p))
+
+    def last_at_most(f, d: float, lo: int, hi: int) -> int:
+        """The i in [lo - 1, hi] with f(i) <= d < f(i + 1), f ascending on [lo, hi]."""
+        while lo < hi:
+            mid = lo + (hi - lo) // 2
+            if f(mid) < d:
+                lo = mid + 1
+            elif f(mid) > d:
+                hi = mid - 1
+            else:
+                return mid
+        return lo if f(lo) <= d else lo - 1
+
+    d, rerr = pmf(k), 1 + 1e-7  # outcomes within 1e-7 of as likely count as as likely
+    if k == p * n:
+        return 1.0
+    if k < p * n:
+        y = n - last_at_most(lambda x: -pmf(x), -d * rerr, math.ceil(p * n), n)
+        return min(1.0, cdf(k) + sf(n - y))
+    y = last_at_most(pmf, d * rerr, 0, math.floor(p * n)) + 1
+    return min(1.0, cdf(y - 1) + sf(k - 1))

@@ -172,6 +172,24 @@ def test_planning_and_checking_jobs_never_loads_the_compiler():
     assert out.stdout.split() == ["[]", "True"]
 
 
+def test_the_reports_statistics_never_import_scipy_stats():
+    """The claims' and tables' tests run on scipy.special (0.3 s to import): scipy.stats took 0.8-1.4 s,
+    a fifth of a cold report."""
+    code = (
+        "import sys\n"
+        "import analysis.report as report\n"
+        "from analysis.claims import binomial_p, one_sample_p, welch_p\n"
+        "from analysis.stats import paired_t_test\n"
+        "report._prepare_claims()\n"
+        "ps = [welch_p([1, 2, 4], [2, 7, 9]), one_sample_p([1, 2, 4], 0.5), binomial_p(3, 10, 0.8),\n"
+        "      paired_t_test([1, 2, 4], [2, 2, 9])]\n"
+        "print(all(0 < p < 1 for p in ps), 'scipy.special' in sys.modules, 'scipy.stats' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "True", "False"]
+
+
 @pytest.mark.skipif(
     not (Path(sys.prefix) / ".installed").exists(), reason="the venv was not made by `make setup`"
 )
@@ -182,7 +200,7 @@ def test_make_setup_leaves_bytecode_for_what_every_process_imports():
     import importlib.util
 
     missing = []
-    for name in ("numba", "numpy", "scipy.stats", "pandas", "matplotlib.pyplot", "hydra", "mcap.reader"):
+    for name in ("numba", "numpy", "scipy.special", "pandas", "matplotlib.pyplot", "hydra", "mcap.reader"):
         origin = importlib.util.find_spec(name).origin
         if not Path(importlib.util.cache_from_source(origin)).is_file():
             missing.append(name)
