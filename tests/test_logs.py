@@ -426,6 +426,22 @@ def test_event_blocks_encode_byte_for_byte_as_protobuf_does(name, events):
     assert encode_block(name, **values) == expected
 
 
+@pytest.mark.parametrize("low, high", [(0, 128), (128, 2**14), (2**14, 2**21), (2**28, 2**32), (-1, 0)])
+def test_columns_of_one_varint_length_encode_as_protobuf_does(low, high):
+    """A column whose values all take the same number of bytes (a block's steps, mostly) is written in
+    one pass per byte: each length from 1 to 5 bytes, and a column of -1 (ten bytes each)."""
+    from museum.logs.schemas import message_class
+    from museum.logs.writer import encode_block
+
+    rng = np.random.default_rng(low % 1000)
+    values = rng.integers(low, high, 500)
+    prev = values if low < 0 else np.zeros(500, np.int64)
+    step = np.zeros(500, np.int64) if low < 0 else values
+    name = "museum.Decisions"
+    expected = message_class(name)(step=step.tolist(), prev_state=prev.tolist()).SerializeToString()
+    assert encode_block(name, step=step, prev_state=prev) == expected
+
+
 @pytest.mark.parametrize("first_step, dt", [(0, 0.1), (19000, 0.0), (1000, -0.0)])
 def test_world_state_blocks_encode_byte_for_byte_as_protobuf_does(first_step, dt):
     """The state block from numpy buffers is protobuf's own serialization of the same bytes: a dt of

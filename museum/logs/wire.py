@@ -34,12 +34,21 @@ def _varints(values: np.ndarray) -> bytes:
     if not len(v) or v.max() < 0x80:
         return v.astype(np.uint8).tobytes()
     n = 1 + np.searchsorted(_VARINT_LIMITS, v, side="right")
+    if (width := int(n[0])) == n.min() == n.max():  # one length for all (a block's steps, mostly)
+        out = np.empty((len(v), width), np.uint8)
+        for j in range(width):
+            more = 0x80 if j < width - 1 else 0
+            out[:, j] = (v >> np.uint64(7 * j) & np.uint64(0x7F)).astype(np.uint8) | more
+        return out.tobytes()
     out = np.empty(int(n.sum()), np.uint8)
-    starts = np.cumsum(n) - n
-    for j in range(int(n.max())):
-        has = n > j
-        low = (v[has] >> np.uint64(7 * j)) & np.uint64(0x7F)
-        out[starts[has] + j] = low.astype(np.uint8) | np.where(n[has] > j + 1, 0x80, 0).astype(np.uint8)
+    at = np.cumsum(n) - n  # where each value's next byte goes
+    for j in range(int(n.max())):  # byte j of the values that have one
+        if j and not (longer := n > j).all():
+            v, n, at = v[longer], n[longer], at[longer]
+        low = (v & np.uint64(0x7F)).astype(np.uint8)
+        low[n > j + 1] |= 0x80
+        out[at] = low
+        v, at = v >> np.uint64(7), at + 1
     return out.tobytes()
 
 
