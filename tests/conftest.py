@@ -1,6 +1,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig
@@ -52,3 +53,41 @@ def small_cfg():
 
 
 EXTENDED = ScenarioConfig(name="extended", arena=6.0, n_robots=6, n_targets=3)
+
+
+def python_prints(code: str) -> list[str]:
+    """What a fresh interpreter prints running ``code``, split on whitespace; it must succeed."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.split()
+
+
+EDGE_UINTS = [0, 1, 127, 128, 16383, 16384, 2**21 - 1, 2**21, 2**28 - 1, 2**28, 2**32 - 1]
+"""every varint length of a uint32, at both ends"""
+EDGE_INTS = [-(2**31), -1, 0, 1, 127, 128, 300, 2**31 - 1]
+"""int32 values of every wire length: a negative one takes ten bytes"""
+
+
+def random_block_values(name: str, events: int, first_step: int, rng) -> dict:
+    """Values of every field of event block ``name`` (``museum.logs.schemas.MESSAGES``): sorted steps of
+    the block, uint32 and int32 values of every varint length, floats with -0.0, NaN and infinity, bools;
+    ``q`` three per event. Scalars as ints, columns as numpy arrays."""
+    from museum.logs.schemas import MESSAGES
+
+    values: dict = {"first_step": first_step, "n_steps": 1000, "n_actions": 3}
+    for field, kind in MESSAGES[name]:
+        if not kind.startswith("repeated "):
+            continue
+        element = kind.removeprefix("repeated ")
+        n = 3 * events if field == "q" else events
+        if field == "step":
+            values[field] = np.sort(rng.integers(first_step, first_step + 1000, n))
+        elif element == "uint32":
+            values[field] = rng.choice(EDGE_UINTS, n)
+        elif element == "int32":
+            values[field] = rng.choice(EDGE_INTS, n)
+        elif element == "bool":
+            values[field] = rng.random(n) < 0.5
+        else:
+            values[field] = np.r_[rng.normal(size=n) * 1e3, -0.0, np.nan, np.inf][:n]
+    return {k: v for k, v in values.items() if k in dict(MESSAGES[name])}

@@ -392,34 +392,18 @@ def test_logs_of_the_old_layout_read_the_same(learn_log, tmp_path, monkeypatch):
     }
 
 
-EDGE_UINTS = [0, 1, 127, 128, 16383, 16384, 2**21, 2**28 - 1, 2**28, 2**32 - 1]
-
-
 @pytest.mark.parametrize("name", ["museum.RobotWeightChanges", "museum.Decisions", "museum.Rewards"])
 @pytest.mark.parametrize("events", [0, 1, 10, 200])
 def test_event_blocks_encode_byte_for_byte_as_protobuf_does(name, events):
     """``encode_block`` is the protobuf library's serialization of the same values: every varint length
-    (each 7-bit boundary to 2**32 - 1), an int32 of -1 (ten bytes), short and long columns, floats rounded to float32, bools,
-    a scalar of 0 left out, empty columns left out."""
-    from museum.logs.schemas import MESSAGES, message_class
+    (each 7-bit boundary to 2**32 - 1), negative int32s (ten bytes), short and long columns, floats rounded
+    to float32 (-0.0, NaN, infinity), bools, a scalar of 0 left out, empty columns left out."""
+    from museum.logs.schemas import message_class
     from museum.logs.writer import encode_block
+    from tests.conftest import random_block_values
 
     rng = np.random.default_rng(events)
-    values = {"first_step": 0 if events == 1 else 19000, "n_steps": 1000, "n_actions": 3}
-    for field, kind in MESSAGES[name]:
-        if not kind.startswith("repeated "):
-            continue
-        element = kind.removeprefix("repeated ")
-        n = 3 * events if field == "q" else events
-        if element == "uint32":
-            values[field] = rng.choice(EDGE_UINTS, n)
-        elif element == "int32":
-            values[field] = rng.choice([-1, 0, 5, 300, 2**31 - 1], n)
-        elif element == "bool":
-            values[field] = rng.random(n) < 0.5
-        elif element in ("float", "double"):
-            values[field] = np.r_[rng.normal(size=n - 1) * 1e3, -0.0][:n] if n else rng.normal(size=0)
-    values = {k: v for k, v in values.items() if k in dict(MESSAGES[name])}
+    values = random_block_values(name, events, 0 if events == 1 else 19000, rng)
     expected = message_class(name)(
         **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
     ).SerializeToString()

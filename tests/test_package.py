@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from museum.config import CONF_DIR
-from tests.conftest import run_module
+from tests.conftest import python_prints, run_module
 
 ROOT = Path(__file__).resolve().parent.parent
 USER_GROUPS = ("mode", "team", "scenario", "targets", "record", "model", "launcher", "experiment")
@@ -167,9 +167,7 @@ def test_planning_and_checking_jobs_never_loads_the_compiler():
         "run_episode(compose(['steps=10']), 0)\n"
         "print('museum.kernel' in sys.modules)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["[]", "True"]
+    assert python_prints(code) == ["[]", "True"]
 
 
 def test_the_reports_statistics_never_import_scipy_stats():
@@ -185,9 +183,7 @@ def test_the_reports_statistics_never_import_scipy_stats():
         "      paired_t_test([1, 2, 4], [2, 2, 9])]\n"
         "print(all(0 < p < 1 for p in ps), 'scipy.special' in sys.modules, 'scipy.stats' in sys.modules)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["True", "True", "False"]
+    assert python_prints(code) == ["True", "True", "False"]
 
 
 @pytest.mark.skipif(

@@ -5,36 +5,18 @@ import numpy as np
 import pytest
 
 from museum.logs.reader import _columns, _event_columns
-from museum.logs.schemas import EVENT_TOPICS, MESSAGES, TOPICS, message_class
+from museum.logs.schemas import EVENT_TOPICS, TOPICS, message_class
 from museum.logs.wire import _varint, decode_blocks, decode_varints
+from tests.conftest import random_block_values
 
 EVENT_MESSAGES = [TOPICS[t] for t in EVENT_TOPICS]
-EDGE_UINTS = [0, 1, 127, 128, 16383, 16384, 2**21 - 1, 2**21, 2**28 - 1, 2**28, 2**32 - 1]
-EDGE_INTS = [-(2**31), -1, 0, 1, 127, 128, 300, 2**31 - 1]
 
 
 def random_block(name: str, events: int, first_step: int, rng) -> bytes:
-    """A block as the protobuf library serializes it: every varint length, negative int32s, float32
-    rounding, -0.0 and NaN, bools."""
-    values: dict = {"first_step": first_step, "n_steps": 1000, "n_actions": 3}
-    for field, kind in MESSAGES[name]:
-        if not kind.startswith("repeated "):
-            continue
-        element = kind.removeprefix("repeated ")
-        n = 3 * events if field == "q" else events
-        if field == "step":
-            values[field] = np.sort(rng.integers(first_step, first_step + 1000, n))
-        elif element == "uint32":
-            values[field] = rng.choice(EDGE_UINTS, n)
-        elif element == "int32":
-            values[field] = rng.choice(EDGE_INTS, n)
-        elif element == "bool":
-            values[field] = rng.random(n) < 0.5
-        else:
-            values[field] = np.r_[rng.normal(size=n) * 1e3, -0.0, np.nan, np.inf][:n]
-    values = {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
+    """A block as the protobuf library serializes it (``tests.conftest.random_block_values``)."""
+    values = random_block_values(name, events, first_step, rng)
     return message_class(name)(
-        **{k: v for k, v in values.items() if k in dict(MESSAGES[name])}
+        **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
     ).SerializeToString()
 
 
