@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.report_start import ROW_CACHE as CACHE
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, PARAMETER_SECTIONS, section_columns
 from museum.metrics import METRIC_NAMES
 
-CACHE = ".museum_rows.json"
 ROW_TOPICS = ("/episode/summary", "/robots/weight", "/robots/decision")
 """the channels a row is read from; not the rewards, which share the decisions' chunks but no column of a
 row (their blocks are as large as the decisions')"""

@@ -6,12 +6,17 @@ Unreadable logs are listed under "Problems"; the exit status is non-zero only wh
 
 from __future__ import annotations
 
-import argparse
+import sys
+
+if __name__ == "__main__":  # run as a program: the workers' server imports beside this process's imports
+    from analysis.report_start import start_workers_early
+
+    start_workers_early(sys.argv[1:])
+
 import base64
 import html
 import io
 import json
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -34,6 +39,7 @@ from analysis.figures import (
 )
 from analysis.load import load_rows
 from analysis.models import models_line
+from analysis.report_start import WORKER_PRELOAD, parser
 from analysis.stage_cache import StageCache, png_digest, read_file, rows_key
 from analysis.stats import fmt_interval, mean_interval, paired_t_test, share_interval
 from museum.atomic import write_atomic
@@ -354,10 +360,6 @@ def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> i
         return _build_report(dirs, out, stages or Stages(), pool)
 
 
-WORKER_PRELOAD = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
-"""what the report's worker processes import once, in the forkserver"""
-
-
 def prepare(dirs: list[Path]) -> None:
     """Do now what a report over ``dirs`` can do before its last logs exist: import and compose what the
     claims need, read the rows of the logs there already are into their cache (on this core), and start
@@ -525,12 +527,7 @@ def update_readme(readme: Path, table: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Build the paper's figures and report from stored episode logs.")
-    ap.add_argument("dirs", nargs="+", type=Path, help="run dirs, sweep dirs or a pipeline folder")
-    ap.add_argument("--out", type=Path, required=True, help="folder for the report")
-    ap.add_argument("--readme", type=Path, help="also write the claims table into this file's claims block")
-    ap.add_argument("--timings", action="store_true", help="print the wall time of each stage")
-    args = ap.parse_args(argv)
+    args = parser().parse_args(argv)
     for d in args.dirs:
         if not d.exists():
             print(

@@ -1,0 +1,79 @@
+"""What ``python -m analysis.report`` does before its own imports: read its arguments and, when it will
+read logs, start its workers' server.
+
+The report imports pandas and the rest for 0.5-0.7 s before its first stage; its workers' forkserver then
+imports pandas, matplotlib and the reader for about 1.6 s before the first log is read, while the other
+core has nothing to do. Started first, the server imports beside the report (a cold report 0.3-0.8 s
+sooner: docs/performance.md, session 15). Only when some log has no row cached beside it, so that a
+cached report starts no process. Stdlib only: this runs before anything heavy is imported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+ROW_CACHE = ".museum_rows.json"
+"""the row cache beside each folder of logs (``analysis.load``)"""
+WORKER_PRELOAD = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
+"""what the report's worker processes import once, in the forkserver"""
+
+
+def parser() -> argparse.ArgumentParser:
+    """The report's command line."""
+    ap = argparse.ArgumentParser(description="Build the paper's figures and report from stored episode logs.")
+    ap.add_argument("dirs", nargs="+", type=Path, help="run dirs, sweep dirs or a pipeline folder")
+    ap.add_argument("--out", type=Path, required=True, help="folder for the report")
+    ap.add_argument("--readme", type=Path, help="also write the claims table into this file's claims block")
+    ap.add_argument("--timings", action="store_true", help="print the wall time of each stage")
+    return ap
+
+
+def logs_to_read(dirs: Sequence[Path]) -> bool:
+    """Whether some episode log under ``dirs`` is newer than its folder's row cache, or has none: a quick
+    look (file times only) that can only err towards reading, never towards a wrong row -- the report
+    itself checks each cached row against its log."""
+    for d in map(str, dirs):
+        if os.path.isdir(d):
+            folders = ((root, names) for root, _, names in os.walk(d, followlinks=True))
+        else:
+            folders = iter([(os.path.dirname(d) or ".", [os.path.basename(d)])])
+        for root, names in folders:
+            logs = [n for n in names if n.endswith(".mcap") and not n.startswith(".")]
+            if not logs:
+                continue
+            try:
+                cached = os.stat(os.path.join(root, ROW_CACHE)).st_mtime_ns
+                if any(os.stat(os.path.join(root, n)).st_mtime_ns > cached for n in logs):
+                    return True
+            except OSError:
+                return True
+    return False
+
+
+def _no_message(message: str) -> NoReturn:
+    raise ValueError(message)
+
+
+def start_workers_early(argv: Sequence[str]) -> None:
+    """Start the workers' forkserver now if the report of ``argv`` will read logs; nothing otherwise, and
+    nothing when the arguments are not valid (the report says why) or the server cannot start (the report
+    starts it later, or says why)."""
+    if {"-h", "--help"} & set(argv):
+        return
+    ap = parser()
+    ap.error = _no_message  # the report itself says what is wrong with its arguments
+    try:
+        args, _ = ap.parse_known_args(list(argv))
+    except ValueError:
+        return
+    try:
+        if logs_to_read(args.dirs):
+            from museum.pools import start_server
+
+            start_server(WORKER_PRELOAD)
+    except (OSError, ValueError):
+        pass
