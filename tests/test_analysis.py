@@ -466,7 +466,8 @@ def test_the_report_starts_its_workers_early_only_when_it_will_read_logs(
     later = os.stat(tmp_path / "job" / "episodes" / report_start.ROW_CACHE).st_mtime_ns + 10**9
     os.utime(log, ns=(later, later))  # the log changed after its row was cached
     assert starts(tmp_path, "--out", tmp_path / "o")
-    for argv in [(tmp_path,), (tmp_path, "--out"), (tmp_path, "--out", tmp_path / "o", "--help"),
-                 (tmp_path / "empty", "--out", tmp_path / "o"), (tmp_path / "missing", "--out", tmp_path / "o")]:  # fmt: skip
+    out = ("--out", tmp_path / "o")
+    for argv in [(tmp_path,), (tmp_path, "--out"), (tmp_path, *out, "--help"), (tmp_path / "empty", *out),
+                 (tmp_path / "missing", *out)]:  # fmt: skip
         assert not starts(*argv), argv
     assert capsys.readouterr() == ("", "")

@@ -137,7 +137,8 @@ def _decoded(path: Path, blocks: dict[str, list[bytes]]) -> dict[str, dict[str, 
 
 def _read(path: Path, topics: tuple[str, ...] | None):
     """Header check, metadata, and every message of ``topics`` (None: all) through the chunk index; CRCs
-    of every chunk read are checked. Returns (meta, summary, state blocks, event blocks per topic, topics, poses)."""
+    of every chunk read are checked. Returns (meta, summary, state blocks, event blocks per topic, topics,
+    poses)."""
     stream, reader = _open(path)
     blocks: list = []
     events: dict[str, list[bytes]] = {topic: [] for topic in EVENT_TOPICS}
@@ -195,7 +196,8 @@ def _event_columns(name: str, blocks: list[bytes]) -> dict[str, np.ndarray]:
 def read_events(path: str | Path, topics: tuple[str, ...] = LIGHT_TOPICS) -> EpisodeEvents:
     """The summary, metadata and events of a log, without its full-rate chunks: of every light channel, or
     of ``topics`` (which must include the summary). Raises LogError when what it reads is truncated,
-    corrupt or not a museum log (CRCs here; an event block that does not parse, when ``events`` decodes it)."""
+    corrupt or not a museum log (CRCs here; an event block that does not parse, when ``events`` decodes
+    it)."""
     path = Path(path)
     meta, summary, _, events, seen, _ = _read(path, topics)
     return EpisodeEvents(
