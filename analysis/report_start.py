@@ -77,3 +77,13 @@ def start_workers_early(argv: Sequence[str]) -> None:
             start_server(WORKER_PRELOAD)
     except (OSError, ValueError):
         pass
+
+
+def cli() -> None:
+    """Console-script entry point (``museum-report``): the early start, then the report."""
+    import sys
+
+    start_workers_early(sys.argv[1:])
+    from analysis.report import main
+
+    sys.exit(main())
