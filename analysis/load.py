@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.report_start import ROW_CACHE as CACHE
+from analysis.log_files import ROW_CACHE as CACHE
+from analysis.log_files import find_logs
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, PARAMETER_SECTIONS, section_columns
 from museum.metrics import METRIC_NAMES
@@ -36,28 +37,6 @@ summary, curves from the events)"""
 COLUMNS = (*section_columns(("mode", *PARAMETER_SECTIONS)), "tag", "seed", "steps", "episode", *METRIC_NAMES,
            "weight_diff_level", "weight_diff", "tracker", "visited_11", "frozen_11", "job", "path", "config_id",
            "identity", "row_digest")  # fmt: skip
-
-
-def find_logs(dirs: list[Path]) -> tuple[list[Path], list[str]]:
-    """Every ``*.mcap`` file below the given dirs (or the files themselves), sorted; and a problem line for
-    each ``*.mcap`` entry that is not a readable file (a directory, a broken link). Names starting with a
-    dot (museum's temporary files) are not logs."""
-    found: set[str] = set()
-    problems: list[str] = []
-    for d in dirs:
-        d = str(d)
-        if os.path.isdir(d):
-            # os.walk on strings: pathlib's rglob and resolve cost a tenth of a second per 900 logs
-            candidates = [os.path.join(root, name) for root, subdirs, names in os.walk(d, followlinks=True)
-                          for name in subdirs + names if name.endswith(".mcap") and not name.startswith(".")]  # fmt: skip
-        else:
-            candidates = [d]
-        for p in candidates:
-            if os.path.isfile(p):
-                found.add(os.path.realpath(p))
-            else:
-                problems.append(f"{p}: not an episode log (a directory or a broken link)")
-    return [Path(p) for p in sorted(found)], problems
 
 
 def row_from_log(path: Path) -> dict:

@@ -11,13 +11,10 @@ cached report starts no process. Stdlib only: this runs before anything heavy is
 from __future__ import annotations
 
 import argparse
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-ROW_CACHE = ".museum_rows.json"
-"""the row cache beside each folder of logs (``analysis.load``)"""
 WORKER_PRELOAD = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
 """what the report's worker processes import once, in the forkserver"""
 
@@ -30,28 +27,6 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--readme", type=Path, help="also write the claims table into this file's claims block")
     ap.add_argument("--timings", action="store_true", help="print the wall time of each stage")
     return ap
-
-
-def logs_to_read(dirs: Sequence[Path]) -> bool:
-    """Whether some episode log under ``dirs`` is newer than its folder's row cache, or has none: a quick
-    look (file times only) that can only err towards reading, never towards a wrong row -- the report
-    itself checks each cached row against its log."""
-    for d in map(str, dirs):
-        if os.path.isdir(d):
-            folders = ((root, names) for root, _, names in os.walk(d, followlinks=True))
-        else:
-            folders = iter([(os.path.dirname(d) or ".", [os.path.basename(d)])])
-        for root, names in folders:
-            logs = [n for n in names if n.endswith(".mcap") and not n.startswith(".")]
-            if not logs:
-                continue
-            try:
-                cached = os.stat(os.path.join(root, ROW_CACHE)).st_mtime_ns
-                if any(os.stat(os.path.join(root, n)).st_mtime_ns > cached for n in logs):
-                    return True
-            except OSError:
-                return True
-    return False
 
 
 def _no_message(message: str) -> NoReturn:
@@ -71,6 +46,8 @@ def start_workers_early(argv: Sequence[str]) -> None:
     except ValueError:
         return
     try:
+        from analysis.log_files import logs_to_read
+
         if logs_to_read(args.dirs):
             from museum.pools import start_server
 

@@ -443,6 +443,7 @@ def test_the_report_starts_its_workers_early_only_when_it_will_read_logs(
     import museum.pools
     from analysis import report_start
     from analysis.load import load_rows
+    from analysis.log_files import ROW_CACHE
 
     started = []
     monkeypatch.setattr(museum.pools, "start_server", lambda preload: started.append(preload))
@@ -463,7 +464,7 @@ def test_the_report_starts_its_workers_early_only_when_it_will_read_logs(
     assert not starts(log, "--out", tmp_path / "o")
     (log.parent / ".ep_001.mcap.tmp.mcap").write_bytes(b"")  # museum's temporary files are not logs
     assert not starts(tmp_path, "--out", tmp_path / "o")
-    later = os.stat(tmp_path / "job" / "episodes" / report_start.ROW_CACHE).st_mtime_ns + 10**9
+    later = os.stat(tmp_path / "job" / "episodes" / ROW_CACHE).st_mtime_ns + 10**9
     os.utime(log, ns=(later, later))  # the log changed after its row was cached
     assert starts(tmp_path, "--out", tmp_path / "o")
     out = ("--out", tmp_path / "o")

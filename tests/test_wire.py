@@ -4,7 +4,7 @@ column by column, dtype by dtype, and leaves every form it does not read to prot
 import numpy as np
 import pytest
 
-from museum.logs.reader import _columns, _event_columns
+from museum.logs.reader import _event_columns, protobuf_columns
 from museum.logs.schemas import EVENT_TOPICS, TOPICS, message_class
 from museum.logs.wire import _varint, decode_blocks, decode_varints
 from tests.conftest import random_block_values
@@ -18,13 +18,6 @@ def random_block(name: str, events: int, first_step: int, rng) -> bytes:
     return message_class(name)(
         **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
     ).SerializeToString()
-
-
-def protobuf_columns(name: str, blocks: list[bytes]) -> dict[str, np.ndarray]:
-    """What protobuf parses: each block's columns, blocks in first-step order, concatenated."""
-    parsed = sorted((message_class(name).FromString(b) for b in blocks), key=lambda b: b.first_step)
-    per_block = [_columns(b) for b in parsed]
-    return {k: np.concatenate([b[k] for b in per_block]) for k in per_block[0]}
 
 
 def assert_same_columns(got: dict, expected: dict) -> None:

@@ -179,14 +179,20 @@ def _read(path: Path, topics: tuple[str, ...] | None):
     return meta, summary, blocks, events, seen, pose_messages
 
 
+def protobuf_columns(name: str, blocks: list[bytes]) -> dict[str, np.ndarray]:
+    """The columns of blocks ``blocks`` of message ``name`` as the protobuf library parses them, blocks in
+    the order of their ``first_step`` (stable), each column concatenated."""
+    parsed = sorted(map(message_class(name).FromString, blocks), key=lambda b: b.first_step)
+    per_block = [_columns(b) for b in parsed]
+    return {k: np.concatenate([b[k] for b in per_block]) for k in per_block[0]}
+
+
 def _event_columns(name: str, blocks: list[bytes]) -> dict[str, np.ndarray]:
     """One topic's event blocks (messages ``name``) as one set of columns, in step order (stable: robot
     order is kept); decoded from the wire at once, or by protobuf where the wire form is not the usual."""
     cols = decode_blocks(name, blocks)
     if cols is None:
-        parsed = sorted(map(message_class(name).FromString, blocks), key=lambda b: b.first_step)
-        per_block = [_columns(b) for b in parsed]
-        cols = {k: np.concatenate([b[k] for b in per_block]) for k in per_block[0]}
+        cols = protobuf_columns(name, blocks)
     if np.all(cols["step"][1:] >= cols["step"][:-1]):  # as the writer writes them
         return cols
     order = np.argsort(cols["step"], kind="stable")

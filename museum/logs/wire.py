@@ -116,7 +116,6 @@ def encode_block(name: str, **values) -> bytes:
 
 
 _INTEGERS = {"uint32": np.uint32, "int32": np.int32}
-_SCALAR_WIRE = {"uint32": _WIRE_VARINT, "double": _WIRE_64}
 _UINT32 = 0xFFFF_FFFF
 
 
