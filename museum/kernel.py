@@ -155,13 +155,13 @@ def take_roots(out_d: np.ndarray, row: int, n: int) -> None:
 
 
 @compiled
-def add_if(b: int, d2: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
-    """Body b at squared distance d2 as entry n of a list, written always (if it has room) and kept only if
-    ``keep``: no branch on the distance, which would be mispredicted as the bodies move. Returns the list's
-    new length."""
+def add_if(b: int, d: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> int:
+    """Body b at distance d (or its square, rooted later) as entry n of a list, written always (if it has
+    room) and kept only if ``keep``: no branch on the distance, which would be mispredicted as the bodies
+    move. Returns the list's new length."""
     if n < out.shape[1]:
         out[row, n] = b
-        out_d[row, n] = d2
+        out_d[row, n] = d
     return n + (1 if keep else 0)
 
 
@@ -220,14 +220,15 @@ def gather(
 @compiled
 def pair_with(i: int, m: int, reach2: float, xy: np.ndarray, sensing: Sensing) -> None:
     """Robots i < m: if within robot_r (squared distance below ``reach2``), each joins the other's near list
-    with their squared distance (its root is taken once every pair is done)."""
+    with their distance (one square root for the pair, not one in each list)."""
     dx = xy[m, 0] - xy[i, 0]
     dy = xy[m, 1] - xy[i, 1]
     d2 = dx * dx + dy * dy
     if d2 < reach2:
+        d = math.sqrt(d2)
         count = sensing.n_robots
-        count[i] = add_if(m, d2, True, sensing.near, sensing.near_d, i, count[i])
-        count[m] = add_if(i, d2, True, sensing.near, sensing.near_d, m, count[m])
+        count[i] = add_if(m, d, True, sensing.near, sensing.near_d, i, count[i])
+        count[m] = add_if(i, d, True, sensing.near, sensing.near_d, m, count[m])
 
 
 @compiled
@@ -275,14 +276,14 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
             sensing.n_robots[i] = 0
         for i in range(n_r):
             pair_robots(i, robot_r2, world, sensing)
-        for i in range(n_r):
-            take_roots(sensing.near_d, i, sensing.n_robots[i])
     need = sensing.need
     need[SEEN] = 0
     need[NEAR] = 0
     for i in range(n_r):
         x, y = robot_xy[i, 0], robot_xy[i, 1]
-        cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)  # both gathers' cell
+        cx, cy = 0, 0  # both gathers' cell (one cell: the only one)
+        if side > 1:
+            cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)
         n = gather(x, y, cx, cy, sense_r2, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,
                    sensing.seen, sensing.seen_d, i)  # fmt: skip
         sensing.n_targets[i] = n
@@ -315,25 +316,49 @@ def distance_seen(m: int, j: int, sensing: Sensing) -> float:
 
 
 @compiled
-def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
-    """Robot i's observation mask and conflicts; adds it to the observer count of every target it observes."""
+def observe_targets(i: int, sensing: Sensing) -> None:
+    """Robot i's observation mask; adds it to the observer count of every target it observes."""
     for w in range(sensing.observed.shape[1]):
         sensing.observed[i, w] = 0
     for k in range(sensing.n_targets[i]):
         j = sensing.seen[i, k]
         sensing.observers[j] += 1
         sensing.observed[i, j // MASK_BITS] |= np.uint32(1 << (j % MASK_BITS))
-    # conflict: a detected robot is within the sensing radius of a target this robot tracks
-    conflict = False
-    far = False
+
+
+@compiled
+def shares_a_target(i: int, m: int, sensing: Sensing) -> bool:
+    """Whether robots i and m observe a target in common (their observation masks overlap)."""
+    for w in range(sensing.observed.shape[1]):
+        if sensing.observed[i, w] & sensing.observed[m, w]:
+            return True
+    return False
+
+
+@compiled
+def is_farther(i: int, m: int, sensing: Sensing) -> bool:
+    """Whether robot i is farther than robot m from a target both observe."""
     for k in range(sensing.n_targets[i]):
         j = sensing.seen[i, k]
+        if sensing.observed[m, j // MASK_BITS] & np.uint32(1 << (j % MASK_BITS)):
+            if sensing.seen_d[i, k] > distance_seen(m, j, sensing):
+                return True
+    return False
+
+
+@compiled
+def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
+    """Robot i's conflicts, from every robot's observation mask (``observe_targets``): a detected robot
+    observes a target this robot observes (it is within sense_r of it: observing it means exactly that),
+    and whether this robot is the farther of the two from such a target."""
+    conflict = False
+    far = False
+    if sensing.n_targets[i] > 0:
         for q in range(sensing.n_robots[i]):
-            d_mj = distance_seen(sensing.near[i, q], j, sensing)
-            if d_mj < p.sense_r:
+            m = sensing.near[i, q]
+            if shares_a_target(i, m, sensing):
                 conflict = True
-                if sensing.seen_d[i, k] > d_mj:
-                    far = True
+                far = far or is_farther(i, m, sensing)
     sensing.conflict[i] = conflict
     sensing.conflict_far[i] = far
 
@@ -344,6 +369,8 @@ def sense(world: World, sensing: Sensing, p: KernelParams) -> bool:
     if not measure_distances(world, sensing, p):
         return False
     sensing.observers[:] = 0
+    for i in range(world.robot_xy.shape[0]):
+        observe_targets(i, sensing)
     for i in range(world.robot_xy.shape[0]):
         sense_robot(i, sensing, p)
     return True

@@ -291,3 +291,24 @@ def test_observation_masks_of_many_targets_take_several_words():
             assert sensing.observed[i].tolist() == R.observation_mask(s.targets, len(expected)) == expected
             assert s.targets and max(s.targets) >= 0  # every robot senses something in this crowded arena
         assert any(j >= 32 for s in sensed for j in s.targets) == (n_t > 32)
+
+
+@pytest.mark.parametrize("shared", [3, 35, 70])
+def test_a_conflict_over_a_target_in_any_word_of_the_masks(shared):
+    """Two robots 0.5 m apart and 72 targets, of which only target ``shared`` is within sense_r of both (0.2
+    m from robot 0, 0.3 m from robot 1) and target 71 of robot 1 alone: both are in conflict, and only robot
+    1 is the farther, whichever of the masks' three words holds the shared target (the kernel finds
+    conflicts where two robots' masks overlap, then measures only those)."""
+    p = params()._replace(arena=6.0, sense_r=1.0, robot_r=1.5)
+    robots = np.array([[1.0, 1.0], [1.5, 1.0]])
+    targets = np.tile([5.5, 5.5], (72, 1))
+    targets[shared] = [1.2, 1.0]
+    targets[71] = [2.2, 1.0]  # 0.7 m from robot 1, 1.2 m from robot 0: no conflict over it
+    scene = Scene(robots, targets, np.zeros(72), np.zeros(2), np.zeros((0, 2)), np.zeros(72, np.int64))
+    fast, ref, _ = twins(p, scene, 0)
+    sensing = new_sensing(2, 72)
+    assert K.sense(fast, sensing, p)
+    sensed = ref.sense()
+    assert [s.targets for s in sensed] == [[shared], [shared, 71]]
+    assert sensing.conflict.tolist() == [s.conflict for s in sensed] == [True, True]
+    assert sensing.conflict_far.tolist() == [s.conflict_far for s in sensed] == [False, True]
