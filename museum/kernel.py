@@ -336,31 +336,36 @@ def shares_a_target(i: int, m: int, sensing: Sensing) -> bool:
 
 
 @compiled
-def is_farther(i: int, m: int, sensing: Sensing) -> bool:
-    """Whether robot i is farther than robot m from a target both observe."""
+def compare_shared(i: int, m: int, sensing: Sensing) -> None:
+    """Robots i and m detect each other and share a target: both are in conflict, and each is the farther
+    if it is farther than the other from a target both observe."""
+    sensing.conflict[i] = True
+    sensing.conflict[m] = True
     for k in range(sensing.n_targets[i]):
         j = sensing.seen[i, k]
         if sensing.observed[m, j // MASK_BITS] & np.uint32(1 << (j % MASK_BITS)):
-            if sensing.seen_d[i, k] > distance_seen(m, j, sensing):
-                return True
-    return False
+            d_i, d_m = sensing.seen_d[i, k], distance_seen(m, j, sensing)
+            if d_i > d_m:
+                sensing.conflict_far[i] = True
+            if d_m > d_i:
+                sensing.conflict_far[m] = True
 
 
 @compiled
 def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
-    """Robot i's conflicts, from every robot's observation mask (``observe_targets``): a detected robot
-    observes a target this robot observes (it is within sense_r of it: observing it means exactly that),
-    and whether this robot is the farther of the two from such a target."""
-    conflict = False
-    far = False
+    """Robot i's observation mask, and its conflicts with the robots before it (each pair once, both
+    flags): a detected robot observes a target this robot observes (it is within sense_r of it: observing
+    it means exactly that), and which of the two is the farther from such a target."""
+    observe_targets(i, sensing)
+    sensing.conflict[i] = False
+    sensing.conflict_far[i] = False
     if sensing.n_targets[i] > 0:
         for q in range(sensing.n_robots[i]):
             m = sensing.near[i, q]
+            if m >= i:  # the list is in index order: the rest come after i
+                break
             if shares_a_target(i, m, sensing):
-                conflict = True
-                far = far or is_farther(i, m, sensing)
-    sensing.conflict[i] = conflict
-    sensing.conflict_far[i] = far
+                compare_shared(i, m, sensing)
 
 
 @compiled
@@ -369,8 +374,6 @@ def sense(world: World, sensing: Sensing, p: KernelParams) -> bool:
     if not measure_distances(world, sensing, p):
         return False
     sensing.observers[:] = 0
-    for i in range(world.robot_xy.shape[0]):
-        observe_targets(i, sensing)
     for i in range(world.robot_xy.shape[0]):
         sense_robot(i, sensing, p)
     return True
