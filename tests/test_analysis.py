@@ -289,7 +289,8 @@ def test_timings_name_every_stage_of_the_report(tmp_path, small_cfg):
     assert [name.strip(", ") for name, _ in stages] == ["read logs", "episode table", "cells", "claims", "tables",
                                                         "figures", "report files"]  # fmt: skip
     total = float(line.rsplit("total ", 1)[1].split(" s")[0])
-    assert abs(sum(float(s) for _, s in stages) - total) < 0.02
+    # the total is the stages' sum, and each of the 8 printed figures is rounded to 0.01 s: off by 0.04 at most
+    assert abs(sum(float(s) for _, s in stages) - total) <= 0.005 * (len(stages) + 1) + 1e-9
     assert line.endswith("; 9 of 9 figures drawn")  # a small report draws here, not in worker processes
     again = run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "out", "--timings")
     assert (
