@@ -316,6 +316,12 @@ def distance_seen(m: int, j: int, sensing: Sensing) -> float:
 
 
 @compiled
+def mask_bit(j: int) -> tuple[int, np.uint32]:
+    """Target j's place in an observation mask: (word j // MASK_BITS, bit j % MASK_BITS of it)."""
+    return j // MASK_BITS, np.uint32(1 << (j % MASK_BITS))
+
+
+@compiled
 def observe_targets(i: int, sensing: Sensing) -> None:
     """Robot i's observation mask; adds it to the observer count of every target it observes."""
     for w in range(sensing.observed.shape[1]):
@@ -323,7 +329,8 @@ def observe_targets(i: int, sensing: Sensing) -> None:
     for k in range(sensing.n_targets[i]):
         j = sensing.seen[i, k]
         sensing.observers[j] += 1
-        sensing.observed[i, j // MASK_BITS] |= np.uint32(1 << (j % MASK_BITS))
+        word, bit = mask_bit(j)
+        sensing.observed[i, word] |= bit
 
 
 @compiled
@@ -343,7 +350,8 @@ def compare_shared(i: int, m: int, sensing: Sensing) -> None:
     sensing.conflict[m] = True
     for k in range(sensing.n_targets[i]):
         j = sensing.seen[i, k]
-        if sensing.observed[m, j // MASK_BITS] & np.uint32(1 << (j % MASK_BITS)):
+        word, bit = mask_bit(j)
+        if sensing.observed[m, word] & bit:
             d_i, d_m = sensing.seen_d[i, k], distance_seen(m, j, sensing)
             if d_i > d_m:
                 sensing.conflict_far[i] = True
@@ -352,7 +360,7 @@ def compare_shared(i: int, m: int, sensing: Sensing) -> None:
 
 
 @compiled
-def sense_robot(i: int, sensing: Sensing, p: KernelParams) -> None:
+def sense_robot(i: int, sensing: Sensing) -> None:
     """Robot i's observation mask, and its conflicts with the robots before it (each pair once, both
     flags): a detected robot observes a target this robot observes (it is within sense_r of it: observing
     it means exactly that), and which of the two is the farther from such a target."""
@@ -375,7 +383,7 @@ def sense(world: World, sensing: Sensing, p: KernelParams) -> bool:
         return False
     sensing.observers[:] = 0
     for i in range(world.robot_xy.shape[0]):
-        sense_robot(i, sensing, p)
+        sense_robot(i, sensing)
     return True
 
 

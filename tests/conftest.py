@@ -91,3 +91,12 @@ def random_block_values(name: str, events: int, first_step: int, rng) -> dict:
         else:
             values[field] = np.r_[rng.normal(size=n) * 1e3, -0.0, np.nan, np.inf][:n]
     return {k: v for k, v in values.items() if k in dict(MESSAGES[name])}
+
+
+def protobuf_block(name: str, values: dict) -> bytes:
+    """Event block ``name`` with ``values`` (``random_block_values``) as the protobuf library serializes it."""
+    from museum.logs.schemas import message_class
+
+    return message_class(name)(
+        **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
+    ).SerializeToString()

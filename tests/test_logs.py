@@ -398,15 +398,12 @@ def test_event_blocks_encode_byte_for_byte_as_protobuf_does(name, events):
     """``encode_block`` is the protobuf library's serialization of the same values: every varint length
     (each 7-bit boundary to 2**32 - 1), negative int32s (ten bytes), short and long columns, floats rounded
     to float32 (-0.0, NaN, infinity), bools, a scalar of 0 left out, empty columns left out."""
-    from museum.logs.schemas import message_class
     from museum.logs.writer import encode_block
-    from tests.conftest import random_block_values
+    from tests.conftest import protobuf_block, random_block_values
 
     rng = np.random.default_rng(events)
     values = random_block_values(name, events, 0 if events == 1 else 19000, rng)
-    expected = message_class(name)(
-        **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
-    ).SerializeToString()
+    expected = protobuf_block(name, values)
     assert encode_block(name, **values) == expected
 
 

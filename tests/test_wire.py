@@ -7,17 +7,14 @@ import pytest
 from museum.logs.reader import _event_columns, protobuf_columns
 from museum.logs.schemas import EVENT_TOPICS, TOPICS, message_class
 from museum.logs.wire import _varint, decode_blocks, decode_varints
-from tests.conftest import random_block_values
+from tests.conftest import protobuf_block, random_block_values
 
 EVENT_MESSAGES = [TOPICS[t] for t in EVENT_TOPICS]
 
 
 def random_block(name: str, events: int, first_step: int, rng) -> bytes:
     """A block as the protobuf library serializes it (``tests.conftest.random_block_values``)."""
-    values = random_block_values(name, events, first_step, rng)
-    return message_class(name)(
-        **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in values.items()}
-    ).SerializeToString()
+    return protobuf_block(name, random_block_values(name, events, first_step, rng))
 
 
 def assert_same_columns(got: dict, expected: dict) -> None:
