@@ -213,14 +213,14 @@ def gather(
     for q in range(l01 + e2 - s2):
         k = s0 + q + (s1 - e0 if q >= l0 else 0) + (s2 - e1 if q >= l01 else 0)
         n = consider(by_cell[k], x, y, reach2, skip, xy, out, out_d, row, n)
-    sort_by_index_taking_roots(out, out_d, row, min(n, out.shape[1]))
+    sort_by_index(out, out_d, row, min(n, out.shape[1]), True)
     return n
 
 
 @compiled
 def pair_with(i: int, m: int, reach2: float, xy: np.ndarray, sensing: Sensing) -> None:
-    """Robots i < m: if within robot_r (squared distance below ``reach2``), each joins the other's near list
-    with their distance (one square root for the pair, not one in each list)."""
+    """Robots i and m: if within robot_r (squared distance below ``reach2``), each joins the other's near
+    list with their distance (one square root for the pair, not one in each list)."""
     dx = xy[m, 0] - xy[i, 0]
     dy = xy[m, 1] - xy[i, 1]
     d2 = dx * dx + dy * dy
@@ -239,12 +239,42 @@ def pair_robots(i: int, reach2: float, world: World, sensing: Sensing) -> None:
 
 
 @compiled
-def sort_by_index_taking_roots(out: np.ndarray, out_d: np.ndarray, row: int, n: int) -> None:
-    """Insertion sort of a row's first n entries by index (the lists are short), each squared distance
-    replaced by its square root on the way (``take_roots`` in the same pass: one loop exit less to
-    mispredict)."""
+def pair_forward(
+    i: int, s0: int, e0: int, s1: int, e1: int, reach2: float, xy: np.ndarray, sensing: Sensing
+) -> None:
+    """Robot i and each robot of the runs by_cell[s0:e0] and [s1:e1]: those after it in its own cell and
+    the cell to its right, and the three cells of the row above (``pair_grid``)."""
+    by_cell = sensing.robots_by_cell
+    l0 = e0 - s0
+    for q in range(l0 + e1 - s1):  # the two runs walked as one loop, as in ``gather``
+        pair_with(i, by_cell[s0 + q + (s1 - e0 if q >= l0 else 0)], reach2, xy, sensing)
+
+
+@compiled
+def pair_grid(side: int, reach2: float, world: World, sensing: Sensing) -> None:
+    """Grid: every robot pair within reach, each found once, from whichever of the two robots comes first in
+    the walk (cells row by row, ascending within a cell), which looks ahead only: the rest of its own cell,
+    the next cell of its row, and the three of the row above. Both near lists get the pair's distance, in
+    the walk's order (``measure_distances`` sorts them)."""
+    first = sensing.robot_first
+    for cy in range(side):
+        for cx in range(side):
+            c = cy * side + cx
+            e0 = first[cy * side + min(cx + 1, side - 1) + 1]
+            s1, e1 = row_run(cy + 1, max(cx - 1, 0), min(cx + 1, side - 1), side, first)
+            for s in range(first[c], first[c + 1]):
+                pair_forward(sensing.robots_by_cell[s], s + 1, e0, s1, e1, reach2, world.robot_xy, sensing)
+
+
+@compiled
+def sort_by_index(out: np.ndarray, out_d: np.ndarray, row: int, n: int, roots: bool) -> None:
+    """Insertion sort of a row's first n entries by index (the lists are short); with ``roots``, each
+    squared distance replaced by its square root on the way (``take_roots`` in the same pass: one loop exit
+    less to mispredict)."""
     for a in range(n):
-        b, d = out[row, a], math.sqrt(out_d[row, a])
+        b, d = out[row, a], out_d[row, a]
+        if roots:
+            d = math.sqrt(d)
         k = a - 1
         while k >= 0 and out[row, k] > b:
             out[row, k + 1] = out[row, k]
@@ -266,16 +296,17 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         list_reach_squared(SEEN, p.sense_r, sensing),
         list_reach_squared(NEAR, p.robot_r, sensing),
     )
-    if side > 1:
+    for i in range(n_r):
+        sensing.n_robots[i] = 0
+    if side == 1:  # one cell: the all-pairs loop, each robot pair once (gather reads no grid either)
+        for i in range(n_r):
+            pair_robots(i, robot_r2, world, sensing)
+    else:
         bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell)
         bin_bodies(
             target_xy, side, per_metre, sensing.target_cell, sensing.target_first, sensing.targets_by_cell
         )
-    else:  # one cell: the all-pairs loop, each robot pair once (gather reads no grid either)
-        for i in range(n_r):
-            sensing.n_robots[i] = 0
-        for i in range(n_r):
-            pair_robots(i, robot_r2, world, sensing)
+        pair_grid(side, robot_r2, world, sensing)
     need = sensing.need
     need[SEEN] = 0
     need[NEAR] = 0
@@ -288,9 +319,10 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
                    sensing.seen, sensing.seen_d, i)  # fmt: skip
         sensing.n_targets[i] = n
         need[SEEN] = max(need[SEEN], n)
-        if side > 1:  # each robot pair from both sides: no branch on who is first
-            sensing.n_robots[i] = gather(x, y, cx, cy, robot_r2, i, robot_xy, side, sensing.robot_first,
-                                         sensing.robots_by_cell, sensing.near, sensing.near_d, i)  # fmt: skip
+        if side > 1:  # the grid's pairs came in the walk's order
+            sort_by_index(
+                sensing.near, sensing.near_d, i, min(sensing.n_robots[i], sensing.near.shape[1]), False
+            )
         need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
