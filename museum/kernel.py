@@ -251,19 +251,27 @@ def pair_forward(
 
 
 @compiled
-def pair_grid(side: int, reach2: float, world: World, sensing: Sensing) -> None:
-    """Grid: every robot pair within reach, each found once, from whichever of the two robots comes first in
-    the walk (cells row by row, ascending within a cell), which looks ahead only: the rest of its own cell,
-    the next cell of its row, and the three of the row above. Both near lists get the pair's distance, in
-    the walk's order (``measure_distances`` sorts them)."""
-    first = sensing.robot_first
+def walk_grid(side: int, sense_r2: float, robot_r2: float, world: World, sensing: Sensing) -> None:
+    """Grid: the cells row by row, each cell's robots in ascending order (robots_by_cell), and for each
+    robot its seen targets from the 3 x 3 cells around its own (``gather``: the walk knows the cell, so
+    no cell column is computed) and its robot pairs, each pair found once, from whichever of the two
+    robots comes first in the walk, which looks ahead only: the rest of its own cell, the next cell of its
+    row and the three of the row above. Both near lists get the pair's distance, in the walk's order
+    (``measure_distances`` sorts them)."""
+    first, robots = sensing.robot_first, sensing.robots_by_cell
+    robot_xy, target_xy = world.robot_xy, world.target_xy
     for cy in range(side):
         for cx in range(side):
             c = cy * side + cx
             e0 = first[cy * side + min(cx + 1, side - 1) + 1]
             s1, e1 = row_run(cy + 1, max(cx - 1, 0), min(cx + 1, side - 1), side, first)
             for s in range(first[c], first[c + 1]):
-                pair_forward(sensing.robots_by_cell[s], s + 1, e0, s1, e1, reach2, world.robot_xy, sensing)
+                i = robots[s]
+                sensing.n_targets[i] = gather(
+                    robot_xy[i, 0], robot_xy[i, 1], cx, cy, sense_r2, -1, target_xy, side,
+                    sensing.target_first, sensing.targets_by_cell, sensing.seen, sensing.seen_d, i,
+                )  # fmt: skip
+                pair_forward(i, s + 1, e0, s1, e1, robot_r2, robot_xy, sensing)
 
 
 @compiled
@@ -296,34 +304,32 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         list_reach_squared(SEEN, p.sense_r, sensing),
         list_reach_squared(NEAR, p.robot_r, sensing),
     )
+    need = sensing.need
+    need[SEEN] = 0
+    need[NEAR] = 0
     for i in range(n_r):
         sensing.n_robots[i] = 0
     if side == 1:  # one cell: the all-pairs loop, each robot pair once (gather reads no grid either)
         for i in range(n_r):
             pair_robots(i, robot_r2, world, sensing)
+        for i in range(n_r):
+            sensing.n_targets[i] = gather(robot_xy[i, 0], robot_xy[i, 1], 0, 0, sense_r2, -1, target_xy, 1,
+                                          sensing.target_first, sensing.targets_by_cell, sensing.seen,
+                                          sensing.seen_d, i)  # fmt: skip
+            need[SEEN] = max(need[SEEN], sensing.n_targets[i])
+            need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     else:
         bin_bodies(robot_xy, side, per_metre, sensing.robot_cell, sensing.robot_first, sensing.robots_by_cell)
         bin_bodies(
             target_xy, side, per_metre, sensing.target_cell, sensing.target_first, sensing.targets_by_cell
         )
-        pair_grid(side, robot_r2, world, sensing)
-    need = sensing.need
-    need[SEEN] = 0
-    need[NEAR] = 0
-    for i in range(n_r):
-        x, y = robot_xy[i, 0], robot_xy[i, 1]
-        cx, cy = 0, 0  # both gathers' cell (one cell: the only one)
-        if side > 1:
-            cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)
-        n = gather(x, y, cx, cy, sense_r2, -1, target_xy, side, sensing.target_first, sensing.targets_by_cell,
-                   sensing.seen, sensing.seen_d, i)  # fmt: skip
-        sensing.n_targets[i] = n
-        need[SEEN] = max(need[SEEN], n)
-        if side > 1:  # the grid's pairs came in the walk's order
+        walk_grid(side, sense_r2, robot_r2, world, sensing)
+        for i in range(n_r):  # the pairs came in the walk's order
             sort_by_index(
                 sensing.near, sensing.near_d, i, min(sensing.n_robots[i], sensing.near.shape[1]), False
             )
-        need[NEAR] = max(need[NEAR], sensing.n_robots[i])
+            need[SEEN] = max(need[SEEN], sensing.n_targets[i])
+            need[NEAR] = max(need[NEAR], sensing.n_robots[i])
     need[PURSUERS] = 0
     if p.target_motion == EVASIVE:
         evade_r2 = list_reach_squared(PURSUERS, p.evade_radius, sensing)
