@@ -276,6 +276,29 @@ def test_cell_list_episodes_equal_the_all_pairs_reference(small_cfg, motion, n_r
 
 
 @pytest.mark.parametrize("motion", ["random_walk", "evasive"])
+def test_lists_filled_through_the_grid_grow_from_room_one_and_change_nothing(small_cfg, monkeypatch, motion):
+    """48 robots on a 7 x 7 grid of cells, every list starting with room for one entry: the grid's walk
+    (each robot pair found once, from either side, and written into both lists) outgrows the room, the
+    step is run again with more, and the episode equals the one with room enough from the start."""
+    from museum import kernel, kernel_data
+    from museum.config import density_scenario
+    from museum.episode import kernel_params
+
+    cfg = small_cfg("learn", steps=150, scenario=density_scenario(48))
+    cfg.targets = TargetsConfig(motion=motion)
+    assert kernel.grid_side(48 + 12, kernel_params(cfg)) == 7
+    roomy = run_episode(cfg, 0, record=True)
+    needs = []
+    monkeypatch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
+    monkeypatch.setattr(kernel_data, "INITIAL_CAPACITY", 1)
+    tight = run_episode(cfg, 0, record=True)
+    grew = np.array(needs).max(axis=0)
+    assert grew[kernel.SEEN] > 1 and grew[kernel.NEAR] > 1
+    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
+        np.testing.assert_array_equal(getattr(roomy.trace, name), getattr(tight.trace, name))
+
+
+@pytest.mark.parametrize("motion", ["random_walk", "evasive"])
 def test_lists_that_outgrow_their_room_grow_mid_episode_and_change_nothing(small_cfg, monkeypatch, motion):
     """40 robots and 40 targets in a 2 m arena: every list holds more than the 32 it starts with. The
     episode grows them as it goes and equals the all-pairs twin; starting from room 1 changes nothing."""
