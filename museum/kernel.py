@@ -167,16 +167,16 @@ def add_if(b: int, d: float, keep: bool, out: np.ndarray, out_d: np.ndarray, row
 
 @compiled
 def consider(
-    b: int, x: float, y: float, reach2: float, skip: int, xy: np.ndarray, out: np.ndarray, out_d: np.ndarray,
+    b: int, x: float, y: float, reach2: float, xy: np.ndarray, out: np.ndarray, out_d: np.ndarray,
     row: int, n: int,
 ) -> int:  # fmt: skip
     """Body b as entry n of a list if within reach of (x, y) (its squared distance below ``reach2``, from
-    ``reach_squared``) and not ``skip``, with its squared distance (the caller takes the roots of those
+    ``reach_squared``), with its squared distance (the caller takes the roots of those
     kept). Returns the list's new length."""
     dx = xy[b, 0] - x
     dy = xy[b, 1] - y
     d2 = dx * dx + dy * dy
-    return add_if(b, d2, d2 < reach2 and b != skip, out, out_d, row, n)
+    return add_if(b, d2, d2 < reach2, out, out_d, row, n)
 
 
 @compiled
@@ -189,10 +189,10 @@ def row_run(gy: int, lo_x: int, hi_x: int, side: int, first: np.ndarray) -> tupl
 
 @compiled
 def gather(
-    x: float, y: float, cx: int, cy: int, reach2: float, skip: int, xy: np.ndarray, side: int,
+    x: float, y: float, cx: int, cy: int, reach2: float, xy: np.ndarray, side: int,
     first: np.ndarray, by_cell: np.ndarray, out: np.ndarray, out_d: np.ndarray, row: int,
 ) -> int:  # fmt: skip
-    """The bodies of ``xy`` within reach of (x, y) (squared distance below ``reach2``) other than ``skip``,
+    """The bodies of ``xy`` within reach of (x, y) (squared distance below ``reach2``),
     from the 3 x 3 cells around its own (column cx, row cy), into row ``row`` of out (index, ascending) and
     out_d (distance) as far as it has room. Returns how many there are. The distance is
     sqrt((b - (x, y))^2), as the all-pairs loop computes it. Each row of three cells is one run of
@@ -200,7 +200,7 @@ def gather(
     n = 0
     if side == 1:  # one cell: every body, already in index order
         for b in range(xy.shape[0]):
-            n = consider(b, x, y, reach2, skip, xy, out, out_d, row, n)
+            n = consider(b, x, y, reach2, xy, out, out_d, row, n)
         take_roots(out_d, row, n)
         return n
     lo_x, hi_x = max(cx - 1, 0), min(cx + 1, side - 1)
@@ -212,7 +212,7 @@ def gather(
     l01 = l0 + e1 - s1
     for q in range(l01 + e2 - s2):
         k = s0 + q + (s1 - e0 if q >= l0 else 0) + (s2 - e1 if q >= l01 else 0)
-        n = consider(by_cell[k], x, y, reach2, skip, xy, out, out_d, row, n)
+        n = consider(by_cell[k], x, y, reach2, xy, out, out_d, row, n)
     sort_by_index(out, out_d, row, min(n, out.shape[1]), True)
     return n
 
@@ -243,7 +243,7 @@ def pair_forward(
     i: int, s0: int, e0: int, s1: int, e1: int, reach2: float, xy: np.ndarray, sensing: Sensing
 ) -> None:
     """Robot i and each robot of the runs by_cell[s0:e0] and [s1:e1]: those after it in its own cell and
-    the cell to its right, and the three cells of the row above (``pair_grid``)."""
+    the cell to its right, and the three cells of the row above (``walk_grid``)."""
     by_cell = sensing.robots_by_cell
     l0 = e0 - s0
     for q in range(l0 + e1 - s1):  # the two runs walked as one loop, as in ``gather``
@@ -268,7 +268,7 @@ def walk_grid(side: int, sense_r2: float, robot_r2: float, world: World, sensing
             for s in range(first[c], first[c + 1]):
                 i = robots[s]
                 sensing.n_targets[i] = gather(
-                    robot_xy[i, 0], robot_xy[i, 1], cx, cy, sense_r2, -1, target_xy, side,
+                    robot_xy[i, 0], robot_xy[i, 1], cx, cy, sense_r2, target_xy, side,
                     sensing.target_first, sensing.targets_by_cell, sensing.seen, sensing.seen_d, i,
                 )  # fmt: skip
                 pair_forward(i, s + 1, e0, s1, e1, robot_r2, robot_xy, sensing)
@@ -313,7 +313,7 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         for i in range(n_r):
             pair_robots(i, robot_r2, world, sensing)
         for i in range(n_r):
-            sensing.n_targets[i] = gather(robot_xy[i, 0], robot_xy[i, 1], 0, 0, sense_r2, -1, target_xy, 1,
+            sensing.n_targets[i] = gather(robot_xy[i, 0], robot_xy[i, 1], 0, 0, sense_r2, target_xy, 1,
                                           sensing.target_first, sensing.targets_by_cell, sensing.seen,
                                           sensing.seen_d, i)  # fmt: skip
             need[SEEN] = max(need[SEEN], sensing.n_targets[i])
@@ -336,7 +336,7 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
         for j in range(n_t):
             x, y = target_xy[j, 0], target_xy[j, 1]
             cx, cy = cell_column(x, side, per_metre), cell_column(y, side, per_metre)
-            n = gather(x, y, cx, cy, evade_r2, -1, robot_xy, side, sensing.robot_first, sensing.robots_by_cell,
+            n = gather(x, y, cx, cy, evade_r2, robot_xy, side, sensing.robot_first, sensing.robots_by_cell,
                        sensing.pursuers, sensing.pursuer_d, j)  # fmt: skip
             sensing.n_pursuers[j] = n
             need[PURSUERS] = max(need[PURSUERS], n)
