@@ -275,12 +275,28 @@ def test_cell_list_episodes_equal_the_all_pairs_reference(small_cfg, motion, n_r
     np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
 
 
+def run_from_room_one(cfg, monkeypatch):
+    """Episode 0 of ``cfg`` with every sensing list starting with room for one entry: its trace, and the
+    longest seen, near and pursuers list a step needed."""
+    from museum import kernel, kernel_data
+
+    needs = []
+    monkeypatch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
+    monkeypatch.setattr(kernel_data, "INITIAL_CAPACITY", 1)
+    return run_episode(cfg, 0, record=True).trace, np.array(needs).max(axis=0)
+
+
+def assert_same_traces(a, b) -> None:
+    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
 @pytest.mark.parametrize("motion", ["random_walk", "evasive"])
 def test_lists_filled_through_the_grid_grow_from_room_one_and_change_nothing(small_cfg, monkeypatch, motion):
     """48 robots on a 7 x 7 grid of cells, every list starting with room for one entry: the grid's walk
     (each robot pair found once, from either side, and written into both lists) outgrows the room, the
     step is run again with more, and the episode equals the one with room enough from the start."""
-    from museum import kernel, kernel_data
+    from museum import kernel
     from museum.config import density_scenario
     from museum.episode import kernel_params
 
@@ -288,43 +304,35 @@ def test_lists_filled_through_the_grid_grow_from_room_one_and_change_nothing(sma
     cfg.targets = TargetsConfig(motion=motion)
     assert kernel.grid_side(48 + 12, kernel_params(cfg)) == 7
     roomy = run_episode(cfg, 0, record=True)
-    needs = []
-    monkeypatch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
-    monkeypatch.setattr(kernel_data, "INITIAL_CAPACITY", 1)
-    tight = run_episode(cfg, 0, record=True)
-    grew = np.array(needs).max(axis=0)
+    tight, grew = run_from_room_one(cfg, monkeypatch)
     assert grew[kernel.SEEN] > 1 and grew[kernel.NEAR] > 1
-    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
-        np.testing.assert_array_equal(getattr(roomy.trace, name), getattr(tight.trace, name))
+    assert_same_traces(roomy.trace, tight)
 
 
 @pytest.mark.parametrize("motion", ["random_walk", "evasive"])
 def test_lists_that_outgrow_their_room_grow_mid_episode_and_change_nothing(small_cfg, monkeypatch, motion):
     """40 robots and 40 targets in a 2 m arena: every list holds more than the 32 it starts with. The
     episode grows them as it goes and equals the all-pairs twin; starting from room 1 changes nothing."""
-    from museum import kernel, kernel_data
+    from museum import kernel
 
     cfg = small_cfg("learn", steps=150, scenario=crowd(40, 40, 2.0))
     cfg.targets = TargetsConfig(motion=motion)
     needs = []
-    monkeypatch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
-    fast = run_episode(cfg, 0, record=True)
+    with monkeypatch.context() as patch:
+        patch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
+        fast = run_episode(cfg, 0, record=True)
     assert needs and max(n[kernel.NEAR] for n in needs) > 32  # outgrew the first room of 32
     _, _, observed, weights, learner = reference_run(cfg, 0)
     np.testing.assert_array_equal(fast.trace.observed, observed)
     np.testing.assert_array_equal(fast.trace.weight, weights.astype(np.float32))
     np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
-    needs.clear()
-    monkeypatch.setattr(kernel_data, "INITIAL_CAPACITY", 1)
-    tight = run_episode(cfg, 0, record=True)
-    grew = np.array(needs).max(axis=0)
+    tight, grew = run_from_room_one(cfg, monkeypatch)
     assert (
         grew[kernel.SEEN] > 1
         and grew[kernel.NEAR] > 1
         and (grew[kernel.PURSUERS] > 1) == (motion == "evasive")
     )
-    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
-        np.testing.assert_array_equal(getattr(fast.trace, name), getattr(tight.trace, name))
+    assert_same_traces(fast.trace, tight)
 
 
 def test_the_grid_by_hand():
