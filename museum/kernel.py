@@ -836,14 +836,18 @@ def inertia(vx: float, vy: float, i: int, world: World, p: KernelParams) -> tupl
 
 
 @compiled
-def drive(i: int, world: World, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
-    """Robot i's velocity in this step: the behaviour network's, through its body when it has inertia."""
-    fx, fy = force(i, memory.weight[i], world, sensing, p)
-    vx, vy = velocity(fx, fy, world.speed[i], p)
-    if p.max_accel > 0.0 or p.max_turn_rate > 0.0:
-        vx, vy = inertia(vx, vy, i, world, p)
-    world.velocity[i, 0] = vx
-    world.velocity[i, 1] = vy
+def drive(world: World, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
+    """Every robot's velocity in this step: the behaviour network's, through its body when it has inertia.
+    All forces first, then all velocities: the velocities' square roots and divisions, one loop with no
+    branch on sensing, overlap from robot to robot instead of waiting behind each force's loops."""
+    for i in range(world.robot_xy.shape[0]):
+        sensing.force[i, 0], sensing.force[i, 1] = force(i, memory.weight[i], world, sensing, p)
+    for i in range(world.robot_xy.shape[0]):
+        vx, vy = velocity(sensing.force[i, 0], sensing.force[i, 1], world.speed[i], p)
+        if p.max_accel > 0.0 or p.max_turn_rate > 0.0:
+            vx, vy = inertia(vx, vy, i, world, p)
+        world.velocity[i, 0] = vx
+        world.velocity[i, 1] = vy
 
 
 # --- motion ----------------------------------------------------------------------------------------------
@@ -1085,8 +1089,7 @@ def run_kernel(
         if recording:
             record_step(t, world, sensing, memory, state, rec)
         if not p.external_velocity:
-            for i in range(n_r):
-                drive(i, world, sensing, memory, p)
+            drive(world, sensing, memory, p)
         for i in range(n_r):
             move_robot(i, world.velocity[i, 0], world.velocity[i, 1], world, p)
         if p.contact_push:

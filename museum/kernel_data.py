@@ -208,6 +208,7 @@ class Sensing(NamedTuple):
     conflict_far: np.ndarray  # (n_r,) bool ... and this robot is the farther of the two from it
     observed: np.ndarray  # (n_r, words) uint32: bit j % 32 of word j // 32 = robot observes target j
     observers: np.ndarray  # (n_t,) int64 robots observing each target
+    force: np.ndarray  # (n_r, 2) the behaviour network's force on each robot (``drive``'s first pass)
 
 
 SEEN, NEAR, PURSUERS = 0, 1, 2
@@ -252,6 +253,7 @@ def sensing_layout(n_r: int, n_t: int, capacity: tuple[int, int, int] | None = N
         "conflict_far": ((n_r,), np.bool_),
         "observed": ((n_r, mask_words(n_t)), np.uint32),
         "observers": ((n_t,), i64),
+        "force": ((n_r, 2), f64),
     }
 
 

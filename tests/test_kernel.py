@@ -185,7 +185,7 @@ def test_memory_estimate_by_hand(small_cfg):
     # the sensing scratch of 2 robots and 1 target: cells, cell starts (4 = 2 + 1 + 1 entries), bodies by
     # cell, the seen and near lists (room 1 each: 1 target, 1 other robot) and pursuers
     # (room 2), need (3), each list's radius and threshold (3 x 2), the counts, the conflict flags, one mask
-    # word per robot and the observer count; then 200 bytes a robot
+    # word per robot, the observer count and the force on each robot; then 200 bytes a robot
     sensing = (
         (16 + 32 + 16)
         + (8 + 32 + 8)
@@ -198,6 +198,7 @@ def test_memory_estimate_by_hand(small_cfg):
         + 2 * 2
         + 8
         + 8
+        + 2 * 16
     )
     kernel = sensing + 200 * 2
     tables = 2 * n_s * (17 + 16 * 3)
