@@ -350,7 +350,7 @@ def main(argv: list[str] | None = None) -> int:
     status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report")])
     stages["the report"] = time.perf_counter() - began
     size = sum(p.stat().st_size for p in args.out.rglob("*") if p.is_file() and not p.is_symlink())
-    print(f"[paper] done in {time.perf_counter() - start:.0f} s, {size / 1e9:.2f} GB in {args.out} "
+    print(f"[paper] done in {time.perf_counter() - start:.1f} s, {size / 1e9:.2f} GB in {args.out} "
           f"(full-rate logs): {args.out / 'report' / 'report.html'}")  # fmt: skip
     print(f"[paper] {breakdown(args.out, stages)}")
     return status
