@@ -836,18 +836,23 @@ def inertia(vx: float, vy: float, i: int, world: World, p: KernelParams) -> tupl
 
 
 @compiled
-def drive(world: World, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
-    """Every robot's velocity in this step: the behaviour network's, through its body when it has inertia.
-    All forces first, then all velocities: the velocities' square roots and divisions, one loop with no
-    branch on sensing, overlap from robot to robot instead of waiting behind each force's loops."""
+def forces(world: World, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
+    """Every robot's force in this step, into ``sensing.force``: all of them before any velocity (``drive``),
+    so that the velocities' square roots and divisions, in a loop with no branch on what a robot senses,
+    overlap from robot to robot instead of waiting behind each force's loops."""
     for i in range(world.robot_xy.shape[0]):
         sensing.force[i, 0], sensing.force[i, 1] = force(i, memory.weight[i], world, sensing, p)
-    for i in range(world.robot_xy.shape[0]):
-        vx, vy = velocity(sensing.force[i, 0], sensing.force[i, 1], world.speed[i], p)
-        if p.max_accel > 0.0 or p.max_turn_rate > 0.0:
-            vx, vy = inertia(vx, vy, i, world, p)
-        world.velocity[i, 0] = vx
-        world.velocity[i, 1] = vy
+
+
+@compiled
+def drive(i: int, world: World, sensing: Sensing, p: KernelParams) -> None:
+    """Robot i's velocity in this step from its force (``forces``): the behaviour network's, through its
+    body when it has inertia."""
+    vx, vy = velocity(sensing.force[i, 0], sensing.force[i, 1], world.speed[i], p)
+    if p.max_accel > 0.0 or p.max_turn_rate > 0.0:
+        vx, vy = inertia(vx, vy, i, world, p)
+    world.velocity[i, 0] = vx
+    world.velocity[i, 1] = vy
 
 
 # --- motion ----------------------------------------------------------------------------------------------
@@ -1089,7 +1094,9 @@ def run_kernel(
         if recording:
             record_step(t, world, sensing, memory, state, rec)
         if not p.external_velocity:
-            drive(world, sensing, memory, p)
+            forces(world, sensing, memory, p)
+            for i in range(n_r):
+                drive(i, world, sensing, p)
         for i in range(n_r):
             move_robot(i, world.velocity[i, 0], world.velocity[i, 1], world, p)
         if p.contact_push:

@@ -208,7 +208,7 @@ class Sensing(NamedTuple):
     conflict_far: np.ndarray  # (n_r,) bool ... and this robot is the farther of the two from it
     observed: np.ndarray  # (n_r, words) uint32: bit j % 32 of word j // 32 = robot observes target j
     observers: np.ndarray  # (n_t,) int64 robots observing each target
-    force: np.ndarray  # (n_r, 2) the behaviour network's force on each robot (``drive``'s first pass)
+    force: np.ndarray  # (n_r, 2) the behaviour network's force on each robot (``forces``, then ``drive``)
 
 
 SEEN, NEAR, PURSUERS = 0, 1, 2
