@@ -13,7 +13,7 @@ only ever slower), then each round's own multiple, their median and range.
 ``--scale`` instead times learn mode on one core without logs at 12, 48, 192, 768 and 3072 robots at the
 extended scenario's density (12 robots on 6 m x 6 m: the arena side scaled with sqrt(n / 12)) and n / 4
 targets, and prints the cost per robot-step against 12 robots (the episode's placement and allocation, timed
-by a one-step episode, are not counted).
+by a one-step episode, are not counted), the fastest of ``SCALE_ROUNDS`` rounds over every size.
 
 ``--env`` instead times the PettingZoo environment (``museum.env``) at 12 robots, random discrete actions,
 for ``decision_steps`` 1 and 100, in agent-steps/s (one agent acting once); with ``--mpe-python PY`` it
@@ -27,6 +27,7 @@ import argparse
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from museum.config import (
@@ -147,8 +148,36 @@ def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) 
 SCALE_ROBOTS = (12, 48, 192, 768, 3072)
 SCALE_ROBOT_STEPS = 2.7e6
 """work per size in robot-steps (each size runs about as long where the cost per robot-step is flat)"""
-SCALE_REPEATS = 3
-"""each size is timed this often and the fastest kept (this machine's timings swing by a third)"""
+SCALE_ROUNDS = 5
+"""rounds over every size, each size's fastest run kept. Rounds, not one size's runs in a row: a slow
+stretch of this machine (seconds to minutes) then costs each size one of its runs instead of all of one
+size's, which moved the 768-against-12 ratio by a tenth either way"""
+
+
+def scale_rate(n: int) -> float:
+    """Robot-steps/s of one learn episode of n robots at the extended density, one core, no logs; the
+    episode's placement and allocation (timed by a one-step episode) not counted."""
+    from museum.episode import run_episode
+
+    scenario = density_scenario(n)
+    steps = max(20, int(SCALE_ROBOT_STEPS / n))
+    start = time.perf_counter()
+    run_episode(Config(mode=LearnMode(), scenario=scenario, steps=1), 0)
+    setup = time.perf_counter() - start
+    start = time.perf_counter()
+    run_episode(Config(mode=LearnMode(), scenario=scenario, steps=steps), 0)
+    return (steps - 1) * n / (time.perf_counter() - start - setup)
+
+
+def scale_rates(rate_of: Callable[[int], float] = scale_rate, rounds: int = SCALE_ROUNDS) -> dict[int, float]:
+    """The fastest rate of each size in SCALE_ROBOTS over ``rounds`` rounds, each round timing every size
+    once, smallest first (``rate_of(n)``: robot-steps/s of one run)."""
+    best = dict.fromkeys(SCALE_ROBOTS, 0.0)
+    for r in range(rounds):
+        print(f"museum.bench --scale: round {r + 1} of {rounds}", file=sys.stderr, flush=True)
+        for n in SCALE_ROBOTS:
+            best[n] = max(best[n], rate_of(n))
+    return best
 
 
 def bench_scale() -> None:
@@ -156,24 +185,15 @@ def bench_scale() -> None:
     from museum.episode import run_episode
 
     run_episode(Config(mode=LearnMode(), steps=10), 0)  # compile or load the kernel outside the timings
+    rates = scale_rates()
     print(f"{'robots':>7}{'targets':>9}{'arena m':>9}{'steps':>8}{'robot-steps/s':>16}{'ns/robot-step':>15}"
-          f"{'vs 12':>7}")  # fmt: skip
-    first = None
-    for n in SCALE_ROBOTS:
+          f"{'vs 12':>8}")  # fmt: skip
+    first = rates[SCALE_ROBOTS[0]]
+    for n, rate in rates.items():
         scenario = density_scenario(n)
         steps = max(20, int(SCALE_ROBOT_STEPS / n))
-        cfg = Config(mode=LearnMode(), scenario=scenario, steps=steps)
-        rate = 0.0
-        for _ in range(SCALE_REPEATS):
-            start = time.perf_counter()
-            run_episode(Config(mode=LearnMode(), scenario=scenario, steps=1), 0)
-            setup = time.perf_counter() - start  # placement and allocation, not the steps
-            start = time.perf_counter()
-            run_episode(cfg, 0)
-            rate = max(rate, (steps - 1) * n / (time.perf_counter() - start - setup))
-        first = first or rate
         print(f"{n:>7}{scenario.n_targets:>9}{scenario.arena:>9.1f}{steps:>8}{rate / 1e6:>14.2f} M"
-              f"{1e9 / rate:>15.0f}{first / rate:>6.1f}x", flush=True)  # fmt: skip
+              f"{1e9 / rate:>15.0f}{first / rate:>7.2f}x")  # fmt: skip
 
 
 def bench_env(mpe_python: str | None) -> None:

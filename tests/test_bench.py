@@ -1,4 +1,4 @@
-"""museum.bench: the kernel's multiple of the plain-Python step is taken round by round."""
+"""museum.bench: the kernel's multiple of the plain-Python step, and --scale's rates, are taken round by round."""
 
 import museum.bench as bench
 
@@ -27,3 +27,19 @@ def test_the_multiple_is_fastest_over_fastest_and_each_rounds_own_ratio_is_shown
     assert "its apf 12/3 40x;" in line
     assert line.endswith("the median and range: learn 100x (80-120), apf 50x (40-60)")
     assert bench.RATIO_ROUNDS == len(plain)
+
+
+def test_scale_keeps_each_sizes_fastest_run_over_rounds_of_every_size(capsys):
+    """--scale times every size once per round, smallest first, and keeps each size's fastest run: a slow
+    stretch of the machine costs each size one run, not all of one size's runs."""
+    runs = {n: iter([1.0 * n, 3.0 * n, 2.0 * n]) for n in bench.SCALE_ROBOTS}
+    calls = []
+
+    def rate_of(n: int) -> float:
+        calls.append(n)
+        return next(runs[n])
+
+    rates = bench.scale_rates(rate_of, rounds=3)
+    assert calls == list(bench.SCALE_ROBOTS) * 3
+    assert rates == {n: 3.0 * n for n in bench.SCALE_ROBOTS}
+    assert "round 3 of 3" in capsys.readouterr().err
