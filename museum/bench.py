@@ -151,7 +151,12 @@ SCALE_ROBOT_STEPS = 2.7e6
 SCALE_ROUNDS = 5
 """rounds over every size, each size's fastest run kept. Rounds, not one size's runs in a row: a slow
 stretch of this machine (seconds to minutes) then costs each size one of its runs instead of all of one
-size's, which moved the 768-against-12 ratio by a tenth either way"""
+size's, which moved that size's ratio to 12 robots alone"""
+
+
+def scale_steps(n: int) -> int:
+    """Steps of the --scale episode of n robots: SCALE_ROBOT_STEPS robot-steps, at least 20 steps."""
+    return max(20, int(SCALE_ROBOT_STEPS / n))
 
 
 def scale_rate(n: int) -> float:
@@ -160,7 +165,7 @@ def scale_rate(n: int) -> float:
     from museum.episode import run_episode
 
     scenario = density_scenario(n)
-    steps = max(20, int(SCALE_ROBOT_STEPS / n))
+    steps = scale_steps(n)
     start = time.perf_counter()
     run_episode(Config(mode=LearnMode(), scenario=scenario, steps=1), 0)
     setup = time.perf_counter() - start
@@ -191,7 +196,7 @@ def bench_scale() -> None:
     first = rates[SCALE_ROBOTS[0]]
     for n, rate in rates.items():
         scenario = density_scenario(n)
-        steps = max(20, int(SCALE_ROBOT_STEPS / n))
+        steps = scale_steps(n)
         print(f"{n:>7}{scenario.n_targets:>9}{scenario.arena:>9.1f}{steps:>8}{rate / 1e6:>14.2f} M"
               f"{1e9 / rate:>15.0f}{first / rate:>7.2f}x")  # fmt: skip
 
