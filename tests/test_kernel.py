@@ -276,13 +276,22 @@ def test_cell_list_episodes_equal_the_all_pairs_reference(small_cfg, motion, n_r
     np.testing.assert_array_equal(fast.trace.decisions, np.array(learner.decisions))
 
 
+def record_needs(patch) -> list[list[int]]:
+    """Spy on ``kernel.grown`` through ``patch`` (a monkeypatch): the list it returns gets the seen, near
+    and pursuers need of every step that outgrew its room."""
+    from museum import kernel
+
+    needs = []
+    patch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
+    return needs
+
+
 def run_from_room_one(cfg, monkeypatch):
     """Episode 0 of ``cfg`` with every sensing list starting with room for one entry: its trace, and the
     longest seen, near and pursuers list a step needed."""
-    from museum import kernel, kernel_data
+    from museum import kernel_data
 
-    needs = []
-    monkeypatch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
+    needs = record_needs(monkeypatch)
     monkeypatch.setattr(kernel_data, "INITIAL_CAPACITY", 1)
     return run_episode(cfg, 0, record=True).trace, np.array(needs).max(axis=0)
 
@@ -318,9 +327,8 @@ def test_lists_that_outgrow_their_room_grow_mid_episode_and_change_nothing(small
 
     cfg = small_cfg("learn", steps=150, scenario=crowd(40, 40, 2.0))
     cfg.targets = TargetsConfig(motion=motion)
-    needs = []
     with monkeypatch.context() as patch:
-        patch.setattr(kernel, "grown", lambda s, f=kernel.grown: needs.append(s.need.tolist()) or f(s))
+        needs = record_needs(patch)
         fast = run_episode(cfg, 0, record=True)
     assert needs and max(n[kernel.NEAR] for n in needs) > 32  # outgrew the first room of 32
     _, _, observed, weights, learner = reference_run(cfg, 0)
