@@ -1,10 +1,12 @@
 """The compiled loop equals its readable reference; episodes are reproducible and pair across modes."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from museum.config import LearnConfig, TargetsConfig
-from museum.episode import run_episode
+from museum.episode import Trace, run_episode
 from museum.kernel_data import EVASIVE, LEARN
 from museum.metrics import episode_metrics
 from museum.reference import episode_twin, run_reference
@@ -87,11 +89,16 @@ def test_long_episodes_agree_statistically(small_cfg, mode):
         assert abs(a.mean() - b.mean()) <= 3 * se + 1.0, (name, a, b)
 
 
+def assert_same_traces(a: Trace, b: Trace) -> None:
+    """Every array of two episodes' traces equal, bit for bit."""
+    for f in dataclasses.fields(Trace):
+        np.testing.assert_array_equal(getattr(a, f.name), getattr(b, f.name))
+
+
 def test_same_seed_same_episode(small_cfg):
     cfg = small_cfg("learn", steps=3000)
     a, b = run_episode(cfg, 4, record=True), run_episode(cfg, 4, record=True)
-    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
-        np.testing.assert_array_equal(getattr(a.trace, name), getattr(b.trace, name))
+    assert_same_traces(a.trace, b.trace)
     assert a.metrics == b.metrics
     c = run_episode(cfg, 5, record=True)
     assert not np.array_equal(a.trace.target_xy, c.trace.target_xy)
@@ -142,8 +149,7 @@ def test_chunked_episode_equals_one_call(small_cfg, monkeypatch, mode):
     monkeypatch.setattr(ep, "CHUNK_BODY_STEPS", 7 * 3)  # 7 steps per call at 2 robots, 1 target
     assert ep.chunk_steps(2, 1) == 7
     chunked = run_episode(cfg, 0, record=True)
-    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
-        np.testing.assert_array_equal(getattr(whole.trace, name), getattr(chunked.trace, name))
+    assert_same_traces(whole.trace, chunked.trace)
     np.testing.assert_array_equal(whole.q, chunked.q)
     assert whole.metrics == chunked.metrics
 
@@ -294,11 +300,6 @@ def run_from_room_one(cfg, monkeypatch):
     needs = record_needs(monkeypatch)
     monkeypatch.setattr(kernel_data, "INITIAL_CAPACITY", 1)
     return run_episode(cfg, 0, record=True).trace, np.array(needs).max(axis=0)
-
-
-def assert_same_traces(a, b) -> None:
-    for name in ("robot_xy", "target_xy", "observed", "weight", "state", "decisions"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
 @pytest.mark.parametrize("motion", ["random_walk", "evasive"])
