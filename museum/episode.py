@@ -31,6 +31,7 @@ from museum.kernel_data import (
     stream_state,
 )
 from museum.metrics import METRIC_NAMES, N_SUMS, learned_weight_summary, mask_words, metrics_from_sums
+from museum.provenance import code_version
 
 
 @dataclass
@@ -414,6 +415,7 @@ def episode_row(cfg: Config, result: EpisodeResult, ident: dict | None = None) -
         **config_columns(identity(cfg) if ident is None else ident),
         "episode": result.episode,
         "seed": result.seed,
+        "code": code_version(),
         **{k: result.metrics[k] for k in METRIC_NAMES},
     }
     row.update(result.learned)

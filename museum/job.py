@@ -28,6 +28,7 @@ from museum.episode import episode_row, memory_estimate, run_episode
 from museum.layout import EPISODE_FILE, EPISODES, episode_path
 from museum.metrics import METRIC_NAMES
 from museum.procs import on_death, stop_on_sigterm
+from museum.provenance import UNKNOWN_CODE, code_version, provenance
 
 log = logging.getLogger("museum")
 
@@ -216,6 +217,12 @@ def _same_config(summary: dict, ident: dict, k: int, want_hash: str) -> bool:
     return bool(ident) and identity_hash(ident) == want_hash and summary.get("episode") == k
 
 
+def _log_code(summary: dict) -> str:
+    """The code version a complete log was written by (``museum.provenance``)."""
+    code = summary.get("code")
+    return code if isinstance(code, str) and code else UNKNOWN_CODE
+
+
 def _check_ours(path: Path) -> None:
     """An unreadable ``ep_<k>.mcap`` may be rewritten only if museum wrote it (its MCAP header says so):
     museum's writes are atomic, so anything else is someone else's file."""
@@ -236,8 +243,10 @@ def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
     removed, so the job dir ends up holding exactly this run's episodes."""
     want = identity(cfg)
     want_hash = identity_hash(want)
+    code = code_version()
     rows: dict[int, dict] = {}
     mismatched: list[tuple[int, str]] = []
+    other_code: dict[str, list[int]] = {}
     for k, path in _episode_logs(job_dir).items():
         summary, ident = _read_identity(path)
         if summary is None:
@@ -253,6 +262,8 @@ def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
         if not _same_config(summary, ident, k, want_hash):
             why = identity_diff(ident, want) if ident else "the log has no configuration record"
             mismatched.append((k, why))
+        elif _log_code(summary) != code:
+            other_code.setdefault(_log_code(summary), []).append(k)
         elif cfg.record.format != "mcap_rerun" or path.with_suffix(".rrd").is_file():
             rows[k] = summary["row"]
     if mismatched:
@@ -263,16 +274,32 @@ def existing_rows(cfg: Config, job_dir: Path) -> dict[int, dict]:
             "configuration that made them: run into a new dir (hydra.run.dir=... or hydra.sweep.dir=...), "
             "or pass resume=false to redo this dir's episodes with the new configuration."
         )
+    if other_code:
+        found = "; ".join(
+            f"{len(ks)} of code {c} (ep_{ks[0]:03d}.mcap{' ...' if len(ks) > 1 else ''})"
+            for c, ks in sorted(other_code.items())
+        )
+        raise JobError(
+            f"{job_dir} holds episode logs of this configuration made by other code: {found}; this code is "
+            f"{code} (the version and a digest of the model's sources, museum.provenance). Nothing was run "
+            "or written: episodes of two codes are not one job. Run into a new dir (hydra.run.dir=... or "
+            "hydra.sweep.dir=...), or pass resume=false to redo this dir's episodes with this code."
+        )
     return rows
 
 
 def complete_on_disk(cfg: Config, job_dir: Path) -> int:
     """How many of episodes 0..episodes-1 have a complete log of this configuration in the job dir."""
-    want = identity_hash(identity(cfg))
+    want, code = identity_hash(identity(cfg)), code_version()
     n = 0
     for k, path in _episode_logs(job_dir).items():
         summary, ident = _read_identity(path)
-        if k < cfg.episodes and summary is not None and _same_config(summary, ident, k, want):
+        if (
+            k < cfg.episodes
+            and summary is not None
+            and _same_config(summary, ident, k, want)
+            and _log_code(summary) == code
+        ):
             n += 1
     return n
 
@@ -550,6 +577,7 @@ def _write_summary(job_dir: Path, cfg: Config, rows: list[dict], seconds: float,
         "simulated": simulated,
         "seconds": round(seconds, 3),
         "config_hash": identity_hash(identity(cfg)),
+        **provenance(),
         "config": asdict(cfg),
     }
     write_atomic(job_dir / "job.json", json.dumps(info, indent=1))

@@ -16,3 +16,7 @@ from museum.logs import writer  # noqa: E402, F401  (imported for the workers th
 
 # one step of one episode: the kernel has a single signature, so this loads the one every run uses
 run_episode(Config(mode=LearnMode(), steps=1, episodes=1, record=RecordConfig(format="none")), 0, record=True)
+
+from museum.provenance import code_digest  # noqa: E402
+
+code_digest()  # every worker forked from the server has the code version already (it reads the sources)

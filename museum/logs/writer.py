@@ -6,9 +6,7 @@ Log time of every message is simulated time (step * dt), so the same seed gives 
 from __future__ import annotations
 
 import json
-import subprocess
 from contextlib import contextmanager
-from functools import cache
 from pathlib import Path
 
 import mcap.writer as mcap_writer_module
@@ -31,6 +29,7 @@ from museum.logs.schemas import (
     world_state_class,
 )
 from museum.logs.wire import encode_block
+from museum.provenance import provenance
 from museum.states import state_counts
 
 PROFILE = "museum"
@@ -57,30 +56,6 @@ def _zstd_level(level: int):
         yield
     finally:
         mcap_writer_module.zstandard = original
-
-
-@cache
-def _provenance() -> dict:
-    """What made a log: the package version always; the git commit (and whether the tree had uncommitted
-    changes) only when museum runs from its own checkout -- not from a wheel, and never the commit of
-    some other repository that happens to contain the installed package."""
-    import museum
-
-    out = {"version": museum.__version__, "git_commit": "", "git_dirty": ""}
-    root = Path(museum.__file__).resolve().parent.parent
-    if not (root / ".git").exists() or not (root / "museum" / "kernel.py").is_file():
-        return out
-    try:
-        run = lambda *cmd: subprocess.run(  # noqa: E731
-            ["git", "-C", str(root), *cmd], capture_output=True, text=True, timeout=5
-        ).stdout.strip()
-        if Path(run("rev-parse", "--show-toplevel") or "/nonexistent").resolve() != root:
-            return out
-        out["git_commit"] = run("rev-parse", "HEAD")
-        out["git_dirty"] = "true" if run("status", "--porcelain", "--untracked-files=no") else "false"
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return out
 
 
 class _Channels:
@@ -164,7 +139,7 @@ def write_episode(
                 "index": str(result.episode),
                 "seed": str(result.seed),
                 "steps": str(steps),
-                **_provenance(),
+                **provenance(),
             },
         )
         queue = _InLogTimeOrder()
@@ -181,7 +156,7 @@ def write_episode(
             if k != "seconds"
         }
         summary = {"episode": result.episode, "seed": result.seed, "steps": steps, "row": row,
-                   "config_hash": identity_hash(ident), "identity": ident}  # fmt: skip
+                   "config_hash": identity_hash(ident), "identity": ident, "code": row["code"]}  # fmt: skip
         t_end = (steps - 1) * dt_ns
         queue.add_message(ch.json("/episode/summary", SUMMARY_SCHEMA), t_end, _dumps(summary), t_end)
         queue.write_to(writer, {ch.ids[t] for t in FULL_RATE_TOPICS if t in ch.ids})

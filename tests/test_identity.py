@@ -1,0 +1,81 @@
+"""An episode's identity -- its configuration, the code that ran it, its seed and index -- and what uses it:
+resume, the report and the catalog count each identity once and never pool other code unasked."""
+
+import pytest
+
+from museum import provenance
+from museum.logs.reader import read_events, read_summary
+
+
+def test_the_code_digest_follows_the_code_not_its_docstrings_comments_or_layout():
+    base = 'X = 1\n"""what X is"""\n\n\ndef f(a):\n    """doc"""\n    return a + X  # why\n'
+    same = "X = 1\n\ndef f(a):\n    return (a +\n            X)\n"
+    other = 'X = 2\n"""what X is"""\n\n\ndef f(a):\n    """doc"""\n    return a + X\n'
+    assert provenance.source_digest(base) == provenance.source_digest(same)
+    assert provenance.source_digest(base) != provenance.source_digest(other)
+    assert provenance.source_digest("def f(a):\n    return a + 1\n") != provenance.source_digest(
+        "def f(a):\n    return a - 1\n"
+    )
+
+
+def test_every_result_source_is_a_module_of_the_model():
+    from pathlib import Path
+
+    here = Path(provenance.__file__).parent
+    assert all((here / name).is_file() for name in provenance.RESULT_SOURCES)
+    assert {"kernel.py", "episode.py", "metrics.py"} <= set(provenance.RESULT_SOURCES)
+
+
+def with_code(monkeypatch, digest: str) -> str:
+    """Make this process's code version ``<version>+<digest>``, as if the model's sources had changed."""
+    monkeypatch.setattr(provenance, "code_digest", lambda: digest)
+    return provenance.code_version()
+
+
+def test_a_log_records_the_code_that_made_it(tmp_path, small_cfg, monkeypatch):
+    from museum.job import episode_path, run_job
+
+    code = with_code(monkeypatch, "aaaaaaaaaaaa")
+    cfg = small_cfg("apf", steps=200)
+    cfg.workers = 1
+    run_job(cfg, tmp_path)
+    log = read_events(episode_path(tmp_path, 0))
+    assert log.summary["code"] == code and log.summary["row"]["code"] == code
+    assert log.episode_meta["code"] == code
+    assert "code" in (tmp_path / "summary.csv").read_text().splitlines()[0].split(",")
+
+
+def test_resume_refuses_episodes_of_other_code_naming_both_and_redoes_them_only_when_asked(
+    tmp_path, small_cfg, monkeypatch
+):
+    from museum.job import JobError, episode_path, run_job
+
+    old = with_code(monkeypatch, "aaaaaaaaaaaa")
+    cfg = small_cfg("apf", steps=200)
+    cfg.workers = 1
+    run_job(cfg, tmp_path)
+    before = {k: episode_path(tmp_path, k).read_bytes() for k in (0, 1)}
+    new = with_code(monkeypatch, "bbbbbbbbbbbb")
+    cfg.episodes = 4
+    with pytest.raises(JobError) as err:
+        run_job(cfg, tmp_path)
+    assert old in str(err.value) and new in str(err.value) and "resume=false" in str(err.value)
+    assert not episode_path(tmp_path, 2).exists()
+    assert {k: episode_path(tmp_path, k).read_bytes() for k in (0, 1)} == before
+    cfg.resume = False
+    run_job(cfg, tmp_path)
+    assert [read_summary(episode_path(tmp_path, k))["code"] for k in range(4)] == [new] * 4
+
+
+def test_resume_keeps_episodes_of_the_same_code(tmp_path, small_cfg, monkeypatch):
+    from museum.job import episode_path, run_job
+
+    with_code(monkeypatch, "aaaaaaaaaaaa")
+    cfg = small_cfg("apf", steps=200)
+    cfg.workers = 1
+    run_job(cfg, tmp_path)
+    kept = episode_path(tmp_path, 0).stat().st_mtime_ns
+    cfg.episodes = 3
+    run_job(cfg, tmp_path)
+    assert episode_path(tmp_path, 0).stat().st_mtime_ns == kept
+    assert episode_path(tmp_path, 2).is_file()
