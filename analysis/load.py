@@ -30,13 +30,13 @@ ROW_TOPICS = ("/episode/summary", "/robots/weight", "/robots/decision")
 row (their blocks are as large as the decisions')"""
 
 
-ROWS_VERSION = 3
+ROWS_VERSION = 4
 """cached rows of another version are read again (2: every config field is a column; 3: metrics from the
-summary, curves from the events)"""
+summary, curves from the events; 4: the code and the episode's identity)"""
 # every row has these columns, so a report on logs without (say) a learning run lacks values, not columns
 COLUMNS = (*section_columns(("mode", *PARAMETER_SECTIONS)), "tag", "seed", "steps", "episode", *METRIC_NAMES,
            "weight_diff_level", "weight_diff", "tracker", "visited_11", "frozen_11", "job", "path", "config_id",
-           "identity", "row_digest")  # fmt: skip
+           "identity", "code", "episode_key", "row_digest")  # fmt: skip
 
 
 def row_from_log(path: Path) -> dict:
@@ -56,6 +56,7 @@ def row_from_log(path: Path) -> dict:
 def _row_from_log(path: Path) -> dict:
     from museum.config import IDENTITY_EXCLUDES, config_columns, flatten, identity_hash
     from museum.logs.reader import LogError, read_events
+    from museum.provenance import UNKNOWN_CODE, episode_key
 
     log = read_events(path, ROW_TOPICS)
     row = dict(log.summary["row"])
@@ -67,10 +68,13 @@ def _row_from_log(path: Path) -> dict:
         tree = _parse_yaml(log.config_yaml)  # the config metadata must be YAML even when unused
     except Exception as err:
         raise LogError(f"{path}: its config metadata is not valid YAML ({type(err).__name__})") from err
+    code = row.get("code") or log.summary.get("code") or UNKNOWN_CODE
+    row["code"] = code if isinstance(code, str) else UNKNOWN_CODE
     if isinstance(full, dict):
         ident = {k: v for k, v in full.items() if k != "seed"}  # an arm pools seeds, nothing else
         row["config_id"] = identity_hash(ident)
         row["identity"] = json.dumps(ident, sort_keys=True)
+        row["episode_key"] = episode_key(identity_hash(full), row["code"], log.summary["episode"])
     row["seed"] = str(row["seed"])  # seeds go up to 2**128: text fits every output (CSV, parquet, JSON)
     row["steps"] = int(log.summary["steps"])
     row.update(placed(path))
@@ -310,3 +314,23 @@ def load_rows(
     if not frame.empty:
         frame = frame.sort_values(["scenario", "team", "n_robots", "mode", "episode"], kind="stable")
     return frame.reset_index(drop=True), problems
+
+
+def drop_duplicate_episodes(frame: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """Each episode once: of rows with the same ``episode_key`` (configuration, seed, code and index --
+    copies of a folder, a rerun into another folder), the first by path is kept. Returns the rows kept and
+    one problem line saying how many were set aside and where (none: no line)."""
+    if frame.empty or "episode_key" not in frame:
+        return frame, []
+    ranked = frame.assign(_order=frame["path"].astype(str)).sort_values("_order", kind="stable")
+    keyed = ranked["episode_key"].notna()
+    dup_index = ranked.index[keyed & ranked["episode_key"].duplicated(keep="first")]
+    if not len(dup_index):
+        return frame, []
+    jobs = sorted(frame.loc[dup_index, "job"].astype(str).unique())
+    shown = ", ".join(jobs[:3]) + (f" and {len(jobs) - 3} more" if len(jobs) > 3 else "")
+    line = (
+        f"set aside {len(dup_index)} duplicate episode(s): copies of episodes counted already (the same "
+        f"configuration, seed, code and episode index), in {shown}; each episode is counted once"
+    )
+    return frame.drop(index=dup_index), [line]

@@ -37,13 +37,14 @@ from analysis.figures import (
     fig_weight_difference,
     varying_parameters,
 )
-from analysis.load import load_rows
+from analysis.load import drop_duplicate_episodes, load_rows
 from analysis.models import models_line
 from analysis.report_start import WORKER_PRELOAD, parser
 from analysis.stage_cache import StageCache, png_digest, read_file, rows_key
 from analysis.stats import fmt_interval, mean_interval, paired_t_test, share_interval
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
+from museum.provenance import UNKNOWN_CODE
 
 
 def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str, str, str]]:
@@ -206,46 +207,66 @@ def _css(verdict: str) -> str:
 CELL_KEYS = ("scenario", "target_motion", "team", "n_robots", "n_targets", "arm", "tag")
 
 
-def split_mixed(frame: pd.DataFrame, keys: tuple[str, ...]) -> tuple[pd.DataFrame, list[str]]:
+def split_mixed(
+    frame: pd.DataFrame, keys: tuple[str, ...], allow_mixed_code: bool = False
+) -> tuple[pd.DataFrame, list[str]]:
     """Drop every cell (rows equal on ``keys``) whose episodes come from more than one configuration
-    (``config_id``: every config field but the seed); returns the rest and one problem line per cell."""
+    (``config_id``: every config field but the seed), or from more than one code version (``code``) unless
+    ``allow_mixed_code``; returns the rest and one problem line per such cell (pooled or not)."""
     if frame.empty:
         return frame, []
     keys = tuple(k for k in keys if k in frame)
     ids = frame["config_id"].fillna("unknown")
+    codes = (
+        frame["code"].fillna(UNKNOWN_CODE) if "code" in frame else pd.Series(UNKNOWN_CODE, index=frame.index)
+    )
     problems, bad = [], pd.Series(False, index=frame.index)
     for cell, g in frame.groupby(list(keys), dropna=False):
-        configs = ids[g.index]
-        if configs.nunique() < 2:
-            continue
-        bad[g.index] = True
-        top = configs.value_counts().index[:2]
-        first, second = (json.loads(g.loc[configs == c, "identity"].iloc[0] or "{}") for c in top)
         cell_text = ", ".join(
             f"{k}={v}" for k, v in zip(keys, cell if isinstance(cell, tuple) else (cell,), strict=True)
         )
+        configs = ids[g.index]
+        if configs.nunique() >= 2:
+            bad[g.index] = True
+            top = configs.value_counts().index[:2]
+            first, second = (json.loads(g.loc[configs == c, "identity"].iloc[0] or "{}") for c in top)
+            problems.append(
+                f"not pooled: {cell_text} holds {len(g)} episodes of {configs.nunique()} configurations "
+                f"(differing in {identity_diff(first, second)}); report each configuration from its own dirs"
+            )
+            continue
+        versions = codes[g.index].value_counts()
+        if len(versions) < 2:
+            continue
+        counts = ", ".join(f"{n} of code {c}" for c, n in versions.items())
+        if allow_mixed_code:
+            problems.append(f"pooled by --allow-mixed-code: {cell_text} holds episodes of {len(versions)} "
+                            f"code versions ({counts})")  # fmt: skip
+            continue
+        bad[g.index] = True
         problems.append(
-            f"not pooled: {cell_text} holds {len(g)} episodes of {configs.nunique()} configurations "
-            f"(differing in {identity_diff(first, second)}); report each configuration from its own dirs"
+            f"not pooled: {cell_text} holds {len(g)} episodes of {len(versions)} code versions ({counts}); "
+            "rerun the older episodes with this code (resume=false), or pass --allow-mixed-code to pool them"
         )
     return frame[~bad], problems
 
 
-def paper_frame(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+def paper_frame(df: pd.DataFrame, allow_mixed_code: bool = False) -> tuple[pd.DataFrame, list[str]]:
     """The episodes the paper's claims and figures are decided on: the paper's runs (``paper_rows``) less
-    every cell that mixes configurations (``split_mixed``); and one problem line per such cell."""
-    return split_mixed(paper_rows(df), CELL_KEYS)
+    every cell that mixes configurations or code (``split_mixed``); and one problem line per such cell."""
+    return split_mixed(paper_rows(df), CELL_KEYS, allow_mixed_code)
 
 
-def claim_rows(dirs: list[Path]) -> tuple[pd.DataFrame, list[str]]:
+def claim_rows(dirs: list[Path], allow_mixed_code: bool = False) -> tuple[pd.DataFrame, list[str]]:
     """The episodes under ``dirs`` that the claims are decided on, exactly as the report decides them (each
-    with its arm); and the problems (unreadable logs, cells not pooled)."""
+    episode once, with its arm); and the problems (unreadable logs, duplicates, cells not pooled)."""
     df, problems = load_rows(dirs)
+    df, duplicates = drop_duplicate_episodes(df)
     if df.empty:
-        return df, problems
+        return df, problems + duplicates
     df["arm"] = arms(df)
-    paper, mixed = paper_frame(df)
-    return paper, problems + mixed
+    paper, mixed = paper_frame(df, allow_mixed_code)
+    return paper, problems + duplicates + mixed
 
 
 def md_escape(text: object) -> str:
@@ -349,15 +370,18 @@ def _tables_stage(
     return tabs
 
 
-def build_report(dirs: list[Path], out: Path, stages: Stages | None = None) -> int:
+def build_report(
+    dirs: list[Path], out: Path, stages: Stages | None = None, allow_mixed_code: bool = False
+) -> int:
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable).
-    ``stages`` receives the wall time of each stage."""
+    ``stages`` receives the wall time of each stage; ``allow_mixed_code`` pools the episodes of a cell that
+    other code versions made (each such cell is still listed under Problems)."""
     from museum.pools import LazyPool, cpu_count
 
     # the forkserver imports what reading and drawing need once, while this process imports what the
     # claims need (``_prepare_claims``): on 2 cores the two overlap
     with LazyPool(cpu_count(), preload=WORKER_PRELOAD) as pool:
-        return _build_report(dirs, out, stages or Stages(), pool)
+        return _build_report(dirs, out, stages or Stages(), pool, allow_mixed_code)
 
 
 def prepare(dirs: list[Path]) -> None:
@@ -381,11 +405,15 @@ def _prepare_claims() -> None:
     presets()
 
 
-def _build_report(dirs: list[Path], out: Path, stages: Stages, pool) -> int:
+def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed_code: bool) -> int:
     df, problems = load_rows(dirs, pool=pool, while_starting=_prepare_claims)
     stages.done("read logs")
     for p in problems:
         print(f"analysis.report: skipped {p}", file=sys.stderr)
+    df, duplicates = drop_duplicate_episodes(df)
+    for p in duplicates:
+        print(f"analysis.report: {p}", file=sys.stderr)
+    problems += duplicates
     if df.empty:
         return 0
     out.mkdir(parents=True, exist_ok=True)
@@ -399,9 +427,9 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool) -> int:
     table.to_parquet(buf, index=False)
     write_atomic(out / "episodes.parquet", buf.getvalue())
     stages.done("episode table")
-    paper, mixed = paper_frame(df)
+    paper, mixed = paper_frame(df, allow_mixed_code)
     all_simplest, mixed_variants = split_mixed(
-        df[df["scenario"] == "simplest"], CELL_KEYS + tuple(varying_parameters(df))
+        df[df["scenario"] == "simplest"], CELL_KEYS + tuple(varying_parameters(df)), allow_mixed_code
     )
     problems += mixed + [p for p in mixed_variants if p not in mixed]
     stages.done("cells")
@@ -429,7 +457,9 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool) -> int:
     verdicts, missing_claims, model = _claims_stage(paper, cache)
     write_atomic(out / "claims.md", claims_table(verdicts, len(paper), model).encode())
     stages.done("claims")
-    tabs = _tables_stage(paper, split_mixed(df, CELL_KEYS)[0], cache)  # the mixed cells' problems: above
+    tabs = _tables_stage(
+        paper, split_mixed(df, CELL_KEYS, allow_mixed_code)[0], cache
+    )  # the mixed cells' problems: above
     stages.done("tables")
     for name, key, draw, args in todo:
         images[name] = drawing[name].result() if parallel else draw_png(draw, args)
@@ -543,7 +573,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     stages = Stages()
     try:
-        n = build_report(args.dirs, args.out, stages)
+        n = build_report(args.dirs, args.out, stages, args.allow_mixed_code)
     except OSError as err:
         from museum.atomic import os_error_text
 

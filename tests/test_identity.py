@@ -1,6 +1,8 @@
 """An episode's identity -- its configuration, the code that ran it, its seed and index -- and what uses it:
 resume, the report and the catalog count each identity once and never pool other code unasked."""
 
+import re
+
 import pytest
 
 from museum import provenance
@@ -79,3 +81,64 @@ def test_resume_keeps_episodes_of_the_same_code(tmp_path, small_cfg, monkeypatch
     run_job(cfg, tmp_path)
     assert episode_path(tmp_path, 0).stat().st_mtime_ns == kept
     assert episode_path(tmp_path, 2).is_file()
+
+
+def report_md(tmp_path, *args) -> tuple[int, str]:
+    from analysis.report import main
+
+    status = main([str(tmp_path / "runs"), "--out", str(tmp_path / "out"), *args])
+    return status, (tmp_path / "out" / "report.md").read_text()
+
+
+def test_a_copied_job_is_counted_once_and_the_report_says_where_the_copies_are(tmp_path, small_cfg):
+    import shutil
+
+    import pandas as pd
+
+    from museum.job import run_job
+
+    cfg = small_cfg("apf", steps=200)
+    cfg.workers = 1
+    run_job(cfg, tmp_path / "runs" / "a" / "job")
+    for copy in ("b", "c"):
+        shutil.copytree(tmp_path / "runs" / "a", tmp_path / "runs" / copy)
+    status, md = report_md(tmp_path)
+    assert status == 0
+    assert "2 episodes from 1 jobs" in md
+    assert len(pd.read_csv(tmp_path / "out" / "episodes.csv")) == 2
+    problems = md.split("## Problems")[1]
+    assert "set aside 4 duplicate episode(s)" in problems
+    assert "runs/b/job" in problems and "runs/c/job" in problems and "runs/a/job" not in problems
+
+
+def test_another_seed_or_episode_is_not_a_duplicate(tmp_path, small_cfg):
+    from museum.job import run_job
+
+    for name, seed in (("a", 0), ("b", 1)):
+        cfg = small_cfg("apf", steps=200, seed=seed)
+        cfg.workers = 1
+        run_job(cfg, tmp_path / "runs" / name)
+    status, md = report_md(tmp_path)
+    assert "4 episodes from 2 jobs" in md and "duplicate" not in md
+
+
+def test_episodes_of_two_codes_in_one_cell_are_pooled_only_when_asked(tmp_path, small_cfg, monkeypatch):
+    import pandas as pd
+
+    from museum.job import run_job
+
+    cfg = small_cfg("apf", steps=200)
+    cfg.workers = 1
+    old = with_code(monkeypatch, "aaaaaaaaaaaa")
+    run_job(cfg, tmp_path / "runs" / "old")
+    new = with_code(monkeypatch, "bbbbbbbbbbbb")
+    run_job(cfg, tmp_path / "runs" / "new")
+    status, md = report_md(tmp_path)
+    problems = md.split("## Problems")[1]
+    assert "not pooled" in problems and f"2 of code {old}" in problems and f"2 of code {new}" in problems
+    assert "--allow-mixed-code" in problems
+    assert not re.search(r"\| apf +\|", md.split("## Problems")[0])  # the cell is in no table
+    status, md = report_md(tmp_path, "--allow-mixed-code")
+    assert "pooled by --allow-mixed-code" in md.split("## Problems")[1]
+    assert re.search(r"\| apf +\|", md.split("## Problems")[0])
+    assert set(pd.read_csv(tmp_path / "out" / "episodes.csv")["code"]) == {old, new}
