@@ -173,13 +173,44 @@ def _read_cache(path: Path) -> dict:
     return content if isinstance(content, dict) else {}
 
 
-def _valid_hit(hit, st) -> bool:
-    return (
+ROW_SOURCES = (
+    "analysis/load.py",
+    "museum/config.py",
+    "museum/metrics.py",
+    "museum/states.py",
+    "museum/logs/reader.py",
+    "museum/logs/schemas.py",
+    "museum/logs/wire.py",
+)
+"""the code that turns a log into its row: a cached row is used only while these are as they were"""
+
+
+@functools.cache
+def rows_code() -> str:
+    """A digest of ``ROW_SOURCES`` as they are now (their bytes: a false miss only reads a log again)."""
+    import analysis
+
+    root = Path(analysis.__file__).resolve().parent.parent
+    digest = hashlib.sha256(str(ROWS_VERSION).encode())
+    for name in ROW_SOURCES:
+        digest.update(name.encode() + b"\0" + (root / name).read_bytes())
+    return digest.hexdigest()[:32]
+
+
+def _valid_hit(hit, fingerprint: str | None) -> bool:
+    """A cached row may stand for its log: cached by this code, from this content, and unaltered since."""
+    if not (
         isinstance(hit, dict)
         and isinstance(hit.get("row"), dict)
-        and hit.get("size") == st.st_size
-        and hit.get("mtime_ns") == st.st_mtime_ns
-        and hit.get("version") == ROWS_VERSION  # rows cached by another version are read again
+        and fingerprint is not None
+        and hit.get("fingerprint") == fingerprint
+        and hit.get("code") == rows_code()
+    ):
+        return False
+    row = hit["row"]
+    digest = row.get("row_digest")
+    return isinstance(digest, str) and digest == row_digest(
+        {k: v for k, v in row.items() if k != "row_digest"}
     )
 
 
@@ -243,34 +274,50 @@ def ask_to_read_ahead(paths: list[Path]) -> None:
 
 
 def load_rows(
-    dirs: list[Path], workers: int = 0, pool=None, while_starting: Callable[[], None] | None = None
+    dirs: list[Path],
+    workers: int = 0,
+    pool=None,
+    while_starting: Callable[[], None] | None = None,
+    notes: list[str] | None = None,
 ) -> tuple[pd.DataFrame, list[str]]:
     """All readable episodes as a DataFrame, and the problems (one line per unreadable file). Logs not in
     the row cache are read in ``pool`` (a ``museum.pools.LazyPool``) when given, else in a pool of
-    ``workers`` processes (0: one per CPU) made here; ``while_starting`` runs while its workers start."""
+    ``workers`` processes (0: one per CPU) made here; ``while_starting`` runs while its workers start.
+    ``notes`` receives one line when cached rows failed their check (their logs are read again)."""
+    from museum.logs.reader import log_fingerprint
+
     logs, problems = find_logs(dirs)
     caches: dict[Path, dict] = {}
     changed: set[Path] = set()  # the caches to write back
     rows: list[dict] = []
     todo: list[Path] = []
+    prints: dict[Path, str | None] = {}
+    stale: dict[Path, int] = {}  # cache files whose entries failed their check, and how many
     for path in logs:
         cache_path = path.parent / CACHE
         if cache_path not in caches:
             caches[cache_path] = _read_cache(cache_path)
-        try:
-            st = path.stat()
-        except OSError as err:
-            problems.append(f"{path}: cannot be read ({err.strerror})")
+        if not os.access(path, os.R_OK):
+            problems.append(f"{path}: cannot be read (permission denied)")
             continue
+        prints[path] = log_fingerprint(path)
         hit = caches[cache_path].get(path.name)
-        if _valid_hit(hit, st) and isinstance(hit["row"].get("row_digest"), str):
+        if _valid_hit(hit, prints[path]):
             row = moved(hit["row"], path)
             if row is not hit["row"]:
                 hit["row"] = row
                 changed.add(cache_path)
             rows.append(row)
         else:
+            if hit is not None:
+                stale[cache_path] = stale.get(cache_path, 0) + 1
             todo.append(path)
+    if stale and notes is not None:
+        where = ", ".join(str(p) for p in sorted(stale)[:3]) + (" ..." if len(stale) > 3 else "")
+        notes.append(
+            f"{sum(stale.values())} cached row(s) no longer matched their log or the analysis code "
+            f"({where}); read those logs again"
+        )
     from museum.pools import cpu_count
 
     n = workers or cpu_count()
@@ -294,11 +341,9 @@ def load_rows(
                 problems.append(err)
                 continue
             rows.append(row)
-            st = path.stat()
             caches[path.parent / CACHE][path.name] = {
-                "version": ROWS_VERSION,
-                "size": st.st_size,
-                "mtime_ns": st.st_mtime_ns,
+                "code": rows_code(),
+                "fingerprint": prints[path],
                 "row": row,
             }
             changed.add(path.parent / CACHE)

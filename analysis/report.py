@@ -406,8 +406,11 @@ def _prepare_claims() -> None:
 
 
 def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed_code: bool) -> int:
-    df, problems = load_rows(dirs, pool=pool, while_starting=_prepare_claims)
+    notes: list[str] = []
+    df, problems = load_rows(dirs, pool=pool, while_starting=_prepare_claims, notes=notes)
     stages.done("read logs")
+    for note in notes:
+        print(f"analysis.report: {note}", file=sys.stderr)
     for p in problems:
         print(f"analysis.report: skipped {p}", file=sys.stderr)
     df, duplicates = drop_duplicate_episodes(df)
@@ -525,6 +528,9 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
     h.append("</body></html>")
     write_atomic(out / "report.html", "\n".join(h).encode())
     cache.save()
+    if cache.failed:
+        print(f"analysis.report: the report cache in {out} failed its check for {', '.join(cache.failed)}; "
+              "made them again", file=sys.stderr)  # fmt: skip
     stages.done("report files")
     stages.note(f"{len(todo)} of {len(figures)} figures drawn" + (f" in {pool.workers} workers" if parallel else "")
                 + (f"; from the cache: {', '.join(cache.hits)}" if cache.hits else ""))  # fmt: skip

@@ -21,7 +21,7 @@ import pandas as pd
 from museum.atomic import write_atomic
 
 CACHE_FILE = ".museum_report_cache.json"
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 LIBRARIES = ("numpy", "pandas", "scipy", "matplotlib")
 
 
@@ -64,6 +64,11 @@ def rows_key(stage: str, *inputs: pd.DataFrame | str) -> str:
     return digest.hexdigest()
 
 
+def _check(key: str, value: Any) -> str:
+    """A digest of an entry's key and value as stored: an entry edited after it was written fails it."""
+    return hashlib.sha256(key.encode() + b"\0" + json.dumps(value, sort_keys=True).encode()).hexdigest()[:32]
+
+
 class StageCache:
     """The stage results of one report folder: ``get`` a result by stage and key, ``put`` a new one,
     ``save`` keeps exactly the entries this report used. Anything unreadable in the file is ignored."""
@@ -79,12 +84,17 @@ class StageCache:
         self._old: dict = entries if isinstance(entries, dict) else {}
         self._new: dict[str, dict] = {}
         self.hits: list[str] = []
+        self.failed: list[str] = []
+        """the stages whose entry matched its key but not its check (edited by hand, or damaged)"""
 
     def get(self, stage: str, key: str, valid: Callable[[Any], bool] | None = None) -> tuple[bool, Any]:
         """(True, result) when the folder holds ``stage``'s result for ``key`` (and ``valid(result)``, when
         given, is true); else (False, None)."""
         entry = self._old.get(stage)
         ok = isinstance(entry, dict) and entry.get("key") == key and "value" in entry
+        if ok and entry.get("check") != _check(key, entry["value"]):
+            self.failed.append(stage)  # altered since it was written: made again
+            return False, None
         if ok and (valid is None or valid(entry["value"])):
             self._new[stage] = entry
             self.hits.append(stage)
@@ -92,7 +102,7 @@ class StageCache:
         return False, None
 
     def put(self, stage: str, key: str, value: Any) -> None:
-        self._new[stage] = {"key": key, "value": value}
+        self._new[stage] = {"key": key, "value": value, "check": _check(key, value)}
 
     def save(self) -> None:
         """Write the entries used by this report, atomically; a read-only folder keeps no cache."""

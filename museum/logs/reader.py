@@ -261,3 +261,45 @@ def read_episode(path: str | Path) -> EpisodeLog:
             f"{path}: {log.observed.shape[0]} steps of state but the summary says {summary.get('steps')}"
         )
     return log
+
+
+CHUNK_INDEX_OPCODE, FOOTER_BYTES = 0x08, 1 + 8 + 20 + len(MCAP_MAGIC)
+"""an MCAP ChunkIndex record's opcode; the footer record (opcode, length, three fields) and the closing magic"""
+
+
+def log_fingerprint(path: str | Path) -> str | None:
+    """A digest of what a log holds, read without decompressing anything: its summary section and footer
+    (every chunk's offset and sizes, the statistics, the metadata index, the summary's CRC) and the CRC of
+    every chunk's content, which the writer records in each chunk's header. Two logs of one size and time
+    but other content differ here. None when the file is not a complete MCAP file with a summary."""
+    import hashlib
+    import os
+
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        size = os.fstat(fd).st_size
+        if size < FOOTER_BYTES + len(MCAP_MAGIC):
+            return None
+        footer = os.pread(fd, FOOTER_BYTES, size - FOOTER_BYTES)
+        if footer[0] != 0x02 or footer[-len(MCAP_MAGIC) :] != MCAP_MAGIC:
+            return None
+        summary_start = int.from_bytes(footer[9:17], "little")
+        if not 0 < summary_start < size - FOOTER_BYTES:
+            return None
+        summary = os.pread(fd, size - summary_start, summary_start)
+        digest = hashlib.sha256(summary)
+        at = 0
+        while at + 9 <= len(summary) - FOOTER_BYTES:
+            opcode, length = summary[at], int.from_bytes(summary[at + 1 : at + 9], "little")
+            if opcode == CHUNK_INDEX_OPCODE:
+                chunk_start = int.from_bytes(summary[at + 25 : at + 33], "little")
+                digest.update(os.pread(fd, 4, chunk_start + 33))  # the chunk's uncompressed_crc
+            at += 9 + length
+        return digest.hexdigest()[:32]
+    except OSError:
+        return None
+    finally:
+        os.close(fd)
