@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 CODES = "MODE_CODE = {code}\n"
 COMPILED = """
 from numba import njit
@@ -19,13 +21,29 @@ if {guarded}:
 """
 
 
-def _run(folder: Path) -> str:
+def _run(folder: Path, code: str = "print(compiled.mode_code())") -> str:
     done = subprocess.run(
-        [sys.executable, "-c", "import compiled; print(compiled.mode_code())"],
+        [sys.executable, "-c", f"import compiled; {code}"],
         cwd=folder, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     return done.stdout.strip()
+
+
+def _cache_folder(folder: Path) -> Path:
+    """Where numba keeps the cache of ``folder``'s compiled module: __pycache__ beside it, or below
+    NUMBA_CACHE_DIR when that is set (numba's own answer, not a guess)."""
+    return Path(_run(folder, "print(compiled.mode_code._cache.cache_path)"))
+
+
+@pytest.fixture(params=["beside the source", "NUMBA_CACHE_DIR"])
+def cache_place(request, tmp_path, monkeypatch):
+    """Each test of the flush runs with numba's cache in __pycache__ and in a NUMBA_CACHE_DIR of its own."""
+    if request.param == "NUMBA_CACHE_DIR":
+        monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba_cache"))
+    else:
+        monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    return request.param
 
 
 def _module_pair(folder: Path, guarded: bool) -> None:
@@ -34,7 +52,7 @@ def _module_pair(folder: Path, guarded: bool) -> None:
     (folder / "compiled.py").write_text(COMPILED.format(guarded=guarded))
 
 
-def test_a_value_changed_in_another_module_reaches_the_cached_compiled_code(tmp_path):
+def test_a_value_changed_in_another_module_reaches_the_cached_compiled_code(tmp_path, cache_place):
     """The kernel reads mode codes and layout sizes from museum.config and museum.kernel_data; numba
     caches by the kernel's own file. Unguarded, the cached code keeps the old value (the hazard); guarded
     by flush_if_changed, it is compiled again with the new one, and a second run loads the cache."""
@@ -46,11 +64,13 @@ def test_a_value_changed_in_another_module_reaches_the_cached_compiled_code(tmp_
         (folder / "codes.py").write_text(CODES.format(code=2))
     assert _run(bare) == "1"  # numba's own cache: stale
     assert _run(guarded) == "2"
-    stamps = list((guarded / "__pycache__").glob("compiled.values.*.sha256"))
+    cache = _cache_folder(guarded)
+    assert (cache_place == "NUMBA_CACHE_DIR") == str(cache).startswith(str(tmp_path / "numba_cache"))
+    stamps = list(cache.glob("compiled.values.*.sha256"))
     assert len(stamps) == 1
-    before = {p.name: p.stat().st_mtime_ns for p in (guarded / "__pycache__").glob("compiled.*.nb*")}
-    assert _run(guarded) == "2"
-    after = {p.name: p.stat().st_mtime_ns for p in (guarded / "__pycache__").glob("compiled.*.nb*")}
+    before = {p.name: p.stat().st_mtime_ns for p in cache.glob("compiled.*.nb*")}
+    assert before and _run(guarded) == "2"
+    after = {p.name: p.stat().st_mtime_ns for p in cache.glob("compiled.*.nb*")}
     assert after == before  # unchanged values: nothing flushed, nothing compiled again
 
 
@@ -80,7 +100,7 @@ flush_if_changed(globals())
 """
 
 
-def test_code_changed_in_another_module_reaches_the_cached_compiled_code(tmp_path):
+def test_code_changed_in_another_module_reaches_the_cached_compiled_code(tmp_path, cache_place):
     """The kernel compiles functions of museum.states into itself (the state formula's one home); numba
     keys the cache by the kernel's file, so an edit to states.py alone must still be compiled again."""
     folder = tmp_path / "m"
@@ -115,7 +135,9 @@ flush_if_changed(globals())
 """
 
 
-def test_a_value_read_by_a_compiled_function_from_another_module_reaches_the_cached_code(tmp_path):
+def test_a_value_read_by_a_compiled_function_from_another_module_reaches_the_cached_code(
+    tmp_path, cache_place
+):
     """The kernel calls museum.pcg64's draws, which read the stream layout from museum.kernel_data: a change
     there changes neither the kernel's file nor pcg64's, and the kernel's cached code (which compiled the
     draws into itself) must still be compiled again."""
