@@ -21,9 +21,9 @@ import pandas as pd
 
 from analysis.log_files import ROW_CACHE as CACHE
 from analysis.log_files import find_logs
-from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, PARAMETER_SECTIONS, section_columns
 from museum.metrics import METRIC_NAMES
+from museum.written import write_recorded
 
 ROW_TOPICS = ("/episode/summary", "/robots/weight", "/robots/decision")
 """the channels a row is read from; not the rewards, which share the decisions' chunks but no column of a
@@ -349,7 +349,7 @@ def load_rows(
             changed.add(path.parent / CACHE)
     for cache_path in sorted(changed):
         try:
-            write_atomic(cache_path, json.dumps(caches[cache_path]))
+            write_recorded(cache_path, json.dumps(caches[cache_path]))
         except OSError:
             pass  # a read-only log dir still gets its report, just without a cache
     frame = pd.DataFrame(rows)

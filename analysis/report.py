@@ -40,11 +40,12 @@ from analysis.figures import (
 from analysis.load import drop_duplicate_episodes, load_rows
 from analysis.models import models_line
 from analysis.report_start import WORKER_PRELOAD, parser
-from analysis.stage_cache import StageCache, png_digest, read_file, rows_key
+from analysis.stage_cache import CACHE_FILE, StageCache, png_digest, read_file, rows_key
 from analysis.stats import fmt_interval, mean_interval, paired_t_test, share_interval
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
 from museum.provenance import UNKNOWN_CODE
+from museum.written import OutputSet
 
 
 def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str, str, str]]:
@@ -419,16 +420,16 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
     problems += duplicates
     if df.empty:
         return 0
-    out.mkdir(parents=True, exist_ok=True)
+    outputs = OutputSet(out)  # every file of the report, renamed into place together at the end
     cache = StageCache(out)
     df["arm"] = arms(df)
     table = df[
         [c for c in df.columns if not c.startswith("curve_") and c not in ("identity", "row_digest")]
     ]  # lists: figures only; the digest: the cache only
-    write_atomic(out / "episodes.csv", table.to_csv(index=False).encode())
+    outputs.put("episodes.csv", table.to_csv(index=False))
     buf = io.BytesIO()
     table.to_parquet(buf, index=False)
-    write_atomic(out / "episodes.parquet", buf.getvalue())
+    outputs.put("episodes.parquet", buf.getvalue())
     stages.done("episode table")
     paper, mixed = paper_frame(df, allow_mixed_code)
     all_simplest, mixed_variants = split_mixed(
@@ -458,7 +459,7 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
         {name: pool.get().submit(draw_png, draw, args) for name, _, draw, args in todo} if parallel else {}
     )
     verdicts, missing_claims, model = _claims_stage(paper, cache)
-    write_atomic(out / "claims.md", claims_table(verdicts, len(paper), model).encode())
+    outputs.put("claims.md", claims_table(verdicts, len(paper), model))
     stages.done("claims")
     tabs = _tables_stage(
         paper, split_mixed(df, CELL_KEYS, allow_mixed_code)[0], cache
@@ -466,10 +467,10 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
     stages.done("tables")
     for name, key, draw, args in todo:
         images[name] = drawing[name].result() if parallel else draw_png(draw, args)
-        if images[name] is not None:
-            write_atomic(out / f"{name}.png", images[name])
         cache.put(name, key, None if images[name] is None else png_digest(images[name]))
     images = {name: images[name] for name, *_ in figures if images[name] is not None}  # the report's order
+    for name, png in images.items():
+        outputs.put(f"{name}.png", png)
     stages.done("figures")
     titles = {name: title for name, title, *_ in figures}
     missing = [
@@ -492,7 +493,7 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
     if missing:
         md += ["", "## Missing", ""] + [f"- {m(x)}" for x in missing]
     md += ["", "## Problems", ""] + ([f"- {m(p)}" for p in problems] or ["none"])
-    write_atomic(out / "report.md", "\n".join(md).encode())
+    outputs.put("report.md", "\n".join(md))
     e = html.escape
     h = [
         "<!doctype html><html><head><meta charset='utf-8'><title>museum report</title>",
@@ -526,8 +527,9 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
         "<h2>Problems</h2><ul>" + ("".join(f"<li>{e(p)}</li>" for p in problems) or "<li>none</li>") + "</ul>"
     )
     h.append("</body></html>")
-    write_atomic(out / "report.html", "\n".join(h).encode())
-    cache.save()
+    outputs.put("report.html", "\n".join(h))
+    outputs.put(CACHE_FILE, cache.content())
+    outputs.commit()
     if cache.failed:
         print(f"analysis.report: the report cache in {out} failed its check for {', '.join(cache.failed)}; "
               "made them again", file=sys.stderr)  # fmt: skip
@@ -577,13 +579,25 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    inputs = {d.resolve() for d in args.dirs}
+    if args.out.resolve() in inputs:
+        print(f"analysis.report: --out {args.out} is one of the report's inputs; give a folder of its own "
+              "for the report (e.g. --out <dir>/report).", file=sys.stderr)  # fmt: skip
+        return 2
+    from museum.folder_lock import FolderBusy, FolderLock
+
     stages = Stages()
     try:
-        n = build_report(args.dirs, args.out, stages, args.allow_mixed_code)
+        with FolderLock(args.out, "analysis.report"):
+            n = build_report(args.dirs, args.out, stages, args.allow_mixed_code)
+    except FolderBusy as err:
+        print(f"analysis.report: {err}", file=sys.stderr)
+        return 1
     except OSError as err:
         from museum.atomic import os_error_text
 
-        print(f"analysis.report: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
+        print(f"analysis.report: {os_error_text(err)}; give a writable --out folder; the report there "
+              "before, if any, is left as it was.", file=sys.stderr)  # fmt: skip
         return 1
     if n == 0:
         print(

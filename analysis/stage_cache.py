@@ -18,8 +18,6 @@ from typing import Any
 
 import pandas as pd
 
-from museum.atomic import write_atomic
-
 CACHE_FILE = ".museum_report_cache.json"
 CACHE_VERSION = 2
 LIBRARIES = ("numpy", "pandas", "scipy", "matplotlib")
@@ -104,12 +102,9 @@ class StageCache:
     def put(self, stage: str, key: str, value: Any) -> None:
         self._new[stage] = {"key": key, "value": value, "check": _check(key, value)}
 
-    def save(self) -> None:
-        """Write the entries used by this report, atomically; a read-only folder keeps no cache."""
-        try:
-            write_atomic(self.path, json.dumps({"version": CACHE_VERSION, "entries": self._new}).encode())
-        except OSError:
-            pass
+    def content(self) -> bytes:
+        """The cache file holding exactly the entries this report used (written with the report's files)."""
+        return json.dumps({"version": CACHE_VERSION, "entries": self._new}).encode()
 
 
 def png_digest(data: bytes) -> str:

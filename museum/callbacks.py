@@ -75,11 +75,13 @@ class SweepReport(Callback):
         sweep_dir = Path(config.hydra.sweep.dir)
         if not sweep_dir.is_dir():
             return
-        from museum.atomic import write_atomic
+        from museum.written import record, write_recorded
 
         jobs = sweep_status(sweep_dir)
+        if (sweep_dir / "multirun.yaml").is_file():
+            record(sweep_dir, "multirun.yaml")  # Hydra's, for this sweep
         try:
-            write_atomic(sweep_dir / "sweep.json", json.dumps(jobs, indent=1))
+            write_recorded(sweep_dir / "sweep.json", json.dumps(jobs, indent=1))
         except OSError as err:
             log.error(f"could not write {sweep_dir / 'sweep.json'}: {err.strerror}")
         bad = {name: job for name, job in jobs.items() if job["status"] != "complete"}

@@ -22,13 +22,15 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
 
-from museum.atomic import os_error_text, remove_stale_temp_files, write_atomic
+from museum.atomic import os_error_text, remove_stale_temp_files
 from museum.config import Config, ConfigError, LearnMode, identity, identity_diff, identity_hash, validate
 from museum.episode import episode_row, memory_estimate, run_episode
+from museum.folder_lock import FolderBusy, FolderLock
 from museum.layout import EPISODE_FILE, EPISODES, episode_path
 from museum.metrics import METRIC_NAMES
 from museum.procs import on_death, stop_on_sigterm
 from museum.provenance import UNKNOWN_CODE, code_version, provenance
+from museum.written import record, write_recorded
 
 log = logging.getLogger("museum")
 
@@ -163,12 +165,14 @@ def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | 
 
             path = episode_path(Path(job_dir), k)
             write_episode(path, cfg, result, config_yaml=config_yaml, row=row, ident=ident)
+            record(path.parent, path.name)
             if cfg.record.format == "mcap_rerun":
                 # the recording is a view of the log just written, so it can never disagree with it
                 from museum.logs.reader import read_episode
                 from museum.logs.rerun_view import save_rrd
 
                 save_rrd(read_episode(path), path.with_suffix(".rrd"))
+                record(path.parent, path.with_suffix(".rrd").name)
         row["log_seconds"] = time.perf_counter() - logging_start  # wall time, like "seconds": not in the log
         return row
     finally:
@@ -369,10 +373,9 @@ class Progress:
 
 def _prepare(cfg: Config, job_dir: Path) -> dict[int, dict]:
     """Check the job dir and what it holds before anything is written; returns the rows to keep."""
-    if job_dir.exists() and not job_dir.is_dir():
-        raise JobError(f"{job_dir} exists and is not a directory; give a run or sweep dir that is one.")
     rows = existing_rows(cfg, job_dir)
     (job_dir / EPISODES).mkdir(parents=True, exist_ok=True)
+    record(job_dir, f"{EPISODES}/")
     remove_stale_temp_files(job_dir / EPISODES)
     remove_stale_temp_files(job_dir)
     return rows
@@ -408,24 +411,40 @@ def start_job(
     n_workers = worker_count(cfg)
     check_memory(cfg, n_workers, recording)
     rows: dict[int, dict] = {}
+    lock = None
     try:
         if job_dir is not None:
             job_dir = Path(job_dir)
+            if job_dir.exists() and not job_dir.is_dir():
+                raise JobError(
+                    f"{job_dir} exists and is not a directory; give a run or sweep dir that is one."
+                )
+            lock = FolderLock(job_dir, "museum.run").acquire()  # one writer per job dir, until finish()
             rows = _prepare(cfg, job_dir)
             if config_yaml is None:
                 from omegaconf import OmegaConf
 
                 config_yaml = OmegaConf.to_yaml(OmegaConf.create(asdict(cfg)))
         stop_on_sigterm()
-        job = RunningJob(cfg, job_dir, config_yaml, rows, n_workers, on_episode, started)
+        job = RunningJob(cfg, job_dir, config_yaml, rows, n_workers, on_episode, started, lock)
         job.submit()
         return job
+    except FolderBusy as err:
+        raise JobError(str(err)) from None
     except KeyboardInterrupt:
         stop_pool()  # a Ctrl-C while the workers start (see museum.pools.end_forkserver)
+        if lock is not None:
+            lock.release()
         raise
     except OSError as err:
         stop_pool()
+        if lock is not None:
+            lock.release()
         raise _disk_error(err) from err
+    except BaseException:
+        if lock is not None:
+            lock.release()
+        raise
 
 
 def _disk_error(err: OSError) -> JobError:
@@ -446,8 +465,11 @@ class RunningJob:
         n_workers: int,
         on_episode: Callable[[dict], None] | None,
         started: float,
+        lock: FolderLock | None = None,
     ):
         self.cfg, self.job_dir, self.config_yaml, self.rows = cfg, job_dir, config_yaml, rows
+        self.lock = lock
+        """the job dir's lock, held from ``start_job`` until the job is finished or abandoned"""
         self.n_workers, self.on_episode, self.started = n_workers, on_episode, started
         self.todo = [k for k in range(cfg.episodes) if k not in rows]
         self.target_dir = str(job_dir) if job_dir is not None else None
@@ -478,6 +500,13 @@ class RunningJob:
     def finish(self) -> list[dict]:
         """Wait for the episodes, write summary.csv and job.json; returns the rows by episode. Raises
         JobError, KeyboardInterrupt (after recording the stop in job.json) as ``run_job`` does."""
+        try:
+            return self._finish()
+        finally:
+            if self.lock is not None:
+                self.lock.release()
+
+    def _finish(self) -> list[dict]:
         progress = Progress(len(self.todo), _label(self.cfg), self.cfg.progress)
         try:
             try:
@@ -502,10 +531,14 @@ class RunningJob:
         caller has stopped the pool)."""
         if self.job_dir is None:
             return
-        done = complete_on_disk(self.cfg, self.job_dir)
-        info = {"status": "interrupted", "complete": done, "episodes": self.cfg.episodes,
-                "error": f"stopped with {done} of {self.cfg.episodes} episode logs complete"}  # fmt: skip
-        write_atomic(self.job_dir / "job.json", json.dumps(info, indent=1))
+        try:
+            done = complete_on_disk(self.cfg, self.job_dir)
+            info = {"status": "interrupted", "complete": done, "episodes": self.cfg.episodes,
+                    "error": f"stopped with {done} of {self.cfg.episodes} episode logs complete"}  # fmt: skip
+            write_recorded(self.job_dir / "job.json", json.dumps(info, indent=1))
+        finally:
+            if self.lock is not None:
+                self.lock.release()
 
     def _done(self, k: int, row: dict, progress: Progress) -> None:
         self.rows[k] = row
@@ -569,7 +602,7 @@ def _write_summary(job_dir: Path, cfg: Config, rows: list[dict], seconds: float,
     writer = csv.DictWriter(buf, fieldnames=names)
     writer.writeheader()
     writer.writerows(rows)
-    write_atomic(job_dir / "summary.csv", buf.getvalue())
+    write_recorded(job_dir / "summary.csv", buf.getvalue())
     info = {
         "status": "complete",
         "label": _label(cfg),
@@ -580,7 +613,7 @@ def _write_summary(job_dir: Path, cfg: Config, rows: list[dict], seconds: float,
         **provenance(),
         "config": asdict(cfg),
     }
-    write_atomic(job_dir / "job.json", json.dumps(info, indent=1))
+    write_recorded(job_dir / "job.json", json.dumps(info, indent=1))
 
 
 def format_table(rows: list[dict]) -> str:

@@ -55,6 +55,7 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
     if multirun:
         failure_path(job_dir).unlink(missing_ok=True)
     job = None
+    _record_hydra_files(job_dir, multirun)
     try:
         config = from_dict(OmegaConf.to_container(cfg, resolve=True))
         if _RUNNING and _RUNNING[0][0].n_workers != worker_count(config):
@@ -123,16 +124,34 @@ def stop_running_job() -> None:
         job.abandon()
 
 
+def _record_hydra_files(job_dir: Path, multirun: bool) -> None:
+    """Record in the manifests (``museum.written``) what Hydra wrote for this run: in a sweep, the job dir
+    itself and the sweep's multirun.yaml; the job's ``.hydra`` files."""
+    from museum.written import record
+
+    hydra_dir = job_dir / ".hydra"
+    if multirun:
+        sweep_files = [n for n in ("multirun.yaml",) if (job_dir.parent / n).is_file()]
+        record(job_dir.parent, f"{job_dir.name}/", *sweep_files)
+    if hydra_dir.is_dir():
+        record(job_dir, ".hydra/")
+        record(
+            hydra_dir,
+            *(n for n in ("config.yaml", "hydra.yaml", "overrides.yaml") if (hydra_dir / n).is_file()),
+        )
+
+
 def _record_failure(job_dir: Path, error: str) -> None:
     import json
 
-    from museum.atomic import write_atomic
+    from museum.written import record, write_recorded
 
     log.error("job %s failed: %s", job_dir.name, error)
     path = failure_path(job_dir)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(path, json.dumps({"status": "failed", "error": error}, indent=1))
+        record(path.parent.parent, f"{path.parent.name}/")
+        write_recorded(path, json.dumps({"status": "failed", "error": error}, indent=1))
     except OSError as err:  # a full or read-only disk: the line above is all we can leave
         log.error("could not record the failure in %s: %s", path, err.strerror)
 

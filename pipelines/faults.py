@@ -155,11 +155,14 @@ def wait_for(condition: Callable[[], bool], timeout: float) -> bool:
 
 
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
-    """Every file below ``folder`` with its size and mtime (to show nothing was touched)."""
+    """Every file below ``folder`` with its size and mtime (to show nothing was touched); a folder's lock
+    is left out: every writer that tries the folder takes it, if only to be refused."""
+    from museum.folder_lock import LOCK_FILE
+
     return {
         str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
         for p in sorted(folder.rglob("*"))
-        if p.is_file() and ".hydra" not in p.parts
+        if p.is_file() and ".hydra" not in p.parts and p.name != LOCK_FILE
     }
 
 
@@ -200,19 +203,24 @@ def report(tmp: Path, *dirs: Path, out: str = "report"):
 # --- 1. --fresh deletes only what museum wrote ---------------------------------------------------------
 
 
-def _fresh_with_bad_override(tmp: Path, inside: str):
-    """``paper --fresh mode=bogus`` on D, a folder museum's pipeline made, holding the file ``inside``.
-    Returns the run and whether that file is still there."""
+def _fresh_with_bad_override(tmp: Path, inside: str, ours: bool):
+    """``paper --fresh mode=bogus`` on D, a folder museum's pipeline made, holding the file ``inside`` (recorded
+    as museum's when ``ours``). Returns the run and whether that file is still there."""
+    from museum.written import record
+
     (tmp / "D" / inside).parent.mkdir(parents=True)
     (tmp / "D" / ".museum-paper").write_text("{}")
     (tmp / "D" / inside).write_text("x")
+    if ours:  # as museum records what it writes (museum.written)
+        record(tmp / "D", ".museum-paper", f"{Path(inside).parent}/")
+        record((tmp / "D" / inside).parent, Path(inside).name)
     proc = run_module("pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
     return proc, (tmp / "D" / inside).is_file()
 
 
 @case(1, "paper --fresh with a bad override on a folder of museum's: exit 2, nothing deleted")
 def fresh_with_bad_override_keeps_files(tmp: Path):
-    proc, kept = _fresh_with_bad_override(tmp, "report/report.md")  # museum's: --fresh would delete it
+    proc, kept = _fresh_with_bad_override(tmp, "report/report.md", ours=True)  # --fresh would delete it
     return proc.returncode == 2 and kept and clean(
         proc
     ) and "bogus" in proc.stderr, f"{summary_of(proc)}; report.md kept: {kept}"
@@ -220,7 +228,7 @@ def fresh_with_bad_override_keeps_files(tmp: Path):
 
 @case(1, "paper --fresh on a folder with a user's file, and a bad override: refused at once, naming the file")
 def fresh_refuses_a_users_file_before_composing_any_job(tmp: Path):
-    proc, kept = _fresh_with_bad_override(tmp, "notes/a.txt")
+    proc, kept = _fresh_with_bad_override(tmp, "notes/a.txt", ours=False)
     named = "D/notes" in proc.stderr and "bogus" not in proc.stderr  # the jobs were not composed
     return proc.returncode == 2 and kept and named and clean(proc), f"{summary_of(proc)}; a.txt kept: {kept}"
 
@@ -237,7 +245,8 @@ def fresh_refuses_a_foreign_folder(tmp: Path):
 
 @case(
     1,
-    "paper into an --out with ',' and \"'\": runs; --fresh refuses while a user file is inside, then cleans",
+    "paper into an --out with ',' and \"'\": runs; --fresh refuses while a file museum did not write is inside "
+    "(even one named like a log), then cleans",
 )
 def fresh_deletes_only_museum_files(tmp: Path):
     out = tmp / "pa,per's"
@@ -250,16 +259,21 @@ def fresh_deletes_only_museum_files(tmp: Path):
     refused = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
     untouched = snapshot(out) == before
     mine.unlink()
-    stale = next(out.glob("simplest/*/episodes")) / "ep_007.mcap"
-    stale.write_bytes(b"museum-named")  # a name museum writes: --fresh may delete it
+    named_like_ours = next(out.glob("simplest/*/episodes")) / "ep_007.mcap"
+    named_like_ours.write_bytes(b"a user's file")  # a name museum writes, but not written by museum
+    also_refused = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
+    kept = named_like_ours.read_bytes() == b"a user's file"
+    named_like_ours.unlink()
     fresh = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
     held = (
         refused.returncode == 2 and "my_notes.txt" in refused.stderr and untouched
-        and fresh.returncode == 0 and not stale.exists() and (out / "report" / "report.html").is_file()
+        and also_refused.returncode == 2 and "ep_007.mcap" in also_refused.stderr and kept
+        and fresh.returncode == 0 and (out / "report" / "report.html").is_file()
     )  # fmt: skip
     return (
         held,
-        f"refused: {summary_of(refused)}; files untouched: {untouched}; then --fresh exit {fresh.returncode}, stale log gone: {not stale.exists()}",
+        f"refused: {summary_of(refused)}; files untouched: {untouched}; a file named like a log refused: "
+        f"{also_refused.returncode}, kept: {kept}; then --fresh exit {fresh.returncode}",
     )
 
 

@@ -22,16 +22,12 @@ import argparse
 import itertools
 import json
 import os
-import re
-import shutil
 import signal
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
-
-from museum.layout import REPORT_FILES
 
 PRESETS = ("simplest", "extended")
 MARKER = ".museum-paper"
@@ -95,59 +91,32 @@ def planned_episodes() -> int:
 
 # --- what museum wrote in DIR (so that --fresh deletes nothing else) ---------------------------------
 
-_TEMP = r"\..+\.tmp\d+"
-_OWNED = {
-    "out": {"dirs": {"simplest": "sweep", "extended": "sweep", "report": "report"}, "files": [re.escape(MARKER)]},
-    "sweep": {"dirs": {}, "files": [r"multirun\.yaml", r"sweep\.json", _TEMP], "job_dirs": True,
-              "extra_dirs": {".museum_failures": "failures", ".submitit": "anything"}},
-    "failures": {"dirs": {}, "files": [r".+\.json", _TEMP]},
-    "anything": {"dirs": {}, "files": [r".*"], "any_dirs": True},  # a launcher's own folder (submitit)
-    "job": {"dirs": {".hydra": "hydra", "episodes": "episodes"},
-            "files": [r"summary\.csv", r"job\.json", r".+\.log", _TEMP]},
-    "hydra": {"dirs": {}, "files": [r"(config|hydra|overrides)\.yaml"]},
-    "episodes": {"dirs": {}, "files": [r"ep_\d+\.(mcap|rrd)", r"\.museum_rows\.json", _TEMP]},
-    "report": {"dirs": {}, "files": [*REPORT_FILES, _TEMP]},
-}  # fmt: skip
 
+def _entries(out: Path) -> list[Path]:
+    """What ``out`` holds besides museum's bookkeeping (its lock and manifest)."""
+    from museum.written import BOOKKEEPING
 
-def foreign_entries(folder: Path, kind: str = "out") -> list[Path]:
-    """Everything under ``folder`` that museum's paper pipeline does not write (links count as foreign)."""
-    rules = _OWNED[kind]
-    out = []
-    for entry in sorted(folder.iterdir()):
-        name = entry.name
-        if entry.is_symlink():
-            out.append(entry)
-        elif entry.is_dir():
-            sub = rules["dirs"].get(name) or rules.get("extra_dirs", {}).get(name)
-            if sub is None and rules.get("job_dirs") and (entry / ".hydra").is_dir():
-                sub = "job"
-            if sub is None and rules.get("any_dirs"):
-                sub = kind
-            if sub is None:
-                out.append(entry)
-            else:
-                out.extend(foreign_entries(entry, sub))
-        elif not any(re.fullmatch(p, name) for p in rules["files"]):
-            out.append(entry)
-    return out
+    return [p for p in sorted(out.iterdir()) if p.name not in BOOKKEEPING]
 
 
 def refuse_fresh_unless_ours(out: Path) -> None:
-    """Raise PipelineError, naming what, if ``--fresh`` may not empty ``out``: it holds anything museum did
-    not write, or is not a folder."""
+    """Raise PipelineError, naming what, if ``--fresh`` may not empty ``out``: it is not a folder, or not one
+    the pipeline made, or it holds anything that no manifest of museum's names (``museum.written``)."""
+    from museum.folder_lock import LOCK_FILE
+    from museum.written import unrecorded
+
     if not out.exists():
         return
     if not out.is_dir():
         raise PipelineError(f"--out {out} exists and is not a directory; give a folder for the results.")
-    if not any(out.iterdir()):
+    if not _entries(out):
         return
     if not (out / MARKER).is_file():
         raise PipelineError(
             f"--fresh refuses to empty {out}: it is not a folder made by pipelines.paper (no {MARKER} "
             "file) and holds other files; nothing was deleted. Give a new or empty --out folder."
         )
-    foreign = foreign_entries(out)
+    foreign = unrecorded(out, keep=(out / LOCK_FILE, out / MARKER))
     if foreign:
         shown = ", ".join(str(p) for p in foreign[:5]) + (
             f" and {len(foreign) - 5} more" if len(foreign) > 5 else ""
@@ -159,14 +128,14 @@ def refuse_fresh_unless_ours(out: Path) -> None:
 
 
 def clear_for_fresh(out: Path) -> None:
-    """Delete museum's earlier results in ``out``; refuse, deleting nothing, if it holds anything else."""
+    """Delete exactly what museum recorded writing in ``out``; refuse, deleting nothing, if it holds
+    anything else."""
+    from museum.folder_lock import LOCK_FILE
+    from museum.written import remove_recorded
+
     refuse_fresh_unless_ours(out)  # again, right before deleting: the folder may have changed meanwhile
-    if not out.exists():
-        return
-    for entry in list(out.iterdir()):
-        if entry.name == MARKER:
-            continue
-        shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
+    if out.exists():
+        remove_recorded(out, keep=(out / LOCK_FILE, out / MARKER))
 
 
 def prepare_out(out: Path, fresh: bool) -> None:
@@ -175,12 +144,13 @@ def prepare_out(out: Path, fresh: bool) -> None:
         raise PipelineError(f"--out {out} exists and is not a directory; give a folder for the results.")
     if fresh:
         clear_for_fresh(out)
-    from museum.atomic import write_atomic
+    from museum.written import record, write_recorded
 
-    new = not out.exists() or not any(out.iterdir())
+    new = not out.exists() or not _entries(out)
     out.mkdir(parents=True, exist_ok=True)
     if new or (out / MARKER).is_file():
-        write_atomic(out / MARKER, json.dumps({"written_by": "museum pipelines.paper"}))
+        write_recorded(out / MARKER, json.dumps({"written_by": "museum pipelines.paper"}))
+        record(out, *(f"{p}/" for p in (*PRESETS, "report")))
     elif not os.access(out, os.W_OK):
         raise OSError(13, "Permission denied", str(out))
 
@@ -289,6 +259,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cap", type=int, default=POWER_CAP, help="--powered: episodes per job at most")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both sweeps")
     args = ap.parse_args(argv)
+    if args.cap < 1:
+        print(f"pipelines.paper: --cap {args.cap} is not allowed; give the most episodes per job "
+              f"--powered may run, a whole number of at least 1 (default {POWER_CAP}).", file=sys.stderr)  # fmt: skip
+        return 2
+    from museum.atomic import os_error_text
+    from museum.folder_lock import FolderBusy, FolderLock
+
+    if args.out.exists() and not args.out.is_dir():
+        print(f"pipelines.paper: --out {args.out} exists and is not a directory; give a folder for the "
+              "results.", file=sys.stderr)  # fmt: skip
+        return 2
+    try:
+        lock = FolderLock(args.out, "pipelines.paper").acquire()
+    except FolderBusy as err:
+        print(f"pipelines.paper: {err}", file=sys.stderr)
+        return 1
+    except OSError as err:
+        print(f"pipelines.paper: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
+        return 1
+    try:
+        return _main(args)
+    finally:
+        lock.release()
+
+
+def _main(args: argparse.Namespace) -> int:
     from museum.atomic import os_error_text
     from museum.procs import stop_on_sigterm
 

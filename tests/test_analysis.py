@@ -240,18 +240,16 @@ def test_the_report_groups_by_target_motion_model(tmp_path, small_cfg):
     assert "n=2," in per_arm and "n=6," not in per_arm  # the paper's tables: random_walk episodes only
 
 
-def test_every_file_the_report_writes_is_declared(tmp_path, small_cfg):
-    """pipelines.paper --fresh deletes only declared report files: an undeclared one would block it."""
-    import re
-
-    from museum.layout import REPORT_FILES
+def test_every_file_the_report_writes_is_recorded_as_museums(tmp_path, small_cfg):
+    """pipelines.paper --fresh deletes only what museum recorded writing: an unrecorded report file would
+    block it."""
+    from museum.written import BOOKKEEPING, recorded
 
     run_job(small_cfg("learn", steps=300), tmp_path / "job")
     assert build_report([tmp_path / "job"], tmp_path / "out") == 2
-    written = [p.name for p in (tmp_path / "out").iterdir()]
-    assert "claims.md" in written and "report.html" in written
-    for name in written:
-        assert any(re.fullmatch(pattern, name) for pattern in REPORT_FILES), name
+    written = {p.name for p in (tmp_path / "out").iterdir()} - set(BOOKKEEPING)
+    assert {"claims.md", "report.html", "episodes.csv"} <= written
+    assert written <= recorded(tmp_path / "out")
 
 
 def test_the_report_names_the_model_each_verdict_comes_from(tmp_path, small_cfg):
