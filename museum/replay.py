@@ -34,6 +34,31 @@ def resolve(path: Path, episode: int | None) -> Path:
     return path
 
 
+RRD_MAGIC = b"RRF"
+"""how a rerun recording file begins (``RRF2`` today)"""
+
+
+def check_save_path(save: Path, source: Path) -> None:
+    """Refuse (ValueError) a --save path that would overwrite the log being replayed or any file that is
+    not a rerun recording (an MCAP log, a user's file): museum overwrites only what it could have written."""
+    if not save.exists():
+        return
+    if save.is_dir():
+        raise ValueError(f"--save {save} is a directory; give a .rrd file path.")
+    if save.resolve() == source.resolve():
+        raise ValueError(f"--save {save} is the log being replayed; give another path for the .rrd file.")
+    try:
+        with open(save, "rb") as stream:
+            head = stream.read(len(RRD_MAGIC))
+    except OSError as err:
+        raise ValueError(f"--save {save} cannot be read ({err.strerror}); give another path.") from err
+    if head != RRD_MAGIC:
+        raise ValueError(
+            f"--save {save} exists and is not a rerun recording (.rrd); museum overwrites only a recording, "
+            "never an episode log or another file: give a new path or remove it yourself."
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Replay an episode log in the rerun viewer.")
     ap.add_argument("path", type=Path, help="an episode log (.mcap) or a job dir")
@@ -44,16 +69,14 @@ def main(argv: list[str] | None = None) -> int:
     from museum.logs.rerun_view import blueprint, build_recording, recording_for, save_rrd
 
     try:
-        log = read_episode(resolve(args.path, args.episode))
+        source = resolve(args.path, args.episode)
+        if args.save:
+            check_save_path(args.save, source)
+        log = read_episode(source)
     except (ValueError, LogError) as err:
         print(f"museum.replay: {err}", file=sys.stderr)
         return 2
     if args.save:
-        if args.save.exists() and args.save.is_dir():
-            print(
-                f"museum.replay: --save {args.save} is a directory; give a .rrd file path.", file=sys.stderr
-            )
-            return 2
         try:
             print(save_rrd(log, args.save))
         except OSError as err:

@@ -86,3 +86,29 @@ def test_saved_recording_holds_the_blueprint(tmp_path, small_cfg):
         assert name in dump, name
     timeline = dump[dump.index("TimePanelBlueprint:timeline") :]
     assert "[step]" in timeline[:4000]
+
+
+@pytest.mark.parametrize("target", ["the log itself", "another episode log", "a user's file"])
+def test_save_never_overwrites_a_log_or_a_file_that_is_not_a_recording(learn_job, tmp_path, target):
+    from museum.job import episode_path
+
+    log = episode_path(learn_job, 0)
+    save = {"the log itself": log, "another episode log": tmp_path / "other.mcap", "a user's file": tmp_path / "thesis.tex"}[target]  # fmt: skip
+    if target == "another episode log":
+        shutil.copyfile(log, save)
+    elif target == "a user's file":
+        save.write_text("chapter 1")
+    before = save.read_bytes()
+    proc = run_module("museum.replay", str(log), "--save", str(save), cwd=tmp_path)
+    assert proc.returncode == 2 and "--save" in proc.stderr and "Traceback" not in proc.stderr
+    assert save.read_bytes() == before
+
+
+def test_save_replaces_a_recording(learn_job, tmp_path):
+    from museum.job import episode_path
+
+    out = tmp_path / "again.rrd"
+    shutil.copyfile(episode_path(learn_job, 0).with_suffix(".rrd"), out)
+    proc = run_module("museum.replay", str(episode_path(learn_job, 0)), "--save", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert verify(out).returncode == 0
