@@ -9,8 +9,9 @@ from __future__ import annotations
 import sys
 
 if __name__ == "__main__":  # run as a program: the workers' server imports beside this process's imports
-    from analysis.report_start import start_workers_early
+    from analysis.report_start import start_workers_early, stop_quietly_while_starting
 
+    stop_quietly_while_starting()
     start_workers_early(sys.argv[1:])
 
 import base64
@@ -565,6 +566,20 @@ def update_readme(readme: Path, table: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The report's command line; Ctrl-C or SIGTERM ends it within a second, its workers with it, the
+    folder's earlier report untouched (exit 130)."""
+    from museum.procs import stop_on_sigterm
+
+    stop_on_sigterm()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("analysis.report: stopped; the report folder holds what it held before (a report's files are "
+              "replaced only together, at its end).", file=sys.stderr)  # fmt: skip
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     args = parser().parse_args(argv)
     for d in args.dirs:
         if not d.exists():

@@ -58,10 +58,33 @@ def start_workers_early(argv: Sequence[str]) -> None:
         pass
 
 
+def _stopped_while_starting(signum, frame) -> NoReturn:
+    import os
+    import sys
+
+    print("analysis.report: stopped before it read anything; nothing was written.", file=sys.stderr)
+    try:
+        from museum.pools import end_forkserver
+
+        end_forkserver()  # it may be importing for seconds yet
+    finally:
+        os._exit(130)
+
+
+def stop_quietly_while_starting() -> None:
+    """Until the report's ``main`` takes Ctrl-C and SIGTERM over, either ends the process at once with one
+    line: a stop during the second of imports before it would be a KeyboardInterrupt traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, _stopped_while_starting)
+    signal.signal(signal.SIGTERM, _stopped_while_starting)
+
+
 def cli() -> None:
     """Console-script entry point (``museum-report``): the early start, then the report."""
     import sys
 
+    stop_quietly_while_starting()
     start_workers_early(sys.argv[1:])
     from analysis.report import main
 

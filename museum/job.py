@@ -9,7 +9,6 @@ configuration stops the job before anything is run or written (docs/reliability.
 
 from __future__ import annotations
 
-import ctypes
 import json
 import logging
 import os
@@ -28,7 +27,7 @@ from museum.episode import episode_row, memory_estimate, run_episode
 from museum.folder_lock import FolderBusy, FolderLock
 from museum.layout import EPISODE_FILE, EPISODES, episode_path
 from museum.metrics import METRIC_NAMES
-from museum.procs import on_death, stop_on_sigterm
+from museum.procs import stop_on_sigterm
 from museum.provenance import UNKNOWN_CODE, code_version, provenance
 from museum.written import record, write_recorded
 
@@ -73,24 +72,10 @@ def _stop_episode(signum, frame) -> None:
         raise KeyboardInterrupt(f"signal {signum}")
 
 
-def _die_with_job(job: int) -> None:
-    """A worker must not outlive its job process (killed by -9 or the OOM killer). Its parent is the
-    forkserver, which lives as long as any worker does, so the worker watches the job process itself;
-    the kernel's parent-death signal (Linux) covers the forkserver dying too."""
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-    on_death(job, lambda: os._exit(1))
-
-
-def _worker_init(job: int) -> None:
+def _worker_init() -> None:
     global _IS_WORKER
     _IS_WORKER = True
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the process group; the job decides
     signal.signal(signal.SIGTERM, _stop_episode)
-    _die_with_job(job)
 
 
 def _pool(n: int) -> Executor:
@@ -104,7 +89,7 @@ def _pool(n: int) -> Executor:
         # workers start from a forkserver that holds the compiled kernel already (museum.pools)
         _POOL = (
             n,
-            process_pool(n, preload=("museum.warm",), initializer=_worker_init, initargs=(os.getpid(),)),
+            process_pool(n, preload=("museum.warm",), initializer=_worker_init),
         )
     return _POOL[1]
 
@@ -136,13 +121,9 @@ def stop_pool() -> None:
         return
     pool = _POOL[1]
     _POOL = None
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
-        try:
-            proc.terminate()
-        except (OSError, AttributeError):
-            pass
-    from museum.pools import end_forkserver, end_workers
+    from museum.pools import end_forkserver, end_workers, terminate_workers
 
+    terminate_workers(pool)
     end_workers(pool)  # each abandons its episode and removes its temp file first
     end_forkserver()  # workers still being started (the server preloading) are never forked
     pool.shutdown(wait=True, cancel_futures=True)

@@ -14,6 +14,8 @@ import multiprocessing
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
+DIE_WITH_OWNER = "MUSEUM_SERVER_DIES_WITH_OWNER"
+"""set, to the owner's pid, for a forkserver started from its owner's main thread (``museum.server_signals``)"""
 START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 
 
@@ -32,7 +34,7 @@ def context(preload: Sequence[str] = ()) -> multiprocessing.context.BaseContext:
     (only the first pool of a process starts the server, so its preload is the one that counts)."""
     ctx = multiprocessing.get_context(START_METHOD)
     if START_METHOD == "forkserver":
-        ctx.set_forkserver_preload(list(preload))
+        ctx.set_forkserver_preload(["museum.server_signals", *preload])
     return ctx
 
 
@@ -40,10 +42,26 @@ def start_server(preload: Sequence[str] = ()) -> None:
     """Start the forkserver now (it imports ``preload``), so that the first pool later forks its workers
     at once; nothing where there is no forkserver."""
     context(preload)
-    if START_METHOD == "forkserver":
-        from multiprocessing import forkserver
+    if START_METHOD != "forkserver":
+        return
+    import signal
+    import threading
+    from multiprocessing import forkserver
 
+    if threading.current_thread() is not threading.main_thread():
         forkserver.ensure_running()
+        return
+    # the server is born ignoring Ctrl-C (a disposition exec keeps): the owner decides what Ctrl-C means,
+    # and a server interrupted in the middle of its imports would print a traceback
+    import os
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ[DIE_WITH_OWNER] = str(os.getpid())  # started from the main thread: it may die with us
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        os.environ.pop(DIE_WITH_OWNER, None)
 
 
 def process_pool(
@@ -52,10 +70,40 @@ def process_pool(
     initializer: Callable[..., None] | None = None,
     initargs: tuple = (),
 ) -> ProcessPoolExecutor:
-    """A ProcessPoolExecutor whose workers are started safely (see the module doc)."""
+    """A ProcessPoolExecutor whose workers are started safely (see the module doc), ignore Ctrl-C (their
+    owner decides) and die with the process that made the pool (``worker_start``); ``initializer`` then
+    runs in each."""
+    import os
+
+    start_server(preload)
     return ProcessPoolExecutor(
-        workers, mp_context=context(preload), initializer=initializer, initargs=initargs
+        workers,
+        mp_context=context(preload),
+        initializer=worker_start,
+        initargs=(os.getpid(), initializer, initargs),
     )
+
+
+def worker_start(owner: int, initializer: Callable[..., None] | None, initargs: tuple) -> None:
+    """Every pool worker, first: ignore Ctrl-C, which reaches the whole process group (the owner stops the
+    pool); and never outlive the pool's owner (killed by -9 or the OOM killer). A worker's parent is the
+    forkserver, which lives as long as any worker does, so the worker watches the owner itself; the
+    kernel's parent-death signal (Linux) covers the forkserver dying too."""
+    import ctypes
+    import os
+    import signal
+
+    from museum.procs import on_death
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    on_death(owner, lambda: os._exit(1))
+    if initializer is not None:
+        initializer(*initargs)
 
 
 class LazyPool:
@@ -84,10 +132,19 @@ class LazyPool:
     def __enter__(self) -> LazyPool:
         return self
 
-    def __exit__(self, *exc) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    def __exit__(self, kind, value, traceback) -> None:
+        if self._pool is None:
+            return
+        pool, self._pool = self._pool, None
+        if kind is None:
+            pool.shutdown(wait=True, cancel_futures=True)
+            return
+        # stopped (Ctrl-C, SIGTERM) or failed: the workers' work is of no use now, end them at once, and
+        # the server, which may still be importing (a later pool starts another)
+        pool.shutdown(wait=False, cancel_futures=True)
+        terminate_workers(pool)
+        end_workers(pool, grace=0.2)
+        end_forkserver()
 
 
 def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None:
@@ -105,6 +162,19 @@ def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None
             pass
 
     threading.Thread(target=start, daemon=True).start()
+
+
+def terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM every worker of ``pool`` (those of a job abandon their episode at the next chunk)."""
+    try:
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+    except RuntimeError:  # the pool's manager thread changed the dict meanwhile
+        procs = []
+    for proc in procs:
+        try:
+            proc.terminate()
+        except (OSError, AttributeError, ValueError):
+            pass
 
 
 WORKER_GRACE = 2.0

@@ -259,6 +259,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cap", type=int, default=POWER_CAP, help="--powered: episodes per job at most")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both sweeps")
     args = ap.parse_args(argv)
+    from museum.procs import stop_on_sigterm
+
+    stop_on_sigterm()
     if args.cap < 1:
         print(f"pipelines.paper: --cap {args.cap} is not allowed; give the most episodes per job "
               f"--powered may run, a whole number of at least 1 (default {POWER_CAP}).", file=sys.stderr)  # fmt: skip
@@ -280,6 +283,11 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     try:
         return _main(args)
+    except KeyboardInterrupt:  # a stop outside the sweeps (composing, the report): the same one line
+        print(
+            "[paper] stopped; finished episodes are kept, rerun the same command to resume", file=sys.stderr
+        )
+        return 130
     finally:
         lock.release()
 

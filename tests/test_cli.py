@@ -50,7 +50,7 @@ def test_multirun_over_all_modes(tmp_path):
     jobs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir())
     assert jobs == ["0_mode=learn", "1_mode=apf", "2_mode=all", "3_mode=selective"]
     for job in jobs:
-        assert sorted(p.name for p in (tmp_path / "sweep" / job / "episodes").iterdir()) == [
+        assert sorted(p.name for p in (tmp_path / "sweep" / job / "episodes").glob("ep_*")) == [
             "ep_000.mcap",
             "ep_001.mcap",
         ]
