@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from museum.config import Config, compose, speed_factors
+from museum.config import Config, compose, identity, speed_factors
 from museum.metrics import N_SUMS, metrics_from_sums
 
 ACTION_TYPES = ("discrete", "velocity")
@@ -105,6 +105,8 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self._seed, self._episode = cfg.seed, -1
         self._entry = None
         self._kernel = kernel
+        self._identity = identity(cfg)
+        """the configuration this env was made for: everything above is derived from it"""
 
     @functools.cache  # noqa: B019 -- PettingZoo asks for the very same object per agent
     def observation_space(self, agent: str):
@@ -128,7 +130,16 @@ class MuseumParallelEnv(_pettingzoo_base()):
         )
         from museum.kernel_data import new_sensing
 
+        self._check_cfg()
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"museum env: reset options={options!r} is not allowed; give a dict such as "
+                             "{'episode': 3}, or None.")  # fmt: skip
         options = options or {}
+        unknown = sorted(set(options) - {"episode"})
+        if unknown:
+            raise ValueError(
+                f"museum env: reset option {unknown[0]!r} is not known; the one option is 'episode'."
+            )
         episode = options.get("episode", 0 if seed is not None else self._episode + 1)
         for name, value, high in (("seed", seed, 2**128 - 1), ("options['episode']", episode, 2**63 - 1)):
             if value is not None and not (isinstance(value, int | np.integer) and not isinstance(value, bool)
@@ -177,9 +188,27 @@ class MuseumParallelEnv(_pettingzoo_base()):
             self._entry = step.overloads[tuple(step.typeof_pyval(a) for a in args)].entry_point
         return self._entry
 
+    def _check_cfg(self) -> None:
+        """The env's ``cfg`` is still the configuration it was made for (a changed value is checked and
+        named: the env derived its spaces and parameters from the old one)."""
+        from museum.config import identity_diff, validate
+
+        now = identity(self.cfg)
+        if now == self._identity:
+            return
+        validate(self.cfg)  # a bad value: ConfigError naming it
+        raise ValueError(
+            f"museum env: its cfg changed after the env was made ({identity_diff(self._identity, now)}); "
+            "the env's spaces and parameters come from the cfg it was made with: make a new env, "
+            "parallel_env(cfg=...)."
+        )
+
     def step(self, actions: dict[str, Any]):
         if not self.agents:
             raise RuntimeError("museum env: step() after the episode ended; call reset().")
+        if not isinstance(actions, dict):
+            raise ValueError(f"museum env: step({actions!r}) is not allowed; give a dict of actions by agent, "
+                             f"e.g. {{'robot_0': ...}} for agents robot_0 .. robot_{self.n_robots - 1}.")  # fmt: skip
         unknown = sorted(set(actions) - set(self.agents))
         if unknown:
             raise ValueError(f"museum env: {unknown[0]!r} is not an agent of this env; agents: "

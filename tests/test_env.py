@@ -1,5 +1,7 @@
 """museum.env: PettingZoo's own API and seed tests, and the env against museum.run's episodes."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -241,3 +243,35 @@ def test_the_readme_example_runs(capsys):
     exec(compile(block, "README.md", "exec"), {})
     waste = float(capsys.readouterr().out.strip())
     assert 0.0 <= waste <= 100.0
+
+
+def test_bad_reset_and_step_arguments_are_named():
+    from museum.config import Config, LearnMode
+    from museum.env import parallel_env
+
+    env = parallel_env(cfg=Config(mode=LearnMode(), steps=300))
+    env.reset(seed=0)
+    for call, needle in (
+        (lambda: env.reset(options=[1]), "reset options=[1]"),
+        (lambda: env.reset(options={"epsiode": 1}), "'epsiode' is not known"),
+        (lambda: env.step(None), "step(None)"),
+        (lambda: env.step([0, 1]), "step([0, 1])"),
+    ):
+        with pytest.raises(ValueError, match=re.escape(needle)):
+            call()
+
+
+def test_a_cfg_changed_after_the_env_was_made_is_checked_and_refused():
+    from museum.config import Config, ConfigError, LearnMode
+    from museum.env import parallel_env
+
+    env = parallel_env(cfg=Config(mode=LearnMode(), steps=300))
+    env.reset(seed=0)
+    env.cfg.steps = -5
+    with pytest.raises(ConfigError, match="steps=-5"):
+        env.reset(seed=0)
+    env.cfg.steps = 500
+    with pytest.raises(ValueError, match="steps 300 -> 500"):
+        env.reset(seed=0)
+    env.cfg.steps = 300
+    env.reset(seed=0)  # as made: fine again
