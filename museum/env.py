@@ -134,12 +134,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
         if options is not None and not isinstance(options, dict):
             raise ValueError(f"museum env: reset options={options!r} is not allowed; give a dict such as "
                              "{'episode': 3}, or None.")  # fmt: skip
-        options = options or {}
-        unknown = sorted(set(options) - {"episode"})
-        if unknown:
-            raise ValueError(
-                f"museum env: reset option {unknown[0]!r} is not known; the one option is 'episode'."
-            )
+        options = options or {}  # other keys are left alone: PettingZoo's own tests pass some
         episode = options.get("episode", 0 if seed is not None else self._episode + 1)
         for name, value, high in (("seed", seed, 2**128 - 1), ("options['episode']", episode, 2**63 - 1)):
             if value is not None and not (isinstance(value, int | np.integer) and not isinstance(value, bool)

@@ -253,7 +253,6 @@ def test_bad_reset_and_step_arguments_are_named():
     env.reset(seed=0)
     for call, needle in (
         (lambda: env.reset(options=[1]), "reset options=[1]"),
-        (lambda: env.reset(options={"epsiode": 1}), "'epsiode' is not known"),
         (lambda: env.step(None), "step(None)"),
         (lambda: env.step([0, 1]), "step([0, 1])"),
     ):
