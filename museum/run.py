@@ -207,6 +207,14 @@ def launcher_error_text(err: Exception) -> str | None:
     )
 
 
+def _raised_by_hydra(err: Exception) -> bool:
+    """The error was raised in Hydra's own code (its reading of the command line and defaults)."""
+    import traceback
+
+    frames = list(traceback.walk_tb(err.__traceback__))
+    return bool(frames) and frames[-1][0].f_globals.get("__name__", "").startswith("hydra.")
+
+
 def _stop_with_parent() -> None:
     """When started by a pipeline (PARENT_ENV), SIGTERM ourselves once it dies, even by kill -9."""
     import os
@@ -217,6 +225,77 @@ def _stop_with_parent() -> None:
     parent = os.environ.get(PARENT_ENV, "")
     if parent.isdigit():
         on_death(int(parent), lambda: os.kill(os.getpid(), signal.SIGTERM), every=0.5)
+
+
+HYDRA_FLAGS_WITH_VALUE = {"--cfg", "-c", "--package", "-p", "--info", "-i", "--config-path", "-cp",
+                          "--config-name", "-cn", "--config-dir", "-cd", "--shell-completion", "-sc",
+                          "--experimental-rerun"}  # fmt: skip
+"""Hydra's command-line flags that take the next argument as their value (``python -m museum.run --help``)"""
+
+
+def _override_values(value) -> list:
+    """The values an override's value stands for: each choice of a sweep, or the one value."""
+    from hydra.core.override_parser.types import ChoiceSweep, Glob
+
+    if isinstance(value, ChoiceSweep):
+        return list(value.list)
+    if isinstance(value, Glob):
+        return []  # a glob of a group's option names: strings
+    return [value]
+
+
+def bool_fields() -> set[str]:
+    """Every config field that is true or false, by its dotted name (``resume``, ``mode.coordination``)."""
+    import dataclasses
+
+    from museum.config import MODE_SCHEMAS, SECTIONS, Config
+
+    out = {f.name for f in dataclasses.fields(Config) if f.type == "bool"}
+    for where, schemas in (*((n, [c]) for n, c in SECTIONS.items()), ("mode", MODE_SCHEMAS.values())):
+        out |= {
+            f"{where}.{f.name}" for schema in schemas for f in dataclasses.fields(schema) if f.type == "bool"
+        }
+    return out
+
+
+def override_problem(args: list[str]) -> str | None:
+    """One paragraph for an override whose value Hydra would take in the wrong sense: a config group given
+    something other than an option's name (``mode=1``, ``record=false``: Hydra's traceback), or a true/false
+    field given a number (``resume=1``: OmegaConf would read it as true). None when every override is
+    fine, or when one does not parse (Hydra then says why)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    from museum.config import CONF_DIR
+
+    overrides, skip = [], False
+    for arg in args:
+        if skip or arg.startswith("-"):
+            skip = arg in HYDRA_FLAGS_WITH_VALUE
+            continue
+        if "=" in arg:
+            overrides.append(arg)
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except HydraException:
+        return None
+    groups = {p.name for p in CONF_DIR.iterdir() if p.is_dir() and p.name != "hydra"}
+    bools = bool_fields()
+    for o in parsed:
+        key = o.key_or_group
+        values = _override_values(o.value())
+        if key in groups:
+            items = [item for v in values for item in (v if isinstance(v, list) else [v])]  # mode=[a,b]
+            bad = [v for v in items if not isinstance(v, str)]
+            if bad:
+                options = sorted(p.stem for p in (CONF_DIR / key).glob("*.yaml"))
+                return (f"{key}={bad[0]!r} is not allowed: {key} is a config group, and takes the name of "
+                        f"one of its options: {', '.join(options)}.")  # fmt: skip
+        elif key.removeprefix("+") in bools:
+            bad = [v for v in values if not isinstance(v, bool)]
+            if bad:
+                return f"{key}={bad[0]!r} is not allowed; {key} must be true or false."
+    return None
 
 
 def cli() -> None:
@@ -231,6 +310,10 @@ def cli() -> None:
     from museum.atomic import os_error_text
     from museum.procs import stop_on_sigterm
 
+    problem = override_problem(sys.argv[1:])
+    if problem is not None:
+        print(f"museum.run: {problem}", file=sys.stderr)
+        sys.exit(2)
     register_configs()
     user_wants_traces = "HYDRA_FULL_ERROR" in os.environ
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises instead of printing a trace; we print one line
@@ -257,6 +340,9 @@ def cli() -> None:
         if launcher_text is not None:
             print(f"museum.run: {launcher_text}", file=sys.stderr)
             sys.exit(1)
+        if isinstance(err, ValueError) and _raised_by_hydra(err):  # its command line, as Hydra reads it
+            print(f"museum.run: {err}", file=sys.stderr)
+            sys.exit(2)
         if not isinstance(err, OSError):
             raise
         print(f"museum.run: {os_error_text(err)}; give a writable run or sweep dir (hydra.run.dir=..., "

@@ -31,6 +31,15 @@ def test_run_writes_logs_and_table(tmp_path):
         ("seed=1.5", "1.5"),
         ("foo=1", "foo"),
         ("+foo=1", "foo"),
+        ("mode=1", "mode=1 is not allowed: mode is a config group"),
+        ("targets=nan", "targets=nan"),
+        ("record=false", "record=False"),
+        ("team=[1,2]", "team"),
+        ("mode=learn,7", "mode=7"),
+        ("resume=1", "resume=1 is not allowed; resume must be true or false"),
+        ("progress=0", "progress=0"),
+        ("mode.coordination=1", "mode.coordination=1"),
+        ("learn.tracking_credit=1", "learn.tracking_credit"),
     ],
 )
 def test_bad_input_is_a_clear_error(tmp_path, override, needle):
@@ -41,6 +50,11 @@ def test_bad_input_is_a_clear_error(tmp_path, override, needle):
     assert needle in proc.stderr + proc.stdout
     assert "Traceback" not in proc.stderr + proc.stdout
     assert not (tmp_path / "run" / "episodes" / "ep_000.mcap").exists()
+
+
+def test_flags_hydra_refuses_together_are_one_paragraph(tmp_path):
+    proc = run_module("museum.run", "-m", "mode=learn,apf", "--cfg", "job", cwd=tmp_path, timeout=120)
+    assert proc.returncode == 2 and "Only one of" in proc.stderr and "Traceback" not in proc.stderr
 
 
 def test_multirun_over_all_modes(tmp_path):
