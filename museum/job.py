@@ -186,12 +186,18 @@ def _episode_logs(job_dir: Path) -> dict[int, Path]:
 
 
 def _read_identity(path: Path) -> tuple[dict | None, dict | None]:
-    """(summary, identity) of a complete museum log, (None, None) for an incomplete or foreign file."""
-    from museum.logs.reader import LogError, read_summary
+    """(summary, identity) of a complete museum log, (None, None) for an incomplete, damaged (a chunk's
+    bytes fail the data CRC) or foreign file."""
+    from museum.logs.reader import LogError, data_intact, read_summary
 
     try:
         summary = read_summary(path)
     except LogError:
+        return None, None
+    if data_intact(path) is False:
+        log.warning(
+            f"{path}: its data fails its CRC (damaged after it was written); it is not kept as complete"
+        )
         return None, None
     ident = summary.get("identity")
     return summary, ident if isinstance(ident, dict) else {}

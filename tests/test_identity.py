@@ -142,3 +142,22 @@ def test_episodes_of_two_codes_in_one_cell_are_pooled_only_when_asked(tmp_path, 
     assert "pooled by --allow-mixed-code" in md.split("## Problems")[1]
     assert re.search(r"\| apf +\|", md.split("## Problems")[0])
     assert set(pd.read_csv(tmp_path / "out" / "episodes.csv")["code"]) == {old, new}
+
+
+def test_resume_does_not_keep_a_log_whose_full_rate_chunk_is_damaged(tmp_path, small_cfg):
+    """The summary chunk reads fine, but a byte of the state chunk changed: the log is redone."""
+    from museum.job import episode_path, run_job
+    from museum.logs.reader import data_intact, read_episode
+
+    cfg = small_cfg("apf", steps=2000)
+    cfg.workers = 1
+    run_job(cfg, tmp_path)
+    log = episode_path(tmp_path, 1)
+    good = log.read_bytes()
+    damaged = bytearray(good)
+    damaged[len(good) // 2] ^= 0xFF
+    log.write_bytes(bytes(damaged))
+    assert read_summary(log)["episode"] == 1 and data_intact(log) is False
+    run_job(cfg, tmp_path)
+    assert log.read_bytes() == good  # redone: the same seed, the same bytes
+    read_episode(log)

@@ -303,3 +303,46 @@ def log_fingerprint(path: str | Path) -> str | None:
         return None
     finally:
         os.close(fd)
+
+
+DATA_END_BYTES = 1 + 8 + 4
+"""an MCAP DataEnd record: opcode 0x0F, its length, the CRC of the data section before it"""
+
+
+def data_intact(path: str | Path) -> bool | None:
+    """Whether every byte of a log's data section (its chunks) is as written: the CRC32 the writer
+    recorded in the DataEnd record, against the bytes -- no decompression, about a millisecond a log.
+    None when the log records no such CRC (written before logs did) or has no readable summary."""
+    import os
+    import zlib
+
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        size = os.fstat(fd).st_size
+        if size < FOOTER_BYTES + DATA_END_BYTES:
+            return None
+        footer = os.pread(fd, FOOTER_BYTES, size - FOOTER_BYTES)
+        if footer[0] != 0x02 or footer[-len(MCAP_MAGIC) :] != MCAP_MAGIC:
+            return None
+        end = int.from_bytes(footer[9:17], "little") or size - FOOTER_BYTES  # the summary's start
+        data_end = os.pread(fd, DATA_END_BYTES, end - DATA_END_BYTES)
+        if len(data_end) != DATA_END_BYTES or data_end[0] != 0x0F:
+            return None
+        want = int.from_bytes(data_end[9:13], "little")
+        if want == 0:
+            return None
+        crc, at = 0, 0
+        while at < end - DATA_END_BYTES:
+            block = os.pread(fd, min(1 << 20, end - DATA_END_BYTES - at), at)
+            if not block:
+                return False
+            crc = zlib.crc32(block, crc)
+            at += len(block)
+        return crc == want
+    except OSError:
+        return None
+    finally:
+        os.close(fd)

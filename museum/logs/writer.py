@@ -129,7 +129,8 @@ def write_episode(
         # no attachment index: museum writes no attachments, and the upstream writer would point a summary
         # offset at the empty group (pymcap-cli doctor: SUMMARY_OFFSET_WITHOUT_GROUP)
         indexes = IndexType.ALL & ~IndexType.ATTACHMENT
-        writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True, index_types=indexes)
+        writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True,
+                        index_types=indexes)  # fmt: skip
         writer.start(profile=PROFILE, library="museum")
         ch = _Channels(writer)
         writer.add_metadata("config", {"yaml": config_yaml or ""})
