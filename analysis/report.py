@@ -272,8 +272,9 @@ def claim_rows(dirs: list[Path], allow_mixed_code: bool = False) -> tuple[pd.Dat
 
 
 def md_escape(text: object) -> str:
-    """Text from logs, safe in markdown: HTML entities, and markdown's own punctuation backslashed."""
-    out = html.escape(str(text), quote=False)
+    """Text from logs, safe in markdown: on one line (a newline in a config value would start a heading or
+    a bullet), HTML entities, and markdown's own punctuation backslashed."""
+    out = html.escape(" ".join(str(text).splitlines()), quote=False)
     return "".join("\\" + c if c in "\\`*[]|" else c for c in out)
 
 

@@ -310,16 +310,70 @@ def _gib(n: float) -> str:
     return f"{n / 2**30:,.1f} GiB" if n >= 2**30 else f"{n / 2**20:,.1f} MiB"
 
 
+WORKER_MEMORY = 64 * 2**20
+"""memory of one worker process beside its episode's data (the interpreter, numpy, numba and the loaded
+kernel, less what it shares with the server it was forked from)"""
+
+
+def check_workers(cfg: Config) -> None:
+    """Refuse more worker processes than the cores this process may use: a job is bound by the processor,
+    so more would only share the same cores and each cost its own memory."""
+    from museum.pools import cpu_count
+
+    if cfg.workers > cpu_count():
+        raise ConfigError(
+            f"workers={cfg.workers} is more than the {cpu_count()} cores this process may use; give workers "
+            f"from 1 to {cpu_count()}, or 0 for one per core."
+        )
+
+
 def check_memory(cfg: Config, n_workers: int, recording: bool) -> None:
     """Refuse, before allocating anything, a job whose episodes cannot fit in memory."""
-    one = memory_estimate(cfg, recording)
+    one = memory_estimate(cfg, recording) + WORKER_MEMORY
     need = one * n_workers
     limit = available_memory()
     if need > limit:
         raise ConfigError(
-            f"this job needs about {_gib(need)} of memory ({_gib(one)} per episode x {n_workers} worker(s)), "
+            f"this job needs about {_gib(need)} of memory ({_gib(one)} per worker x {n_workers} worker(s)), "
             f"more than the {_gib(limit)} available (steps={cfg.steps}, scenario.n_robots={cfg.scenario.n_robots}, "
             f"record={cfg.record.format}); use fewer steps or robots, record=none, or workers=1."
+        )
+
+
+def disk_estimate(cfg: Config) -> int:
+    """At most about how many bytes one episode's log takes: its full-rate state and poses as stored,
+    before compression (zstd keeps about half), plus the light channels."""
+    from museum.metrics import mask_words
+
+    s, r = cfg.scenario, cfg.record
+    if r.format == "none":
+        return 0
+    per_step = 8 * s.n_robots + 8 * s.n_targets + 4 * s.n_robots * mask_words(s.n_targets) + 5 * s.n_robots
+    poses = (cfg.steps // r.pose_every + 1) * (33 * (s.n_robots + s.n_targets) + 40)
+    rrd = 2 if r.format == "mcap_rerun" else 1
+    return rrd * (per_step * cfg.steps + poses) + 64 * 1024
+
+
+def check_disk(cfg: Config, job_dir: Path, episodes: int) -> None:
+    """Refuse a job whose logs would not fit on the disk of ``job_dir``, naming the estimate and the space."""
+    import shutil
+
+    need = disk_estimate(cfg) * episodes
+    if not need:
+        return
+    folder = job_dir
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return
+    if need > free:
+        raise JobError(
+            f"the logs of this job's {episodes:,} episodes would take up to about {_gib(need)} "
+            f"({_gib(disk_estimate(cfg))} each at steps={cfg.steps}, scenario.n_robots={cfg.scenario.n_robots}, "
+            f"record={cfg.record.format}), more than the {_gib(free)} free on the disk of {job_dir}; use fewer "
+            "episodes or steps, record=none, or a dir on a larger disk; nothing was run or written."
         )
 
 
@@ -358,14 +412,12 @@ class Progress:
 # --- the job ----------------------------------------------------------------------------------------
 
 
-def _prepare(cfg: Config, job_dir: Path) -> dict[int, dict]:
-    """Check the job dir and what it holds before anything is written; returns the rows to keep."""
-    rows = existing_rows(cfg, job_dir)
+def _prepare(job_dir: Path) -> None:
+    """Make the job dir's episodes folder, and remove what killed writers left (their temp files)."""
     (job_dir / EPISODES).mkdir(parents=True, exist_ok=True)
     record(job_dir, f"{EPISODES}/")
     remove_stale_temp_files(job_dir / EPISODES)
     remove_stale_temp_files(job_dir)
-    return rows
 
 
 def run_job(
@@ -395,6 +447,7 @@ def start_job(
     validate(cfg)  # a Config changed after it was built is checked again
     started = time.perf_counter()
     recording = job_dir is not None and cfg.record.format != "none"
+    check_workers(cfg)
     n_workers = worker_count(cfg)
     check_memory(cfg, n_workers, recording)
     rows: dict[int, dict] = {}
@@ -407,7 +460,10 @@ def start_job(
                     f"{job_dir} exists and is not a directory; give a run or sweep dir that is one."
                 )
             lock = FolderLock(job_dir, "museum.run").acquire()  # one writer per job dir, until finish()
-            rows = _prepare(cfg, job_dir)
+            rows = existing_rows(cfg, job_dir)
+            if recording:
+                check_disk(cfg, job_dir, cfg.episodes - len(rows))
+            _prepare(job_dir)
             if config_yaml is None:
                 from omegaconf import OmegaConf
 

@@ -182,6 +182,7 @@ def test_markdown_escapes_markup_from_logs():
     from analysis.report import md_escape
 
     assert md_escape("<script>x</script>|[a](b)") == "&lt;script&gt;x&lt;/script&gt;\\|\\[a\\](b)"
+    assert md_escape("tag\n# heading\r\n- bullet") == "tag # heading - bullet"
 
 
 def test_an_arm_of_two_configurations_is_not_pooled():

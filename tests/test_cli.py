@@ -137,3 +137,46 @@ def test_a_launcher_that_fails_is_one_paragraph_naming_the_launcher_and_what_to_
     assert launcher_error_text(raise_inside("museum.job", ValueError("x"))) is None
     full = OSError(28, "No space left on device", "/out/sweep.json")
     assert launcher_error_text(raise_inside("hydra_plugins.hydra_joblib_launcher._core", full)) is None
+
+
+def test_more_workers_than_cores_is_refused(tmp_path, small_cfg):
+    from museum.config import ConfigError
+    from museum.job import run_job
+    from museum.pools import cpu_count
+
+    cfg = small_cfg("apf", steps=100)
+    cfg.workers = cpu_count() + 1
+    with pytest.raises(ConfigError, match=f"workers={cpu_count() + 1} is more than the {cpu_count()} cores"):
+        run_job(cfg, tmp_path / "job")
+    assert not (tmp_path / "job").exists()
+
+
+def test_a_job_whose_logs_would_not_fit_on_the_disk_is_refused_naming_both(tmp_path, small_cfg, monkeypatch):
+    import shutil
+
+    from museum.job import JobError, disk_estimate, run_job
+
+    cfg = small_cfg("apf", steps=2000)
+    cfg.episodes = 1000
+    real = shutil.disk_usage
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: real(p)._replace(free=disk_estimate(cfg) * 999))
+    with pytest.raises(
+        JobError, match=r"1,000 episodes would take up to about .* more than the .* free"
+    ) as err:
+        run_job(cfg, tmp_path / "job")
+    assert "nothing was run or written" in str(err.value)
+    assert not (tmp_path / "job" / "episodes").exists()
+    cfg.episodes = 2  # what fits runs
+    cfg.workers = 1
+    run_job(cfg, tmp_path / "job")
+
+
+def test_the_disk_estimate_bounds_a_real_log(tmp_path, small_cfg):
+    from museum.job import disk_estimate, episode_path, run_job
+
+    for mode, n in (("learn", 2), ("apf", 2)):
+        cfg = small_cfg(mode, steps=5000)
+        cfg.workers, cfg.episodes = 1, 1
+        run_job(cfg, tmp_path / mode)
+        size = episode_path(tmp_path / mode, 0).stat().st_size
+        assert size <= disk_estimate(cfg) <= 4 * size
