@@ -174,7 +174,7 @@ def test_a_job_whose_logs_would_not_fit_on_the_disk_is_refused_naming_both(tmp_p
 def test_the_disk_estimate_bounds_a_real_log(tmp_path, small_cfg):
     from museum.job import disk_estimate, episode_path, run_job
 
-    for mode, n in (("learn", 2), ("apf", 2)):
+    for mode in ("learn", "apf"):
         cfg = small_cfg(mode, steps=5000)
         cfg.workers, cfg.episodes = 1, 1
         run_job(cfg, tmp_path / mode)
