@@ -180,3 +180,12 @@ def test_the_disk_estimate_bounds_a_real_log(tmp_path, small_cfg):
         run_job(cfg, tmp_path / mode)
         size = episode_path(tmp_path / mode, 0).stat().st_size
         assert size <= disk_estimate(cfg) <= 4 * size
+
+
+@pytest.mark.parametrize("cap", ["0", "-5"])
+def test_the_paper_pipeline_checks_cap_before_any_work(tmp_path, cap, capsys):
+    from pipelines.paper import main
+
+    assert main(["--out", str(tmp_path / "p"), "--powered", "--cap", cap]) == 2
+    assert f"--cap {cap} is not allowed" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists()
