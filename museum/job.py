@@ -315,15 +315,21 @@ WORKER_MEMORY = 64 * 2**20
 kernel, less what it shares with the server it was forked from)"""
 
 
+WORKERS_PER_CORE = 4
+"""at most this many worker processes per core: a job is bound by the processor, so more only share the
+same cores, each with its own memory (the memory check counts that too)"""
+
+
 def check_workers(cfg: Config) -> None:
-    """Refuse more worker processes than the cores this process may use: a job is bound by the processor,
-    so more would only share the same cores and each cost its own memory."""
+    """Refuse far more worker processes than the cores this process may use."""
     from museum.pools import cpu_count
 
-    if cfg.workers > cpu_count():
+    most = WORKERS_PER_CORE * cpu_count()
+    if cfg.workers > most:
         raise ConfigError(
-            f"workers={cfg.workers} is more than the {cpu_count()} cores this process may use; give workers "
-            f"from 1 to {cpu_count()}, or 0 for one per core."
+            f"workers={cfg.workers} is more than {most} ({WORKERS_PER_CORE} per core of the {cpu_count()} this "
+            f"process may use), which would only slow the job; give workers from 1 to {most}, or 0 for one "
+            "per core."
         )
 
 
@@ -514,6 +520,8 @@ class RunningJob:
         self.lock = lock
         """the job dir's lock, held from ``start_job`` until the job is finished or abandoned"""
         self.n_workers, self.on_episode, self.started = n_workers, on_episode, started
+        self.started_at = time.time() - (time.perf_counter() - started)
+        """when the job started, as wall-clock time (job.json)"""
         self.todo = [k for k in range(cfg.episodes) if k not in rows]
         self.target_dir = str(job_dir) if job_dir is not None else None
         """where the workers write the logs (None: no logs)"""
@@ -563,7 +571,7 @@ class RunningJob:
             ordered = [self.rows[k] for k in sorted(self.rows)]
             if self.job_dir is not None:
                 seconds = time.perf_counter() - self.started
-                _write_summary(self.job_dir, self.cfg, ordered, seconds, len(self.todo))
+                _write_summary(self.job_dir, self.cfg, ordered, seconds, len(self.todo), self.started_at)
             return ordered
         except OSError as err:
             stop_pool()
@@ -576,8 +584,8 @@ class RunningJob:
             return
         try:
             done = complete_on_disk(self.cfg, self.job_dir)
-            info = {"status": "interrupted", "complete": done, "episodes": self.cfg.episodes,
-                    "error": f"stopped with {done} of {self.cfg.episodes} episode logs complete"}  # fmt: skip
+            info = job_info(self.cfg, "interrupted", self.started_at, complete=done, episodes=self.cfg.episodes,
+                            error=f"stopped with {done} of {self.cfg.episodes} episode logs complete")  # fmt: skip
             write_recorded(self.job_dir / "job.json", json.dumps(info, indent=1))
         finally:
             if self.lock is not None:
@@ -636,7 +644,9 @@ def _label(cfg: Config) -> str:
     return f"{cfg.scenario.name} {cfg.team.name} {cfg.scenario.n_robots}r {m.name}{extra}"
 
 
-def _write_summary(job_dir: Path, cfg: Config, rows: list[dict], seconds: float, simulated: int) -> None:
+def _write_summary(
+    job_dir: Path, cfg: Config, rows: list[dict], seconds: float, simulated: int, started: float
+) -> None:
     import csv
     import io
 
@@ -646,17 +656,32 @@ def _write_summary(job_dir: Path, cfg: Config, rows: list[dict], seconds: float,
     writer.writeheader()
     writer.writerows(rows)
     write_recorded(job_dir / "summary.csv", buf.getvalue())
-    info = {
-        "status": "complete",
+    info = job_info(
+        cfg, "complete", started, episodes=len(rows), simulated=simulated, seconds=round(seconds, 3)
+    )
+    write_recorded(job_dir / "job.json", json.dumps(info, indent=1))
+
+
+def _utc(t: float) -> str:
+    from datetime import UTC, datetime
+
+    return datetime.fromtimestamp(t, UTC).isoformat(timespec="seconds")
+
+
+def job_info(cfg: Config, status: str, started: float, **facts) -> dict:
+    """What job.json says of a job (the run catalog reads it): its status and ``facts``, when it started
+    and ended (UTC), the configuration with its identity hash, and the code that ran it."""
+    return {
+        "status": status,
         "label": _label(cfg),
-        "episodes": len(rows),
-        "simulated": simulated,
-        "seconds": round(seconds, 3),
+        **facts,
+        "planned": cfg.episodes,
+        "started": _utc(started),
+        "finished": _utc(time.time()),
         "config_hash": identity_hash(identity(cfg)),
         **provenance(),
         "config": asdict(cfg),
     }
-    write_recorded(job_dir / "job.json", json.dumps(info, indent=1))
 
 
 def format_table(rows: list[dict]) -> str:

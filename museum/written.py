@@ -21,9 +21,13 @@ BOOKKEEPING = (WRITTEN, ".museum.lock")
 def record(folder: str | Path, *names: str) -> None:
     """Record that museum wrote ``names`` (relative to ``folder``; ``name/`` for a folder) in ``folder``.
     A disk that cannot take the line leaves the entry unrecorded: --fresh will then keep it, the safe way."""
-    if not names:
+    new = [n for n in dict.fromkeys(names) if n and "\n" not in n]
+    if new:
+        known = recorded(folder)  # each name once: a rerun that writes nothing changes nothing
+        new = [n for n in new if n not in known]
+    if not new:
         return
-    line = "".join(f"{name}\n" for name in names if name and "\n" not in name)
+    line = "".join(f"{name}\n" for name in new)
     try:
         fd = os.open(Path(folder) / WRITTEN, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_CLOEXEC, 0o644)
     except OSError:

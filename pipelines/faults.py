@@ -842,19 +842,29 @@ def state_index_wider_than_a_byte_is_refused(tmp: Path):
 # --- 12. environment errors ----------------------------------------------------------------------------
 
 
-@case(12, "disk full (a 300 KiB tmpfs): exit 1, one line naming the file and 'No space left', files intact")
+@case(
+    12,
+    "disk full (a 300 KiB tmpfs): a run that would not fit refused up front naming the estimate and the "
+    "free space; a report that fills it: exit 1, one line naming the file and 'No space left'; files intact",
+)
 def disk_full_is_one_line(tmp: Path):
     disk = tmp / "disk"
+    logs = job(tmp, "logs")
     with mounted(disk, "-t", "tmpfs", "-o", "size=300k", "tmpfs") as ok:
         if not ok:
             return None, "skipped: cannot mount a tmpfs here (needs root)"
         (disk / "keep.txt").write_text("mine")
         proc = run_module(RUN, *run_cmd(str(disk / "run"), "episodes=4", "steps=20000", "workers=2"), cwd=tmp)
+        refused = proc.returncode == 1 and clean(proc) and "would take up to about" in proc.stderr
+        refused = refused and "free on the disk" in proc.stderr and not (disk / "run" / "episodes").exists()
+        (disk / "filler").write_bytes(b"x" * 200_000)  # what the report writes then cannot fit
+        report_run = report(tmp, logs, out=str(disk / "report"))
         kept = (disk / "keep.txt").read_text() == "mine"
         temps = list(disk.rglob(".*tmp*"))
-        named = "No space left" in proc.stderr and str(disk / "run") in proc.stderr  # the reason and the file
-        held = proc.returncode == 1 and clean(proc) and named and kept and not temps
-        return held, f"{summary_of(proc)}; keep.txt intact: {kept}; temp files: {len(temps)}"
+        named = "No space left" in report_run.stderr and str(disk / "report") in report_run.stderr
+        held = refused and report_run.returncode == 1 and clean(report_run) and named and kept and not temps
+        return held, (f"run: {summary_of(proc)}; report: {summary_of(report_run)}; keep.txt intact: {kept}; "
+                      f"temp files: {len(temps)}")  # fmt: skip
 
 
 @case(12, "read-only run dir, report --out and replay --save: exit 1, one line each, nothing changed")

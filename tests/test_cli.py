@@ -1,5 +1,7 @@
 """The command line: a run writes its job dir; bad input is one clear message, no traceback."""
 
+import re
+
 import pytest
 
 from museum.logs.reader import read_summary
@@ -139,14 +141,14 @@ def test_a_launcher_that_fails_is_one_paragraph_naming_the_launcher_and_what_to_
     assert launcher_error_text(raise_inside("hydra_plugins.hydra_joblib_launcher._core", full)) is None
 
 
-def test_more_workers_than_cores_is_refused(tmp_path, small_cfg):
+def test_far_more_workers_than_cores_is_refused(tmp_path, small_cfg):
     from museum.config import ConfigError
     from museum.job import run_job
     from museum.pools import cpu_count
 
     cfg = small_cfg("apf", steps=100)
-    cfg.workers = cpu_count() + 1
-    with pytest.raises(ConfigError, match=f"workers={cpu_count() + 1} is more than the {cpu_count()} cores"):
+    cfg.workers = 4 * cpu_count() + 1
+    with pytest.raises(ConfigError, match=f"workers={4 * cpu_count() + 1} is more than {4 * cpu_count()}"):
         run_job(cfg, tmp_path / "job")
     assert not (tmp_path / "job").exists()
 
@@ -189,3 +191,12 @@ def test_the_paper_pipeline_checks_cap_before_any_work(tmp_path, cap, capsys):
     assert main(["--out", str(tmp_path / "p"), "--powered", "--cap", cap]) == 2
     assert f"--cap {cap} is not allowed" in capsys.readouterr().err
     assert not (tmp_path / "p").exists()
+
+
+def test_a_single_run_is_named_by_its_overrides(tmp_path):
+    proc = run_module("museum.run", "mode=learn", "learn.alpha=0.5", "episodes=1", "steps=50", "progress=false",
+                      cwd=tmp_path, timeout=120)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    (day,) = (tmp_path / "outputs" / "runs").iterdir()
+    (run,) = day.iterdir()
+    assert re.fullmatch(r"\d\d-\d\d-\d\d_learn\.alpha=0\.5,mode=learn", run.name), run.name

@@ -202,7 +202,7 @@ def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):
     assert proc.returncode != 0, said
     done = sorted(episodes.glob("ep_*.mcap"))
     assert 3 <= len(done) < 400, said
-    assert not list(episodes.glob(".*")), said  # no temporary file left behind
+    assert not list(episodes.glob(".*tmp*")), said  # no temporary file left behind
     for path in done:
         read_summary(path)  # every file that exists is complete
     assert (tmp_path / "run" / "job.json").is_file(), said
@@ -379,7 +379,7 @@ def test_sigterm_mid_sweep_records_the_running_and_the_queued_job_and_resume_com
         assert info["status"] == "interrupted", job
         logs = sorted((tmp_path / "sweep" / job / "episodes").glob("ep_*.mcap"))
         assert info["complete"] == len(logs) < 400
-        assert not list((tmp_path / "sweep" / job / "episodes").glob(".*"))
+        assert not list((tmp_path / "sweep" / job / "episodes").glob(".*tmp*"))
         for path in logs:
             read_summary(path)
     kept = {p: p.stat().st_mtime_ns for p in first.glob("ep_*.mcap")}
