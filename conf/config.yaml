@@ -18,7 +18,7 @@ hydra:
     sweep_report:
       _target_: museum.callbacks.SweepReport
   run:
-    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}${museum_suffix:${hydra.job.override_dirname}}
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}

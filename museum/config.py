@@ -361,6 +361,10 @@ def register_configs() -> None:
     cs.store(group="schema/team", name="base", node=TeamConfig)
     cs.store(group="schema/targets", name="base", node=TargetsConfig)
     cs.store(group="schema/record", name="base", node=RecordConfig)
+    from omegaconf import OmegaConf
+
+    # a single run's dir is named by its overrides, as a sweep's job dirs are (conf/config.yaml)
+    OmegaConf.register_new_resolver("museum_suffix", lambda text: f"_{text}" if text else "", replace=True)
 
 
 def compose(overrides: list[str] | tuple[str, ...] = ()) -> Config:

@@ -1,0 +1,165 @@
+"""The run catalog (analysis.runs, museum-runs): every stored job listed, filtered, sorted and compared
+from what is stored, with config fields by their dotted names."""
+
+import csv
+import json
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+
+from analysis import runs
+from tests.conftest import run_module
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    """A four-value learn.alpha sweep of 3 short episodes each."""
+    root = tmp_path_factory.mktemp("runs")
+    done = run_module("museum.run", "-m", "mode=learn", "learn.alpha=0.1,0.3,0.5,0.7", "episodes=3", "steps=400",
+                      f"hydra.sweep.dir={root}/sweep", "progress=false", cwd=root, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return root
+
+
+def listing(*args) -> tuple[int, str, str]:
+    import contextlib
+    import io
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = runs.main([*map(str, args)])
+    return status, out.getvalue(), err.getvalue()
+
+
+def as_csv(text: str) -> list[dict]:
+    return list(csv.DictReader(text.splitlines()))
+
+
+def test_every_job_is_listed_with_its_varying_field_its_status_and_metrics(sweep):
+    status, out, _ = listing(sweep, "--format", "csv")
+    assert status == 0
+    rows = as_csv(out)
+    assert [r["learn.alpha"] for r in rows] == ["0.1", "0.3", "0.5", "0.7"]
+    assert all(r["status"] == "complete" and r["episodes"] == "3" for r in rows)
+    assert "mode.name" not in rows[0]  # the same in every job: not a column
+    for r in rows:
+        waste = [float(e["waste_pct"]) for e in runs.episode_rows(Path(r["job"]))]
+        mean, low, high = runs.mean_interval(waste)
+        assert float(r["waste_pct"]) == pytest.approx(mean, rel=1e-5)
+        assert float(r["waste_pct_low"]) == pytest.approx(low, rel=1e-5)
+        assert float(r["waste_pct_high"]) == pytest.approx(high, rel=1e-5)
+        assert r["code"].startswith("0.") and "+" in r["code"]
+
+
+def test_the_interval_is_the_t_interval_by_hand():
+    mean, low, high = runs.mean_interval([1.0, 2.0, 3.0])
+    assert mean == 2.0 and high - mean == pytest.approx(4.303 * 1.0 / math.sqrt(3))
+    assert math.isnan(runs.mean_interval([5.0])[1])
+
+
+@pytest.mark.parametrize(
+    "where, alphas",
+    [
+        (["learn.alpha=0.3,0.5"], ["0.3", "0.5"]),
+        (["learn.alpha!=0.3"], ["0.1", "0.5", "0.7"]),
+        (["learn.alpha>0.4"], ["0.5", "0.7"]),
+        (["learn.alpha<=0.3"], ["0.1", "0.3"]),
+        (["learn.alpha>0.2", "learn.alpha<0.6"], ["0.3", "0.5"]),
+        (["mode.name=learn", "status=complete"], ["0.1", "0.3", "0.5", "0.7"]),
+        (["mode.name=apf"], []),
+    ],
+)
+def test_where_selects(sweep, where, alphas):
+    args = [a for w in where for a in ("--where", w)]
+    status, out, _ = listing(sweep, *args, "--columns", "learn.alpha", "--format", "csv")
+    assert status == 0 and [r["learn.alpha"] for r in as_csv(out)] == alphas
+
+
+def test_sort_columns_and_formats(sweep):
+    _, out, _ = listing(
+        sweep, "--sort=-learn.alpha", "--columns", "learn.alpha,waste_pct", "--format", "json"
+    )
+    rows = json.loads(out)
+    assert [r["learn.alpha"] for r in rows] == [0.7, 0.5, 0.3, 0.1]
+    assert set(rows[0]) == {"learn.alpha", "waste_pct", "waste_pct_low", "waste_pct_high"}
+    _, out, _ = listing(sweep, "--columns", "learn.alpha,status", "--format", "markdown")
+    assert out.splitlines()[0] == "| learn.alpha | status |" and len(out.splitlines()) == 6
+    _, out, _ = listing(sweep, "--columns", "learn.alpha,waste_pct", "--format", "table")
+    assert out.splitlines()[0].split() == ["learn.alpha", "waste_pct"] and "(4 jobs)" in out
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--where", "learn.alpha"], "is not a condition"),
+        (["--where", "learn.alfa=0.3"], "no listed job has a field 'learn.alfa'"),
+        (["--where", "mode.name>3"], "not a number"),
+        (["--sort", "nothing"], "--sort nothing"),
+    ],
+)
+def test_bad_arguments_are_one_line_and_exit_2(sweep, args, needle):
+    status, _, err = listing(sweep, *args)
+    assert status == 2 and needle in err and "Traceback" not in err
+
+
+def test_a_missing_folder_is_one_line(tmp_path):
+    status, _, err = listing(tmp_path / "nowhere")
+    assert status == 2 and "does not exist" in err
+
+
+def test_partial_failed_and_running_jobs_say_so(sweep, tmp_path):
+    from museum.folder_lock import FolderLock
+
+    root = tmp_path / "copy"
+    shutil.copytree(sweep / "sweep", root)
+    jobs = sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
+    info = json.loads((jobs[0] / "job.json").read_text())
+    info.update(status="interrupted", complete=2, error="stopped with 2 of 3 episode logs complete")
+    (jobs[0] / "job.json").write_text(json.dumps(info))
+    (root / ".museum_failures").mkdir(exist_ok=True)
+    (root / ".museum_failures" / f"{jobs[1].name}.json").write_text(
+        json.dumps({"status": "failed", "error": "JobError: boom"})
+    )
+    with FolderLock(jobs[2], "a test"):
+        _, out, _ = listing(root, "--format", "csv", "--columns", "job,status")
+    assert [r["status"] for r in as_csv(out)] == ["partial 2/3", "failed", "running", "complete"]
+    _, out, _ = listing(root, "--format", "json", "--columns", "job,status")
+    assert json.loads(out)[1]["error"] == "JobError: boom"
+
+
+def test_a_second_listing_comes_from_the_cache_and_a_changed_job_is_read_again(sweep, tmp_path, monkeypatch):
+    root = tmp_path / "copy"
+    shutil.copytree(sweep / "sweep", root)
+    first = listing(root, "--format", "csv")[1]
+    assert (root / runs.CACHE).is_file()
+    calls = []
+    real = runs.read_job
+    monkeypatch.setattr(runs, "read_job", lambda job: calls.append(job) or real(job))
+    assert listing(root, "--format", "csv")[1] == first and calls == []
+    job = sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))[0]
+    rows = runs.episode_rows(job)
+    rows[0]["waste_pct"] = str(float(rows[0]["waste_pct"]) + 50.0)
+    with open(job / "summary.csv", "w", newline="") as f:
+        out = csv.DictWriter(f, fieldnames=list(rows[0]))
+        out.writeheader()
+        out.writerows(rows)
+    again = as_csv(listing(root, "--format", "csv")[1])
+    assert calls == [job] and again[0]["waste_pct"] != as_csv(first)[0]["waste_pct"]
+
+
+def test_diff_of_two_jobs_pairs_their_episodes_and_names_the_field(sweep):
+    import numpy as np
+
+    from analysis.stats import paired_t_test
+
+    jobs = sorted(p for p in (sweep / "sweep").iterdir() if p.is_dir() and not p.name.startswith("."))
+    status, out, _ = listing("diff", jobs[0], jobs[3])
+    assert status == 0
+    assert "learn.alpha: 0.1 -> 0.7" in out and "paired on the 3 episodes" in out
+    a, b = (np.array([float(r["waste_pct"]) for r in runs.episode_rows(j)]) for j in (jobs[0], jobs[3]))
+    line = next(line for line in out.splitlines() if line.strip().startswith("waste_pct"))
+    assert f"= {a.mean() - b.mean():+.4g}" in line and f"p = {paired_t_test(a, b):.3g}" in line
+    status, out, _ = listing("diff", "learn.alpha=0.1", "learn.alpha=0.7", "--in", sweep)
+    assert status == 0 and "learn.alpha: 0.1 -> 0.7" in out
