@@ -3,7 +3,7 @@
 # Both work on a machine with only Python 3.11+, git and make.
 PYTHON ?= python3
 VENV ?= .venv
-EXTRAS ?= test,slurm,ray
+EXTRAS ?= test,slurm,ray,mlflow
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 

@@ -15,7 +15,8 @@ One row per job dir (a folder with ``job.json``, ``episodes/`` or Hydra's ``.hyd
 on a terminal, CSV otherwise). ``museum-runs diff A B`` compares two jobs (folders) or two selections
 (``KEY=VALUE[;KEY=VALUE]``): the config fields that differ, and each metric's difference with its 95%
 interval and test, paired on the episodes both ran (the same seed and index: the same scene), Welch's
-otherwise. Standard library only for listing, so that it starts at once; ``diff`` uses numpy and scipy.
+otherwise. ``museum-runs export --mlflow URI [DIR ...]`` sends stored jobs to MLflow (``museum.tracking``),
+each once. Standard library only for listing, so that it starts at once; ``diff`` uses numpy and scipy.
 """
 
 from __future__ import annotations
@@ -533,9 +534,66 @@ def diff_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def export_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="museum-runs export", description="Send stored jobs to an MLflow tracker."
+    )
+    ap.add_argument("dirs", nargs="*", type=Path, help="folders to look in (default: outputs/)")
+    ap.add_argument(
+        "--mlflow", required=True, metavar="URI", help="the tracking URI (sqlite:///PATH or http://HOST:PORT)"
+    )
+    ap.add_argument("--experiment", default="museum", help="the MLflow experiment (default: museum)")
+    return ap
+
+
+def export(dirs: list[Path], uri: str, experiment: str) -> str:
+    """Send every stored job under ``dirs`` to MLflow (``museum.tracking``): one run per job, nested under
+    its sweep's run; a job sent before is updated, never sent twice."""
+    from museum.tracking import Tracker, TrackingError
+
+    try:
+        tracker = Tracker(uri, experiment)
+    except TrackingError as err:
+        raise CatalogError(str(err)) from None
+    sent, skipped, parents = 0, [], {}
+    for job in job_dirs(dirs):
+        if _locked(job):
+            skipped.append(f"{job} (running)")
+            continue
+        info = _read_json(job / "job.json")
+        failure = _read_json(job.parent / ".museum_failures" / f"{job.name}.json")
+        status, error = (None, "")
+        if failure.get("status") == "failed":
+            status, error = "FAILED", str(failure.get("error", ""))
+        elif not info:
+            status, error = "KILLED", "no job.json: the job did not finish"
+        parent = None
+        if (job.parent / "multirun.yaml").is_file():
+            if job.parent not in parents:
+                parents[job.parent] = tracker.parent(job.parent, status="FINISHED")
+            parent = parents[job.parent]
+        tracker.sync_job(job, status=status, error=error, parent_id=parent)
+        sent += 1
+    lines = [
+        f"exported {sent} job(s) to {tracker.uri} (experiment {experiment!r}; a job sent before is updated)"
+    ]
+    lines += [f"skipped {s}" for s in skipped]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        if argv[:1] == ["export"]:
+            args = export_parser().parse_args(argv[1:])
+            dirs = args.dirs or [Path("outputs")]
+            missing = [d for d in dirs if not d.exists()]
+            if missing:
+                raise CatalogError(
+                    f"{missing[0]} does not exist; give folders holding runs (default: outputs/)."
+                )
+            sys.stdout.write(export(dirs, args.mlflow, args.experiment))
+            return 0
         if argv[:1] == ["diff"]:
             args = diff_parser().parse_args(argv[1:])
             sys.stdout.write(diff(args.a, args.b, args.dirs or [Path("outputs")]))

@@ -6,6 +6,7 @@ defaults:
   - targets: random_walk
   - mode: learn
   - record: mcap
+  - tracking: none
   - model: calibrated
   - launcher: local
   - experiment: null
@@ -26,4 +27,5 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [experiment, launcher, workers, progress, resume, episodes, steps, record]
+        exclude_keys: [experiment, launcher, workers, progress, resume, episodes, steps, record, tracking,
+          tracking.name, tracking.uri, tracking.experiment, tracking.log_episodes]

@@ -45,25 +45,38 @@ class SweepReport(Callback):
     and write ``sweep.json``."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        # other launchers run each job in a process of their own, which makes its own pool
-        if config.hydra.launcher.get("_target_") != BASIC_LAUNCHER:
-            return
         from omegaconf import OmegaConf
 
-        from museum import run
-        from museum.compose_once import keep_checked_configs
         from museum.config import from_dict
-        from museum.job import start_pool_in_background, worker_count
 
-        keep_checked_configs()
         try:
             tree = OmegaConf.to_container(config, resolve=False)
             tree.pop("hydra", None)
             primary = from_dict(OmegaConf.to_container(OmegaConf.create(tree), resolve=True))
         except Exception:  # the jobs themselves report a bad config; there is just no early pool then
             return
+        if primary.tracking.name != "none":
+            self._start_tracking(primary, Path(config.hydra.sweep.dir))
+        # other launchers run each job in a process of their own, which makes its own pool
+        if config.hydra.launcher.get("_target_") != BASIC_LAUNCHER:
+            return
+        from museum import run
+        from museum.compose_once import keep_checked_configs
+        from museum.job import start_pool_in_background, worker_count
+
+        keep_checked_configs()
         start_pool_in_background(worker_count(primary))
         run.PIPELINE = True  # each job finishes the one before it; on_multirun_end finishes the last
+
+    @staticmethod
+    def _start_tracking(primary, sweep_dir: Path) -> None:
+        """The sweep's parent run, made before its jobs; a tracker that cannot be used is each job's error."""
+        from museum.tracking import TrackingError, start_sweep
+
+        try:
+            start_sweep(primary, sweep_dir)
+        except TrackingError:
+            pass
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from museum import run
@@ -85,6 +98,12 @@ class SweepReport(Callback):
         except OSError as err:
             log.error(f"could not write {sweep_dir / 'sweep.json'}: {err.strerror}")
         bad = {name: job for name, job in jobs.items() if job["status"] != "complete"}
+        from museum.tracking import end_sweep
+
+        try:
+            end_sweep("FAILED" if bad else "FINISHED")
+        except Exception as err:  # the tracker went away meanwhile
+            log.error(f"could not end the sweep's tracked run ({type(err).__name__}: {err})")
         log.info(f"sweep {sweep_dir}: {len(jobs) - len(bad)} of {len(jobs)} jobs complete")
         for name, job in bad.items():
             log.error(f"  {job['status']}: {name}: {job['error']}")

@@ -300,6 +300,19 @@ class RecordConfig:
 
 
 @dataclass
+class TrackingConfig:
+    name: str = choice("none", ("none", "mlflow"))
+    """'none', or 'mlflow': every job an MLflow run, nested under one parent run per sweep (museum.tracking;
+    the extra ``pip install -e ".[mlflow]"``)"""
+    uri: str = ""
+    """the tracking URI; '' = an embedded store, sqlite:///<cwd>/outputs/mlflow.db (no server to start)"""
+    experiment: str = "museum"
+    """the MLflow experiment the runs go into"""
+    log_episodes: bool = False
+    """also copy each episode's MCAP log into the run's artifacts (else they are named by a tag)"""
+
+
+@dataclass
 class Config:
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
     team: TeamConfig = field(default_factory=TeamConfig)
@@ -309,6 +322,7 @@ class Config:
     """control mode: one of the schemas ApfMode, AdjustMode, LearnMode (config group ``mode``)"""
     learn: LearnConfig = field(default_factory=LearnConfig)
     record: RecordConfig = field(default_factory=RecordConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
     episodes: int = num(30, ge=1, le=10**6, integer=True)
     """episodes per configuration; an integer in [1, 1e6]"""
     steps: int = num(20000, ge=1, le=10**12, integer=True)
@@ -346,6 +360,7 @@ SECTIONS: dict[str, type] = {
     "behaviour": BehaviourConfig,
     "learn": LearnConfig,
     "record": RecordConfig,
+    "tracking": TrackingConfig,
 }
 
 
@@ -361,6 +376,7 @@ def register_configs() -> None:
     cs.store(group="schema/team", name="base", node=TeamConfig)
     cs.store(group="schema/targets", name="base", node=TargetsConfig)
     cs.store(group="schema/record", name="base", node=RecordConfig)
+    cs.store(group="schema/tracking", name="base", node=TrackingConfig)
     from omegaconf import OmegaConf
 
     # a single run's dir is named by its overrides, as a sweep's job dirs are (conf/config.yaml)
@@ -502,9 +518,10 @@ def speed_factors(cfg: Config) -> list[float]:
     return [float(cfg.team.lead_speed_factor)] + [1.0] * (cfg.scenario.n_robots - 1)
 
 
-IDENTITY_EXCLUDES = ("episodes", "workers", "progress", "resume", "record.format")
+IDENTITY_EXCLUDES = ("episodes", "workers", "progress", "resume", "record.format", "tracking.name", "tracking.uri",
+                     "tracking.experiment", "tracking.log_episodes")  # fmt: skip
 """fields that do not change what an episode log holds: how many episodes a job runs, how it runs them,
-and whether it also writes a .rrd view"""
+whether it also writes a .rrd view, and where it is tracked"""
 
 
 def flatten(tree: dict, prefix: str = "") -> dict[str, Any]:

@@ -54,10 +54,11 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
     multirun = hc.mode is not None and hc.mode.name == "MULTIRUN"
     if multirun:
         failure_path(job_dir).unlink(missing_ok=True)
-    job = None
+    job = config = None
     _record_hydra_files(job_dir, multirun)
     try:
         config = from_dict(OmegaConf.to_container(cfg, resolve=True))
+        _check_tracker(config)  # an unreachable tracker or a missing extra: before any episode runs
         if _RUNNING and _RUNNING[0][0].n_workers != worker_count(config):
             finish_running_job()  # its pool is not this job's size: finish it before the pool is replaced
         job = start_job(config, job_dir, config_yaml=OmegaConf.to_yaml(cfg, resolve=True))
@@ -66,6 +67,8 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
             print(f"museum.run: {err}", file=sys.stderr)
             sys.exit(2 if isinstance(err, ConfigError) else 1)
         _record_failure(job_dir, f"{type(err).__name__}: {err}")
+        if not isinstance(err, ConfigError):
+            _track(config, job_dir, multirun, "FAILED", f"{type(err).__name__}: {err}")
     except KeyboardInterrupt:
         stop_running_job()
         raise
@@ -98,20 +101,51 @@ def finish_running_job() -> list[dict] | None:
     job, job_dir, multirun = _RUNNING.pop()
     try:
         rows = job.finish()
+    except KeyboardInterrupt:
+        _track(job.cfg, job_dir, multirun, "KILLED")
+        raise
     except JobError as err:
+        _track(job.cfg, job_dir, multirun, "FAILED", f"{type(err).__name__}: {err}")
         if not multirun:
             print(f"museum.run: {err}", file=sys.stderr)
             sys.exit(1)
         _record_failure(job_dir, f"{type(err).__name__}: {err}")
         return None
     except Exception as err:  # one failing job must not stop the rest of a sweep
+        _track(job.cfg, job_dir, multirun, "FAILED", f"{type(err).__name__}: {err}")
         if not multirun:
             raise
         log.exception("job %s failed", job_dir)
         _record_failure(job_dir, f"{type(err).__name__}: {err}")
         return None
+    _track(job.cfg, job_dir, multirun)
     print(f"\n{job_dir}\n{format_table(rows)}")
     return rows
+
+
+def _check_tracker(config) -> None:
+    """The tracker the config asks for answers (museum.tracking), as a ConfigError naming it otherwise."""
+    if config.tracking.name == "none":
+        return
+    from museum.tracking import TrackingError, tracker_for
+
+    try:
+        tracker_for(config)
+    except TrackingError as err:
+        raise ConfigError(str(err)) from None
+
+
+def _track(config, job_dir: Path, multirun: bool, status: str | None = None, error: str = "") -> None:
+    """Send a job to its tracker; a tracker that fails now costs a line, not the job's results."""
+    if config is None or config.tracking.name == "none":
+        return
+    from museum.tracking import job_done
+
+    try:
+        job_done(config, job_dir, multirun, status, error)
+    except Exception as err:  # the results are stored; `museum-runs export` can send them later
+        log.error(f"job {job_dir.name}: could not send it to the tracker ({type(err).__name__}: {err}); its "
+                  "results are stored, `museum-runs export --mlflow URI` sends them later")  # fmt: skip
 
 
 def stop_running_job() -> None:
@@ -119,9 +153,10 @@ def stop_running_job() -> None:
     from museum.job import stop_pool
 
     if _RUNNING:
-        job, _, _ = _RUNNING.pop()
+        job, job_dir, multirun = _RUNNING.pop()
         stop_pool()
         job.abandon()
+        _track(job.cfg, job_dir, multirun, "KILLED")
 
 
 def _record_hydra_files(job_dir: Path, multirun: bool) -> None:
@@ -205,6 +240,15 @@ def launcher_error_text(err: Exception) -> str | None:
             "HYDRA_FULL_ERROR=1 shows the trace.",
         ]
     )
+
+
+def _end_tracked_sweep(status: str) -> None:
+    from museum.tracking import end_sweep
+
+    try:
+        end_sweep(status)
+    except Exception as err:  # the tracker went away meanwhile
+        log.error(f"could not end the sweep's tracked run ({type(err).__name__}: {err})")
 
 
 def _raised_by_hydra(err: Exception) -> bool:
@@ -324,6 +368,7 @@ def cli() -> None:
             main()
         except KeyboardInterrupt:
             stop_running_job()
+            _end_tracked_sweep("KILLED")
             raise
         except BaseException:
             finish_running_job()  # what stopped the sweep is not the queued job's fault: it still finishes

@@ -1,0 +1,2 @@
+# No experiment tracker: the logs, job.json and the run catalog (museum-runs) hold everything.
+name: none
