@@ -242,6 +242,23 @@ def launcher_error_text(err: Exception) -> str | None:
     )
 
 
+def _stopped_when_done(signum, frame) -> None:
+    import os
+
+    os.write(2, b"museum.run: stopped after the run ended; everything it wrote is complete.\n")
+    os._exit(130)
+
+
+def _quiet_stops_from_now() -> None:
+    """Once the work is done, a Ctrl-C or SIGTERM during the interpreter's shutdown (the pool's threads
+    joined, modules torn down) ends the process at once with one line, instead of an 'Exception ignored'
+    message or a silent -15."""
+    import signal
+
+    signal.signal(signal.SIGINT, _stopped_when_done)
+    signal.signal(signal.SIGTERM, _stopped_when_done)
+
+
 def _end_tracked_sweep(status: str) -> None:
     from museum.tracking import end_sweep
 
@@ -343,7 +360,37 @@ def override_problem(args: list[str]) -> str | None:
 
 
 def cli() -> None:
-    """Entry point: Hydra's main, with Ctrl-C, SIGTERM, a bad override, a launcher that fails (Ray that cannot
+    """Entry point (``_cli``), then an exit that does not leave a window for a stop: once the work is done, a
+    Ctrl-C or SIGTERM while the interpreter tears down (its signal handlers reset to the default by then)
+    would end it silently with -15, or print 'Exception ignored'. So the process flushes and ends itself
+    at once, after stopping its pool. Not when a launcher (Ray, submitit) is loaded: their own cleanup at
+    exit stops what they started."""
+    import os
+
+    try:
+        _cli()
+        code = 0
+    except SystemExit as done:
+        if isinstance(done.code, int) or done.code is None:
+            code = done.code or 0
+        else:
+            print(done.code, file=sys.stderr)
+            code = 1
+    if any(name in sys.modules for name in ("ray", "submitit")):
+        sys.exit(code)
+    _quiet_stops_from_now()
+    if "museum.job" in sys.modules:
+        from museum.job import shutdown_pool
+
+        shutdown_pool()
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+def _cli() -> None:
+    """Hydra's main, with Ctrl-C, SIGTERM, a bad override, a launcher that fails (Ray that cannot
     start or be joined) and an environment fault (a full, read-only or missing disk, met by Hydra itself while
     it makes the run dir) each ending in one paragraph."""
     import os

@@ -50,7 +50,7 @@ def cold_report(logs: Path, out: Path) -> subprocess.Popen:
         start_new_session=True,
     )  # fmt: skip
     deadline = time.monotonic() + 30
-    while len(living(proc.pid)) < 3 and time.monotonic() < deadline:  # itself, the tracker, the server
+    while len(living(proc.pid)) < 4 and time.monotonic() < deadline:  # itself, tracker, server, a worker
         time.sleep(0.02)
     time.sleep(0.3)
     return proc
