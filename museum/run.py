@@ -242,21 +242,13 @@ def launcher_error_text(err: Exception) -> str | None:
     )
 
 
-def _stopped_when_done(signum, frame) -> None:
-    import os
-
-    os.write(2, b"museum.run: stopped after the run ended; everything it wrote is complete.\n")
-    os._exit(130)
-
-
-def _quiet_stops_from_now() -> None:
-    """Once the work is done, a Ctrl-C or SIGTERM during the interpreter's shutdown (the pool's threads
-    joined, modules torn down) ends the process at once with one line, instead of an 'Exception ignored'
-    message or a silent -15."""
+def _ignore_stops_from_now() -> None:
     import signal
+    import threading
 
-    signal.signal(signal.SIGINT, _stopped_when_done)
-    signal.signal(signal.SIGTERM, _stopped_when_done)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def _end_tracked_sweep(status: str) -> None:
@@ -360,33 +352,14 @@ def override_problem(args: list[str]) -> str | None:
 
 
 def cli() -> None:
-    """Entry point (``_cli``), then an exit that does not leave a window for a stop: once the work is done, a
-    Ctrl-C or SIGTERM while the interpreter tears down (its signal handlers reset to the default by then)
-    would end it silently with -15, or print 'Exception ignored'. So the process flushes and ends itself
-    at once, after stopping its pool. Not when a launcher (Ray, submitit) is loaded: their own cleanup at
-    exit stops what they started."""
-    import os
-
+    """Entry point (``_cli``). Once the work is done, Ctrl-C and SIGTERM are ignored for the fraction of a
+    second the interpreter takes to tear down: its signal handlers are reset to the default by then, and a
+    stop there ended the process with a silent -15, or printed 'Exception ignored', after a run that had
+    written everything. The exit status is the run's."""
     try:
         _cli()
-        code = 0
-    except SystemExit as done:
-        if isinstance(done.code, int) or done.code is None:
-            code = done.code or 0
-        else:
-            print(done.code, file=sys.stderr)
-            code = 1
-    if any(name in sys.modules for name in ("ray", "submitit")):
-        sys.exit(code)
-    _quiet_stops_from_now()
-    if "museum.job" in sys.modules:
-        from museum.job import shutdown_pool
-
-        shutdown_pool()
-    logging.shutdown()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    finally:
+        _ignore_stops_from_now()
 
 
 def _cli() -> None:

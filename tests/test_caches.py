@@ -15,9 +15,19 @@ from museum.job import episode_path, run_job
 
 @pytest.fixture
 def two_tags(tmp_path):
-    """Two jobs alike but for their tag ('aa', 'bb'): their episode 1 logs are of one size, other content."""
-    for tag in ("aa", "bb"):
+    """Two jobs alike but for their tag, 'aa' and another of two letters, chosen so that their episode 1 logs
+    are of one size and other content (a tag changes the summary's bytes, not always the file's size)."""
+    run_job(Config(mode=ApfMode(), steps=200, episodes=2, workers=1, tag="aa"), tmp_path / "aa")
+    size = episode_path(tmp_path / "aa", 1).stat().st_size
+    for tag in ("bb", "cc", "dd", "ee", "ff", "gg", "hh", "ii", "jj", "kk"):
         run_job(Config(mode=ApfMode(), steps=200, episodes=2, workers=1, tag=tag), tmp_path / tag)
+        if episode_path(tmp_path / tag, 1).stat().st_size == size:
+            if tag != "bb":
+                (tmp_path / tag).rename(tmp_path / "bb")  # the tests name it "bb"
+            break
+        shutil.rmtree(tmp_path / tag)
+    else:
+        pytest.fail("no tag of ten gave a log of the same size")
     a, b = episode_path(tmp_path / "aa", 1), episode_path(tmp_path / "bb", 1)
     assert a.stat().st_size == b.stat().st_size and a.read_bytes() != b.read_bytes()
     return tmp_path
@@ -33,7 +43,8 @@ def test_a_log_swapped_for_another_of_its_size_and_time_is_read_again(two_tags):
     assert (log.stat().st_size, log.stat().st_mtime_ns) == (st.st_size, st.st_mtime_ns)
     notes: list[str] = []
     rows, _ = load_rows([two_tags / "aa"], workers=1, notes=notes)
-    assert rows.set_index("episode")["tag"].to_dict() == {0: "aa", 1: "bb"}
+    tags = rows.set_index("episode")["tag"].to_dict()
+    assert tags[0] == "aa" and tags[1] != "aa"
     assert len(notes) == 1 and "1 cached row(s) no longer matched" in notes[0]
 
 

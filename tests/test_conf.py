@@ -42,7 +42,17 @@ def hydra_conf():
 
 def test_the_group_list_is_the_conf_tree():
     groups = {g for g, _ in OPTIONS}
-    assert groups == {"experiment", "launcher", "mode", "model", "record", "scenario", "targets", "team"}
+    assert groups == {
+        "experiment",
+        "launcher",
+        "mode",
+        "model",
+        "record",
+        "scenario",
+        "targets",
+        "team",
+        "tracking",
+    }
 
 
 @pytest.mark.parametrize("group, option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])

@@ -399,6 +399,7 @@ def test_a_failure_finishing_the_job_before_is_recorded_against_that_job(tmp_pat
 
     class FailsToFinish:
         n_workers = 2
+        cfg = None  # untracked
 
         def finish(self):
             raise JobError("No space left on device: summary.csv")
