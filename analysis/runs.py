@@ -31,6 +31,8 @@ import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from museum.stored import flat_config, job_config, number, read_json, summary_rows
+
 METRICS = ("track_pct", "waste_pct", "busy_robots", "tracked_targets", "weight_diff_level")
 """the metrics the catalog summarises, by the names the episode rows use"""
 JOB_COLUMNS = ("job", "status", "started", "finished", "episodes", "version", "code", "git_commit",
@@ -62,37 +64,6 @@ def job_dirs(dirs: Iterable[Path]) -> list[Path]:
     return [Path(p) for p in sorted(found)]
 
 
-def _read_json(path: Path) -> dict:
-    try:
-        value = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return {}
-    return value if isinstance(value, dict) else {}
-
-
-def flat_config(tree: dict, prefix: str = "") -> dict:
-    """A config tree as ``{dotted.name: value}``; lists as JSON text, so that they compare and print."""
-    out: dict = {}
-    for key, value in tree.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(flat_config(value, f"{name}."))
-        else:
-            out[name] = json.dumps(value) if isinstance(value, list) else value
-    return out
-
-
-def _hydra_config(job: Path) -> dict:
-    """The config Hydra stored for a job that has no job.json yet (running, or failed early)."""
-    try:
-        import yaml
-
-        tree = yaml.safe_load((job / ".hydra" / "config.yaml").read_text())
-    except Exception:  # no such file, or not YAML: a job without a config
-        return {}
-    return tree if isinstance(tree, dict) else {}
-
-
 def _locked(job: Path | str) -> bool:
     """A writer holds the job dir's lock right now (``museum.folder_lock``)."""
     import fcntl
@@ -112,24 +83,6 @@ def _locked(job: Path | str) -> bool:
     return False
 
 
-def _number(text: str):
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        return None
-    return value if math.isfinite(value) else None
-
-
-def episode_rows(job: Path) -> list[dict]:
-    """The rows of a job's summary.csv (one per episode), numbers as floats."""
-    try:
-        with open(job / "summary.csv", newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError:
-        return []
-    return rows
-
-
 def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
     """Mean and 95% t interval; the interval is NaN below 2 values."""
     n = len(values)
@@ -147,7 +100,7 @@ def _status(job: Path, info: dict, episodes: int, planned: int | None) -> tuple[
     """(status, error) of a job from what is stored."""
     if _locked(job):
         return "running", ""
-    failure = _read_json(job.parent / ".museum_failures" / f"{job.name}.json")
+    failure = read_json(job.parent / ".museum_failures" / f"{job.name}.json")
     if failure.get("status") == "failed":
         return "failed", str(failure.get("error", ""))
     status = info.get("status")
@@ -168,13 +121,9 @@ def _status(job: Path, info: dict, episodes: int, planned: int | None) -> tuple[
 def read_job(job: Path) -> dict:
     """One catalog row: where, when, status, code, the config by dotted name, each metric's mean and
     interval (``<metric>``, ``<metric>_low``, ``<metric>_high``)."""
-    info = _read_json(job / "job.json")
-    config = (
-        flat_config(info["config"])
-        if isinstance(info.get("config"), dict)
-        else flat_config(_hydra_config(job))
-    )
-    rows = episode_rows(job)
+    info = read_json(job / "job.json")
+    config = flat_config(job_config(job, info))
+    rows = summary_rows(job)
     planned = info.get("planned", config.get("episodes"))
     planned = int(planned) if isinstance(planned, int | float) else None
     status, error = _status(job, info, len(rows), planned)
@@ -185,7 +134,7 @@ def read_job(job: Path) -> dict:
     if not out["code"] and rows:
         out["code"] = rows[0].get("code", "")
     for metric in METRICS:
-        values = [v for v in (_number(r.get(metric)) for r in rows) if v is not None]
+        values = [v for v in (number(r.get(metric)) for r in rows) if v is not None]
         if values:
             out[metric], out[f"{metric}_low"], out[f"{metric}_high"] = mean_interval(values)
     out["config"] = config
@@ -213,7 +162,7 @@ def _stamp(job: str) -> list:
 
 
 def _read_cache(path: Path) -> tuple[list[str], dict]:
-    content = _read_json(path)
+    content = read_json(path)
     if content.get("version") != CACHE_VERSION or not isinstance(content.get("fields"), list):
         return [], {}
     return content["fields"], content.get("jobs", {})
@@ -319,7 +268,7 @@ def _matches(job: dict, key: str, op: str, values: list[str]) -> bool:
     if op in ("=", "!="):
         hit = any(_equal(have, v) for v in values)
         return hit if op == "=" else not hit
-    left, right = _number(have) if not isinstance(have, bool) else None, _number(values[0])
+    left, right = number(have) if not isinstance(have, bool) else None, number(values[0])
     if left is None or right is None:
         raise CatalogError(f"--where {key}{op}{values[0]}: {key} is {have!r}, not a number; <, >, <= and >= "
                            "compare numbers.")  # fmt: skip
@@ -329,7 +278,7 @@ def _matches(job: dict, key: str, op: str, values: list[str]) -> bool:
 def _equal(have, text: str) -> bool:
     if _as_text(have).lower() == text.lower():
         return True
-    a, b = _number(have) if not isinstance(have, bool) else None, _number(text)
+    a, b = number(have) if not isinstance(have, bool) else None, number(text)
     return a is not None and b is not None and a == b
 
 
@@ -352,8 +301,13 @@ def sort_jobs(jobs: list[dict], key: str | None) -> list[dict]:
 
     def rank(job: dict):
         value = job.get(key)
-        number = _number(value) if not isinstance(value, bool) else None
-        return (value is None, number is None, number if number is not None else 0.0, _as_text(value))
+        as_number = number(value) if not isinstance(value, bool) else None
+        return (
+            value is None,
+            as_number is None,
+            as_number if as_number is not None else 0.0,
+            _as_text(value),
+        )
 
     return sorted(jobs, key=rank, reverse=descending)
 
@@ -450,7 +404,7 @@ def _episodes(jobs: list[dict]) -> dict[tuple[str, str], dict]:
     """Every episode of the jobs, by (seed, episode index): a copy of one episode counts once."""
     out: dict[tuple[str, str], dict] = {}
     for job in jobs:
-        for row in episode_rows(Path(job["job"])):
+        for row in summary_rows(Path(job["job"])):
             out.setdefault((str(row.get("seed")), str(row.get("episode"))), row)
     return out
 
@@ -484,17 +438,17 @@ def diff(a_text: str, b_text: str, dirs: list[Path]) -> str:
     )
     lines += ["", f"metrics, A - B, 95% interval ({how}):"]
     for metric in METRICS:
-        a = np.array([v for v in (_number(r.get(metric)) for r in a_eps.values()) if v is not None])
-        b = np.array([v for v in (_number(r.get(metric)) for r in b_eps.values()) if v is not None])
+        a = np.array([v for v in (number(r.get(metric)) for r in a_eps.values()) if v is not None])
+        b = np.array([v for v in (number(r.get(metric)) for r in b_eps.values()) if v is not None])
         if len(a) < 2 or len(b) < 2:
             continue
         if paired:
-            d = np.array([_number(a_eps[k].get(metric)) - _number(b_eps[k].get(metric)) for k in common])
+            d = np.array([number(a_eps[k].get(metric)) - number(b_eps[k].get(metric)) for k in common])
             mean, se, df = d.mean(), d.std(ddof=1) / np.sqrt(len(d)), len(d) - 1
             p = (
                 paired_t_test(
-                    [_number(a_eps[k].get(metric)) for k in common],
-                    [_number(b_eps[k].get(metric)) for k in common],
+                    [number(a_eps[k].get(metric)) for k in common],
+                    [number(b_eps[k].get(metric)) for k in common],
                 )
                 if se > 0
                 else float("nan")
@@ -560,8 +514,8 @@ def export(dirs: list[Path], uri: str, experiment: str) -> str:
         if _locked(job):
             skipped.append(f"{job} (running)")
             continue
-        info = _read_json(job / "job.json")
-        failure = _read_json(job.parent / ".museum_failures" / f"{job.name}.json")
+        info = read_json(job / "job.json")
+        failure = read_json(job.parent / ".museum_failures" / f"{job.name}.json")
         status, error = (None, "")
         if failure.get("status") == "failed":
             status, error = "FAILED", str(failure.get("error", ""))

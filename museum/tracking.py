@@ -19,12 +19,11 @@ The default tracking URI is an embedded store, ``sqlite:///<cwd>/outputs/mlflow.
 
 from __future__ import annotations
 
-import csv
 import hashlib
-import json
-import math
 import time
 from pathlib import Path
+
+from museum.stored import flat_config, job_config, number, read_json, summary_rows
 
 EXTRA = 'pip install -e ".[mlflow]" (or pip install "mlflow>=3,<4")'
 RUN_KEY, SWEEP_KEY = "museum.run_key", "museum.sweep_key"
@@ -116,11 +115,11 @@ class Tracker:
         from mlflow.entities import Metric, Param, RunTag
 
         job_dir = Path(job_dir).resolve()
-        info = _read_json(job_dir / "job.json")
-        config = info.get("config") if isinstance(info.get("config"), dict) else _hydra_config(job_dir)
+        info = read_json(job_dir / "job.json")
+        config = job_config(job_dir, info)
         key = _digest(f"{info.get('config_hash', '')}\0{job_dir}")
         found = self._find(RUN_KEY, key)
-        rows = _rows(job_dir)
+        rows = summary_rows(job_dir)
         if found is None:
             tags = {RUN_KEY: key, "museum.job_dir": str(job_dir), "museum.episode_logs": str(job_dir / "episodes"),
                     "museum.config_hash": str(info.get("config_hash", "")), "museum.version": str(info.get("version", "")),
@@ -131,7 +130,7 @@ class Tracker:
             run = self.client.create_run(self.experiment_id, start_time=_ms(info.get("started")), tags=tags,
                                          run_name=job_dir.name)  # fmt: skip
             run_id, logged = run.info.run_id, set()
-            params = [Param(k, str(v)[:6000]) for k, v in sorted(flatten(config or {}).items())]
+            params = [Param(k, str(v)[:6000]) for k, v in sorted(flat_config(config).items())]
             for first in range(0, len(params), 100):  # MLflow takes at most 100 params a batch
                 self.client.log_batch(run_id, params=params[first : first + 100])
         else:
@@ -143,9 +142,9 @@ class Tracker:
             k = int(float(row.get("episode", -1)))
             if k in logged:
                 continue
-            metrics += [Metric(m, v, now, k) for m in METRICS if (v := _number(row.get(m))) is not None]
+            metrics += [Metric(m, v, now, k) for m in METRICS if (v := number(row.get(m))) is not None]
         for m in METRICS:
-            values = [v for v in (_number(r.get(m)) for r in rows) if v is not None]
+            values = [v for v in (number(r.get(m)) for r in rows) if v is not None]
             if values and (metrics or found is None):
                 metrics.append(Metric(f"{m}_mean", sum(values) / len(values), now, 0))
         for first in range(0, len(metrics), 1000):
@@ -166,55 +165,8 @@ class Tracker:
         return run_id
 
 
-# --- helpers (plain files; the run catalog reads the same) ----------------------------------------------
-
-
 def _digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
-
-
-def _read_json(path: Path) -> dict:
-    try:
-        value = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return {}
-    return value if isinstance(value, dict) else {}
-
-
-def _hydra_config(job_dir: Path) -> dict:
-    try:
-        import yaml
-
-        tree = yaml.safe_load((job_dir / ".hydra" / "config.yaml").read_text())
-    except Exception:  # no such file, or not YAML
-        return {}
-    return tree if isinstance(tree, dict) else {}
-
-
-def flatten(tree: dict, prefix: str = "") -> dict:
-    out: dict = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            out.update(flatten(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = json.dumps(value) if isinstance(value, list) else value
-    return out
-
-
-def _rows(job_dir: Path) -> list[dict]:
-    try:
-        with open(job_dir / "summary.csv", newline="") as f:
-            return list(csv.DictReader(f))
-    except OSError:
-        return []
-
-
-def _number(text) -> float | None:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        return None
-    return value if math.isfinite(value) else None
 
 
 def _ms(stamp) -> int | None:

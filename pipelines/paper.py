@@ -266,7 +266,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pipelines.paper: --cap {args.cap} is not allowed; give the most episodes per job "
               f"--powered may run, a whole number of at least 1 (default {POWER_CAP}).", file=sys.stderr)  # fmt: skip
         return 2
-    from museum.atomic import os_error_text
     from museum.folder_lock import FolderBusy, FolderLock
 
     if args.out.exists() and not args.out.is_dir():
@@ -275,12 +274,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         lock = FolderLock(args.out, "pipelines.paper").acquire()
-    except FolderBusy as err:
-        print(f"pipelines.paper: {err}", file=sys.stderr)
-        return 1
-    except OSError as err:
-        print(f"pipelines.paper: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
-        return 1
+    except (FolderBusy, OSError) as err:
+        return refused(err)
     try:
         return _main(args)
     except KeyboardInterrupt:  # a stop outside the sweeps (composing, the report): the same one line
@@ -292,8 +287,19 @@ def main(argv: list[str] | None = None) -> int:
         lock.release()
 
 
-def _main(args: argparse.Namespace) -> int:
+def refused(err: Exception) -> int:
+    """One line for why the pipeline cannot start, and its exit status: 2 for the user's arguments, 1 for a
+    folder that is busy or cannot be written."""
     from museum.atomic import os_error_text
+
+    if isinstance(err, OSError):
+        print(f"pipelines.paper: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
+        return 1
+    print(f"pipelines.paper: {err}", file=sys.stderr)
+    return 2 if isinstance(err, PipelineError) else 1
+
+
+def _main(args: argparse.Namespace) -> int:
     from museum.procs import stop_on_sigterm
 
     stages = {}
@@ -307,12 +313,8 @@ def _main(args: argparse.Namespace) -> int:
         else:
             total = None  # the progress thread counts them: composing takes 0.4 s, and the sweep can start
         prepare_out(args.out, args.fresh)
-    except PipelineError as err:
-        print(f"pipelines.paper: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:
-        print(f"pipelines.paper: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
-        return 1
+    except (PipelineError, OSError) as err:
+        return refused(err)
     stop_on_sigterm()
     stop = threading.Event()
     watcher = threading.Thread(target=_progress, args=(args.out, total, stop), daemon=True)

@@ -45,7 +45,7 @@ def test_every_job_is_listed_with_its_varying_field_its_status_and_metrics(sweep
     assert all(r["status"] == "complete" and r["episodes"] == "3" for r in rows)
     assert "mode.name" not in rows[0]  # the same in every job: not a column
     for r in rows:
-        waste = [float(e["waste_pct"]) for e in runs.episode_rows(Path(r["job"]))]
+        waste = [float(e["waste_pct"]) for e in runs.summary_rows(Path(r["job"]))]
         mean, low, high = runs.mean_interval(waste)
         assert float(r["waste_pct"]) == pytest.approx(mean, rel=1e-5)
         assert float(r["waste_pct_low"]) == pytest.approx(low, rel=1e-5)
@@ -139,7 +139,7 @@ def test_a_second_listing_comes_from_the_cache_and_a_changed_job_is_read_again(s
     monkeypatch.setattr(runs, "read_job", lambda job: calls.append(job) or real(job))
     assert listing(root, "--format", "csv")[1] == first and calls == []
     job = sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))[0]
-    rows = runs.episode_rows(job)
+    rows = runs.summary_rows(job)
     rows[0]["waste_pct"] = str(float(rows[0]["waste_pct"]) + 50.0)
     with open(job / "summary.csv", "w", newline="") as f:
         out = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -158,7 +158,7 @@ def test_diff_of_two_jobs_pairs_their_episodes_and_names_the_field(sweep):
     status, out, _ = listing("diff", jobs[0], jobs[3])
     assert status == 0
     assert "learn.alpha: 0.1 -> 0.7" in out and "paired on the 3 episodes" in out
-    a, b = (np.array([float(r["waste_pct"]) for r in runs.episode_rows(j)]) for j in (jobs[0], jobs[3]))
+    a, b = (np.array([float(r["waste_pct"]) for r in runs.summary_rows(j)]) for j in (jobs[0], jobs[3]))
     line = next(line for line in out.splitlines() if line.strip().startswith("waste_pct"))
     assert f"= {a.mean() - b.mean():+.4g}" in line and f"p = {paired_t_test(a, b):.3g}" in line
     status, out, _ = listing("diff", "learn.alpha=0.1", "learn.alpha=0.7", "--in", sweep)

@@ -267,6 +267,20 @@ CHUNK_INDEX_OPCODE, FOOTER_BYTES = 0x08, 1 + 8 + 20 + len(MCAP_MAGIC)
 """an MCAP ChunkIndex record's opcode; the footer record (opcode, length, three fields) and the closing magic"""
 
 
+def _layout(fd: int) -> tuple[int, int]:
+    """(file size, where the summary section starts: 0 for none) from an MCAP file's footer; (0, 0) when
+    the file does not end in one."""
+    import os
+
+    size = os.fstat(fd).st_size
+    if size < FOOTER_BYTES + len(MCAP_MAGIC):
+        return 0, 0
+    footer = os.pread(fd, FOOTER_BYTES, size - FOOTER_BYTES)
+    if footer[0] != 0x02 or footer[-len(MCAP_MAGIC) :] != MCAP_MAGIC:
+        return 0, 0
+    return size, int.from_bytes(footer[9:17], "little")
+
+
 def log_fingerprint(path: str | Path) -> str | None:
     """A digest of what a log holds, read without decompressing anything: its summary section and footer
     (every chunk's offset and sizes, the statistics, the metadata index, the summary's CRC) and the CRC of
@@ -280,13 +294,7 @@ def log_fingerprint(path: str | Path) -> str | None:
     except OSError:
         return None
     try:
-        size = os.fstat(fd).st_size
-        if size < FOOTER_BYTES + len(MCAP_MAGIC):
-            return None
-        footer = os.pread(fd, FOOTER_BYTES, size - FOOTER_BYTES)
-        if footer[0] != 0x02 or footer[-len(MCAP_MAGIC) :] != MCAP_MAGIC:
-            return None
-        summary_start = int.from_bytes(footer[9:17], "little")
+        size, summary_start = _layout(fd)
         if not 0 < summary_start < size - FOOTER_BYTES:
             return None
         summary = os.pread(fd, size - summary_start, summary_start)
@@ -321,13 +329,10 @@ def data_intact(path: str | Path) -> bool | None:
     except OSError:
         return None
     try:
-        size = os.fstat(fd).st_size
-        if size < FOOTER_BYTES + DATA_END_BYTES:
+        size, end = _layout(fd)
+        end = end or size - FOOTER_BYTES  # where the data section's DataEnd record ends
+        if end < DATA_END_BYTES:
             return None
-        footer = os.pread(fd, FOOTER_BYTES, size - FOOTER_BYTES)
-        if footer[0] != 0x02 or footer[-len(MCAP_MAGIC) :] != MCAP_MAGIC:
-            return None
-        end = int.from_bytes(footer[9:17], "little") or size - FOOTER_BYTES  # the summary's start
         data_end = os.pread(fd, DATA_END_BYTES, end - DATA_END_BYTES)
         if len(data_end) != DATA_END_BYTES or data_end[0] != 0x0F:
             return None
