@@ -42,7 +42,14 @@ from analysis.load import drop_duplicate_episodes, load_rows
 from analysis.models import models_line
 from analysis.report_start import WORKER_PRELOAD, parser
 from analysis.stage_cache import CACHE_FILE, StageCache, png_digest, read_file, rows_key
-from analysis.stats import fmt_interval, mean_interval, paired_t_test, share_interval
+from analysis.stats import (
+    difference_interval,
+    fmt_interval,
+    mean_interval,
+    paired_t_test,
+    share_interval,
+    welch_t_test,
+)
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
 from museum.provenance import UNKNOWN_CODE
@@ -200,6 +207,103 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     return out
 
 
+class ReportError(ValueError):
+    """A report argument that does not fit the logs (e.g. a ``--baseline`` no configuration has)."""
+
+
+def _value_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return "null" if value is None else (json.dumps(value) if isinstance(value, list) else str(value))
+
+
+def _matches(value, text: str) -> bool:
+    if _value_text(value).lower() == text.strip().lower():
+        return True
+    try:
+        return not isinstance(value, bool) and float(value) == float(text)
+    except (TypeError, ValueError):
+        return False
+
+
+def configuration_table(df: pd.DataFrame, baseline: str | None = None) -> pd.DataFrame:
+    """One row per distinct configuration (every config field but the seed) when the logs hold several:
+    the fields that differ among them as columns, by dotted name; each metric's mean and interval; and the
+    waste against the ``baseline`` configuration (``KEY=VALUE``; default the first) with its interval and
+    test -- paired on the episodes both ran (the same seed and index: the same scene), Welch's otherwise.
+    ReportError when no configuration matches ``baseline``."""
+    keyed = df[df["config_id"].notna()] if "config_id" in df else df[:0]
+    ids = list(dict.fromkeys(keyed["config_id"]))
+    if len(ids) < 2:
+        if baseline:
+            raise ReportError(f"--baseline {baseline}: the logs hold one configuration; nothing to compare.")
+        return pd.DataFrame()
+    idents = {c: json.loads(keyed.loc[keyed["config_id"] == c, "identity"].iloc[0] or "{}") for c in ids}
+    names = sorted({k for ident in idents.values() for k in ident})
+    fields = [k for k in names if len({_value_text(i.get(k)) for i in idents.values()}) > 1]
+    base = ids[0]
+    if baseline:
+        key, sep, value = baseline.partition("=")
+        found = [c for c in ids if key.strip() in idents[c] and _matches(idents[c][key.strip()], value)]
+        if not sep or not found:
+            raise ReportError(
+                f"--baseline {baseline} matches no configuration of these logs; give KEY=VALUE with KEY a "
+                f"dotted config field ({', '.join(fields[:4]) or 'none differs'}) and a value the logs hold."
+            )
+        base = found[0]
+    per_config = {c: keyed[keyed["config_id"] == c] for c in ids}
+    base_waste = per_config[base].set_index(["seed", "episode"])["waste_pct"]
+    rows = []
+    for c in ids:
+        g = per_config[c]
+        row = {k: _value_text(idents[c].get(k, "(absent)")) for k in fields}
+        row.update({"episodes": len(g), "track %": fmt_interval(*mean_interval(g["track_pct"]), len(g)),
+                    "waste %": fmt_interval(*mean_interval(g["waste_pct"]), len(g)),
+                    "busy": fmt_interval(*mean_interval(g["busy_robots"]), len(g), 2)})  # fmt: skip
+        if c == base:
+            row.update({"waste vs baseline (points)": "baseline", "test": ""})
+            rows.append(row)
+            continue
+        mine = g.set_index(["seed", "episode"])["waste_pct"]
+        common = mine.index.intersection(base_waste.index)
+        if len(common) >= 2 and len(common) == len(mine) == len(base_waste):
+            d = mine[common] - base_waste[common]
+            diff, how = fmt_interval(*mean_interval(d), len(common)), "paired t"
+            p = paired_t_test(mine[common], base_waste[common]) if d.std() > 0 else float("nan")
+        else:
+            n = min(len(g), len(base_waste))
+            diff, how = fmt_interval(*difference_interval(g["waste_pct"], base_waste), n), "Welch"
+            p = welch_t_test(g["waste_pct"], base_waste) if n > 1 else float("nan")
+        row.update({"waste vs baseline (points)": diff, "test": f"{how} p = {p:.3g}"})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def judged_line(df: pd.DataFrame, paper: pd.DataFrame) -> str:
+    """Which cells the claims were judged on, and which episodes they left out and why."""
+    cells = (
+        paper.groupby([k for k in CELL_KEYS if k in paper], dropna=False).ngroups if not paper.empty else 0
+    )
+    motion = (
+        df["target_motion"].fillna(PAPER_MOTION)
+        if "target_motion" in df
+        else pd.Series(PAPER_MOTION, index=df.index)
+    )
+    tagged = df["tag"].fillna("").ne("") if "tag" in df else pd.Series(False, index=df.index)
+    other_motion = int((motion != PAPER_MOTION).sum())
+    variants = (
+        int((tagged & (motion == PAPER_MOTION)).sum())
+        if not paper.empty and paper["tag"].fillna("").eq("").all()
+        else 0
+    )
+    mixed = len(paper_rows(df)) - len(paper)
+    parts = [f"{n} {why}" for n, why in ((other_motion, "of other target motion models (their own table)"),
+                                        (variants, "of tagged variants (Fig. 8)"),
+                                        (mixed, "in cells that mix configurations or code (see Problems)")) if n]  # fmt: skip
+    return (f"The claims are judged on {len(paper)} episodes in {cells} cells (scenario, targets, team, team size, "
+            f"arm); left out: {', '.join(parts) if parts else 'none'}.")  # fmt: skip
+
+
 def _css(verdict: str) -> str:
     """The verdict (agrees, differs, undecided) as its CSS class."""
     return verdict.split()[0].strip(",:")
@@ -353,15 +457,21 @@ def _claims_stage(paper: pd.DataFrame, cache: StageCache) -> tuple[list[tuple], 
     return verdicts, missing, model
 
 
+CONFIGURATIONS = "Per configuration: the fields that differ, and the waste against the baseline"
+
+
 def _tables_stage(
-    paper: pd.DataFrame, unmixed: pd.DataFrame, cache: StageCache
+    paper: pd.DataFrame, unmixed: pd.DataFrame, every: pd.DataFrame, cache: StageCache, baseline: str | None
 ) -> list[tuple[str, pd.DataFrame]]:
     """The report's tables, from the cache when their rows are unchanged."""
-    key = rows_key("tables", paper, unmixed)
+    key = rows_key("tables", paper, unmixed, every, baseline or "")
     hit, value = cache.get("tables", key)
     if hit:
         return [(title, pd.DataFrame(data, columns=columns)) for title, columns, data in value]
     tabs = tables(paper)
+    configurations = configuration_table(every, baseline)
+    if not configurations.empty:
+        tabs.insert(0, (CONFIGURATIONS, configurations))
     motions = motion_table(unmixed)
     if not motions.empty:
         tabs.append(("Beyond the paper: target motion models (untagged runs)", motions))
@@ -374,7 +484,11 @@ def _tables_stage(
 
 
 def build_report(
-    dirs: list[Path], out: Path, stages: Stages | None = None, allow_mixed_code: bool = False
+    dirs: list[Path],
+    out: Path,
+    stages: Stages | None = None,
+    allow_mixed_code: bool = False,
+    baseline: str | None = None,
 ) -> int:
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable).
     ``stages`` receives the wall time of each stage; ``allow_mixed_code`` pools the episodes of a cell that
@@ -384,7 +498,7 @@ def build_report(
     # the forkserver imports what reading and drawing need once, while this process imports what the
     # claims need (``_prepare_claims``): on 2 cores the two overlap
     with LazyPool(cpu_count(), preload=WORKER_PRELOAD) as pool:
-        return _build_report(dirs, out, stages or Stages(), pool, allow_mixed_code)
+        return _build_report(dirs, out, stages or Stages(), pool, allow_mixed_code, baseline)
 
 
 def prepare(dirs: list[Path]) -> None:
@@ -408,7 +522,9 @@ def _prepare_claims() -> None:
     presets()
 
 
-def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed_code: bool) -> int:
+def _build_report(
+    dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed_code: bool, baseline: str | None
+) -> int:
     notes: list[str] = []
     df, problems = load_rows(dirs, pool=pool, while_starting=_prepare_claims, notes=notes)
     stages.done("read logs")
@@ -433,6 +549,8 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
     table.to_parquet(buf, index=False)
     outputs.put("episodes.parquet", buf.getvalue())
     stages.done("episode table")
+    if baseline:
+        configuration_table(df, baseline)  # a --baseline no configuration has: refused before any output
     paper, mixed = paper_frame(df, allow_mixed_code)
     all_simplest, mixed_variants = split_mixed(
         df[df["scenario"] == "simplest"], CELL_KEYS + tuple(varying_parameters(df)), allow_mixed_code
@@ -463,9 +581,8 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
     verdicts, missing_claims, model = _claims_stage(paper, cache)
     outputs.put("claims.md", claims_table(verdicts, len(paper), model))
     stages.done("claims")
-    tabs = _tables_stage(
-        paper, split_mixed(df, CELL_KEYS, allow_mixed_code)[0], cache
-    )  # the mixed cells' problems: above
+    unmixed = split_mixed(df, CELL_KEYS, allow_mixed_code)[0]  # the mixed cells' problems: above
+    tabs = _tables_stage(paper, unmixed, df, cache, baseline)
     stages.done("tables")
     for name, key, draw, args in todo:
         images[name] = drawing[name].result() if parallel else draw_png(draw, args)
@@ -481,9 +598,10 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
     missing += missing_claims
     jobs = df["job"].nunique()
     m = md_escape
+    judged = judged_line(df, paper)
     md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
     if verdicts:
-        md += [m(model), ""]
+        md += [m(model), "", m(judged), ""]
         md += ["| paper | ours | verdict | test | episodes per cell |", "|---|---|---|---|---|"]
         md += [f"| {m(c)} | {m(n)} | {m(v)} | {m(d)} | {m(k)} |" for c, n, v, d, k in verdicts]
     else:
@@ -506,7 +624,7 @@ def _build_report(dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed
         "<h2>Claims</h2>",
     ]
     if verdicts:
-        h.append(f"<p>{e(model)}</p>")
+        h.append(f"<p>{e(model)}</p><p>{e(judged)}</p>")
         h.append(
             "<table><tr><th>paper</th><th>ours</th><th>verdict</th><th>test</th><th>episodes per cell</th></tr>"
         )
@@ -605,10 +723,13 @@ def _main(argv: list[str] | None) -> int:
     stages = Stages()
     try:
         with FolderLock(args.out, "analysis.report"):
-            n = build_report(args.dirs, args.out, stages, args.allow_mixed_code)
+            n = build_report(args.dirs, args.out, stages, args.allow_mixed_code, args.baseline)
     except FolderBusy as err:
         print(f"analysis.report: {err}", file=sys.stderr)
         return 1
+    except ReportError as err:  # nothing was written: the report's files are replaced only at its end
+        print(f"analysis.report: {err}", file=sys.stderr)
+        return 2
     except OSError as err:
         from museum.atomic import os_error_text
 

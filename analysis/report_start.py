@@ -26,6 +26,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", type=Path, required=True, help="folder for the report")
     ap.add_argument("--readme", type=Path, help="also write the claims table into this file's claims block")
     ap.add_argument("--timings", action="store_true", help="print the wall time of each stage")
+    ap.add_argument("--baseline", metavar="KEY=VALUE", help="the configuration the per-configuration table "
+                    "compares the others with (default: the first)")  # fmt: skip
     ap.add_argument("--allow-mixed-code", action="store_true", help="pool a cell's episodes even when "
                     "different code versions made them (each such cell is listed under Problems)")  # fmt: skip
     return ap

@@ -472,3 +472,18 @@ def test_the_report_starts_its_workers_early_only_when_it_will_read_logs(
                  (tmp_path / "missing", *out)]:  # fmt: skip
         assert not starts(*argv), argv
     assert capsys.readouterr() == ("", "")
+
+
+def test_the_claims_say_which_cells_they_judged_and_what_they_left_out_by_hand():
+    from analysis.report import judged_line, paper_frame
+
+    def rows(arm, config_id, n, motion="random_walk", tag=""):
+        return [dict(scenario="simplest", team="homogeneous", n_robots=2, n_targets=1, arm=arm, tag=tag,
+                     target_motion=motion, config_id=config_id, identity='{"a": 1}', code="c")] * n  # fmt: skip
+
+    df = pd.DataFrame(rows("apf", "a", 3) + rows("all 0.8", "b", 2) + rows("learn", "c", 2) + rows("learn", "d", 1)
+                      + rows("apf", "e", 4, motion="evasive"))  # fmt: skip
+    paper, _ = paper_frame(df)
+    line = judged_line(df, paper)
+    assert "judged on 5 episodes in 2 cells" in line
+    assert "4 of other target motion models" in line and "3 in cells that mix configurations" in line

@@ -163,3 +163,33 @@ def test_diff_of_two_jobs_pairs_their_episodes_and_names_the_field(sweep):
     assert f"= {a.mean() - b.mean():+.4g}" in line and f"p = {paired_t_test(a, b):.3g}" in line
     status, out, _ = listing("diff", "learn.alpha=0.1", "learn.alpha=0.7", "--in", sweep)
     assert status == 0 and "learn.alpha: 0.1 -> 0.7" in out
+
+
+def test_the_report_has_a_row_per_configuration_with_a_test_against_the_baseline(sweep, tmp_path):
+    import re
+
+    import numpy as np
+
+    from analysis.report import CONFIGURATIONS, main
+
+    def table(md: str) -> list[list[str]]:
+        block = md.split(f"## {CONFIGURATIONS}")[1].split("\n## ")[0]
+        lines = [line for line in block.splitlines() if line.startswith("|")][2:]
+        return [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]
+
+    assert main([str(sweep / "sweep"), "--out", str(tmp_path / "out")]) == 0
+    rows = table((tmp_path / "out" / "report.md").read_text())
+    assert [r[0] for r in rows] == ["0.1", "0.3", "0.5", "0.7"] and rows[0][-2] == "baseline"
+    jobs = sorted(p for p in (sweep / "sweep").iterdir() if p.is_dir() and not p.name.startswith("."))
+    waste = [np.array([float(e["waste_pct"]) for e in runs.summary_rows(j)]) for j in jobs]
+    for r, w in zip(rows, waste, strict=True):
+        assert r[3].startswith(f"{w.mean():.1f} ")  # waste %, with its (too-few) interval note
+    for r, w in zip(rows[1:], waste[1:], strict=True):
+        assert r[-2].startswith(f"{(w - waste[0]).mean():.1f}") and r[-1].startswith("paired t p = ")
+    assert main([str(sweep / "sweep"), "--out", str(tmp_path / "out"), "--baseline", "learn.alpha=0.5"]) == 0
+    rows = table((tmp_path / "out" / "report.md").read_text())
+    assert [r[-2] == "baseline" for r in rows] == [False, False, True, False]
+    before = (tmp_path / "out" / "report.md").read_bytes()
+    assert main([str(sweep / "sweep"), "--out", str(tmp_path / "out"), "--baseline", "learn.alpha=0.9"]) == 2
+    assert (tmp_path / "out" / "report.md").read_bytes() == before  # refused: the last report stays
+    assert re.search(r"judged on|No claim", (tmp_path / "out" / "report.md").read_text())
