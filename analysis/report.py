@@ -51,7 +51,7 @@ from analysis.stats import (
     welch_t_test,
 )
 from museum.atomic import write_atomic
-from museum.config import ACTION_NAMES, WORLD_SECTIONS, identity_diff, section_columns
+from museum.config import ACTION_NAMES, WORLD_SECTIONS, dotted_columns, identity_diff, section_columns
 from museum.provenance import UNKNOWN_CODE
 from museum.written import OutputSet
 
@@ -544,6 +544,7 @@ def _build_report(
     table = df[
         [c for c in df.columns if not c.startswith("curve_") and c not in ("identity", "row_digest")]
     ]  # lists: figures only; the digest: the cache only
+    table = table.rename(columns=dotted_columns(table.columns))  # config fields by their dotted names
     outputs.put("episodes.csv", table.to_csv(index=False))
     buf = io.BytesIO()
     table.to_parquet(buf, index=False)

@@ -9,6 +9,7 @@ field declares its range once (``num``), its docstring states it, and ``validate
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -566,6 +567,27 @@ def column_name(key: str) -> str:
     if section == "targets":
         return f"target_{field_name}"
     return field_name
+
+
+@functools.cache
+def _dotted() -> dict[str, str]:
+    out: dict[str, str] = {}
+    for f in dataclasses.fields(Config):
+        if f.name not in SECTIONS and f.name != "mode":
+            out.setdefault(f.name, f.name)
+    for where, schemas in (*((n, (c,)) for n, c in SECTIONS.items()), ("mode", tuple(MODE_SCHEMAS.values()))):
+        for schema in schemas:
+            for f in dataclasses.fields(schema):
+                out.setdefault(column_name(f"{where}.{f.name}"), f"{where}.{f.name}")
+    return out
+
+
+def dotted_columns(columns) -> dict[str, str]:
+    """The full dotted config name (``learn.alpha``, ``mode.name``, ``targets.motion``) of each episode-table
+    column that is a config field: the names every file a user reads gives them (``episodes.csv``,
+    ``summary.csv``, the run catalog); the analysis works on the short columns (``column_name``)."""
+    names = _dotted()
+    return {c: names[c] for c in columns if c in names and names[c] != c}
 
 
 def config_columns(ident: dict[str, Any]) -> dict[str, Any]:

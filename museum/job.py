@@ -22,7 +22,16 @@ from dataclasses import asdict
 from pathlib import Path
 
 from museum.atomic import os_error_text, remove_stale_temp_files
-from museum.config import Config, ConfigError, LearnMode, identity, identity_diff, identity_hash, validate
+from museum.config import (
+    Config,
+    ConfigError,
+    LearnMode,
+    dotted_columns,
+    identity,
+    identity_diff,
+    identity_hash,
+    validate,
+)
 from museum.episode import episode_row, memory_estimate, run_episode
 from museum.folder_lock import FolderBusy, FolderLock
 from museum.layout import EPISODE_FILE, EPISODES, episode_path
@@ -652,9 +661,10 @@ def _write_summary(
 
     buf = io.StringIO()
     names = list(dict.fromkeys(k for row in rows for k in row))
-    writer = csv.DictWriter(buf, fieldnames=names)
-    writer.writeheader()
-    writer.writerows(rows)
+    writer = csv.writer(buf)
+    dotted = dotted_columns(names)
+    writer.writerow([dotted.get(n, n) for n in names])  # config fields by their dotted names
+    writer.writerows([row.get(n, "") for n in names] for row in rows)
     write_recorded(job_dir / "summary.csv", buf.getvalue())
     info = job_info(
         cfg, "complete", started, episodes=len(rows), simulated=simulated, seconds=round(seconds, 3)

@@ -193,3 +193,23 @@ def test_the_report_has_a_row_per_configuration_with_a_test_against_the_baseline
     assert main([str(sweep / "sweep"), "--out", str(tmp_path / "out"), "--baseline", "learn.alpha=0.9"]) == 2
     assert (tmp_path / "out" / "report.md").read_bytes() == before  # refused: the last report stays
     assert re.search(r"judged on|No claim", (tmp_path / "out" / "report.md").read_text())
+
+
+def test_config_fields_have_one_name_in_every_file_a_user_reads(sweep, tmp_path):
+    """The catalog, episodes.csv, episodes.parquet and summary.csv name a config field alike: learn.alpha."""
+    import pandas as pd
+
+    from analysis.report import main
+
+    assert main([str(sweep / "sweep"), "--out", str(tmp_path / "out")]) == 0
+    episodes = pd.read_csv(tmp_path / "out" / "episodes.csv")
+    parquet = pd.read_parquet(tmp_path / "out" / "episodes.parquet")
+    job = sorted(p for p in (sweep / "sweep").iterdir() if p.is_dir() and not p.name.startswith("."))[0]
+    summary = set(runs.summary_rows(job)[0])
+    _, out, _ = listing(sweep, "--format", "csv")
+    catalog = set(as_csv(out)[0])
+    for name in ("learn.alpha", "mode.name", "scenario.n_robots", "targets.motion", "team.name"):
+        assert name in episodes and name in parquet and name in summary, name
+    assert "learn.alpha" in catalog
+    assert "alpha" not in episodes and "alpha" not in summary and "mode" not in episodes
+    assert sorted(episodes["learn.alpha"].unique()) == [0.1, 0.3, 0.5, 0.7]
