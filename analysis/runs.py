@@ -1,6 +1,6 @@
 """``python -m analysis.runs [DIR ...]`` (``museum-runs``): the catalog of every job stored under some dirs.
 
-One row per job dir (a folder with ``job.json``, ``episodes/`` or Hydra's ``.hydra/``), from what is stored
+One row per job dir (a folder with ``episodes/`` or Hydra's ``.hydra/``), from what is stored
 -- ``job.json``, ``summary.csv``, the sweep's failure record, the folder's lock -- never by simulating:
 
 - where it is, when it started and ended, its status (``complete``, ``partial k/n``, ``failed`` with its
@@ -54,11 +54,12 @@ class CatalogError(ValueError):
 
 
 def job_dirs(dirs: Iterable[Path]) -> list[Path]:
-    """Every job dir under ``dirs`` (or given itself), sorted, each once."""
+    """Every job dir under ``dirs`` (or given itself), sorted, each once: a folder with ``episodes/`` or
+    Hydra's ``.hydra/`` (a folder holding only a copy of job.json, as MLflow's artifacts do, is none)."""
     found: set[str] = set()
     for top in map(str, dirs):
-        for root, subdirs, names in os.walk(top):
-            if "job.json" in names or "episodes" in subdirs or ".hydra" in subdirs:
+        for root, subdirs, _files in os.walk(top):
+            if "episodes" in subdirs or ".hydra" in subdirs:  # a copy of job.json alone is no job (MLflow's)
                 found.add(os.path.abspath(root))
             subdirs[:] = [d for d in subdirs if d not in SKIP_DIRS]
     return [Path(p) for p in sorted(found)]
@@ -388,7 +389,7 @@ def _side(text: str, dirs: list[Path]) -> tuple[str, list[dict]]:
     if path.is_dir():
         jobs = catalog([path])
         if not jobs:
-            raise CatalogError(f"{text} holds no job (no job.json, episodes/ or .hydra/ below it).")
+            raise CatalogError(f"{text} holds no job (no episodes/ or .hydra/ below it).")
         return text, jobs
     if not any(op in text for op in OPERATORS):
         raise CatalogError(
@@ -433,9 +434,7 @@ def diff(a_text: str, b_text: str, dirs: list[Path]) -> str:
     a_eps, b_eps = _episodes(a_jobs), _episodes(b_jobs)
     common = sorted(set(a_eps) & set(b_eps))
     paired = len(common) >= 2 and len(common) == len(a_eps) == len(b_eps)
-    how = (
-        f"paired on the {len(common)} episodes both ran (same seed and index)" if paired else "Welch's t-test"
-    )
+    how = f"paired on the {len(common)} episodes both ran, by seed and index" if paired else "Welch's t-test"
     lines += ["", f"metrics, A - B, 95% interval ({how}):"]
     for metric in METRICS:
         a = np.array([v for v in (number(r.get(metric)) for r in a_eps.values()) if v is not None])

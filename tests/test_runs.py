@@ -213,3 +213,15 @@ def test_config_fields_have_one_name_in_every_file_a_user_reads(sweep, tmp_path)
     assert "learn.alpha" in catalog
     assert "alpha" not in episodes and "alpha" not in summary and "mode" not in episodes
     assert sorted(episodes["learn.alpha"].unique()) == [0.1, 0.3, 0.5, 0.7]
+
+
+def test_a_folder_holding_only_copies_of_a_jobs_files_is_no_job(sweep, tmp_path):
+    """MLflow's artifact store holds copies of job.json and summary.csv: the catalog lists the jobs only."""
+    root = tmp_path / "outputs"
+    shutil.copytree(sweep / "sweep", root / "multirun")
+    job = next(p for p in (root / "multirun").iterdir() if p.is_dir() and not p.name.startswith("."))
+    (root / "mlartifacts" / "0" / "artifacts").mkdir(parents=True)
+    for name in ("job.json", "summary.csv"):
+        shutil.copy(job / name, root / "mlartifacts" / "0" / "artifacts" / name)
+    _, out, _ = listing(root, "--format", "csv", "--columns", "job")
+    assert len(as_csv(out)) == 4 and not any("mlartifacts" in r["job"] for r in as_csv(out))
