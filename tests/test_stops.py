@@ -90,3 +90,32 @@ def test_kill_9_of_the_report_leaves_no_process(logs, tmp_path):
         time.sleep(0.02)
     assert not living(proc.pid), [Path(f"/proc/{p}/cmdline").read_text() for p in living(proc.pid)]
     assert time.monotonic() - began < 1.0
+
+
+@pytest.mark.parametrize("how", ["Ctrl-C", "SIGTERM"])
+def test_a_stopped_catalog_ends_within_a_second_with_one_line(tmp_path, how):
+    """museum-runs over thousands of jobs it has not cached, stopped mid-listing."""
+    import json
+    from dataclasses import asdict
+
+    from museum.config import Config, LearnMode
+
+    config = asdict(Config(mode=LearnMode(), episodes=2))  # a job.json of every field, as jobs write it
+    info = json.dumps({"status": "complete", "planned": 2, "config": config}, indent=1)
+    for k in range(4000):
+        job = tmp_path / "runs" / f"sweep{k // 100}" / f"{k % 100}_job"
+        (job / "episodes").mkdir(parents=True)
+        (job / "job.json").write_text(info)
+        (job / "summary.csv").write_text("episode,seed,waste_pct\n0,0,10.0\n1,0,12.0\n")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "analysis.runs", str(tmp_path / "runs"), "--format", "csv"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    time.sleep(0.8)
+    assert proc.poll() is None, "the listing ended before it could be stopped"
+    began = time.monotonic()
+    os.killpg(proc.pid, signal.SIGINT) if how == "Ctrl-C" else proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - began < 1.0
+    assert proc.returncode == 130 and err.strip() == "museum-runs: stopped.", err
