@@ -119,3 +119,21 @@ def test_a_stopped_catalog_ends_within_a_second_with_one_line(tmp_path, how):
     _, err = proc.communicate(timeout=30)
     assert time.monotonic() - began < 1.0
     assert proc.returncode == 130 and err.strip() == "museum-runs: stopped.", err
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.15])
+def test_a_stop_as_a_run_ends_is_its_exit_status_or_one_line_never_a_silent_kill(tmp_path, delay):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "museum.run", "episodes=2", "steps=200", "workers=1", "progress=false",
+         f"hydra.run.dir={tmp_path}/run"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+    )  # fmt: skip
+    while "(2 episodes)" not in (line := proc.stdout.readline()):
+        assert line, "the run printed no table"
+    time.sleep(delay)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    proc.stdout.close()
+    assert proc.returncode in (0, 130), (proc.returncode, err)
+    assert "Exception ignored" not in err and "Traceback" not in err
+    assert proc.returncode == 0 or err.strip().endswith("rerun the same command to resume.")
