@@ -348,11 +348,10 @@ def report_refuses_to_pool_configurations(tmp: Path):
     proc = report(tmp, a, b, c)
     md = (tmp / "report" / "report.md").read_text() if (tmp / "report" / "report.md").exists() else ""
     problems = md.split("## Problems")[-1]
-    tables = md.split("## Problems")[0]
+    # the paper's cells: the mixed arm is gone, the clean one stays (the per-configuration table lists each)
+    per_arm = md.split("## Per arm")[-1].split("\n## ")[0]
     held = proc.returncode == 0 and "not pooled" in problems and "learn.alpha" in problems
-    held = (
-        held and "| learn " not in tables and "| apf " in tables
-    )  # the mixed arm is gone, the clean one stays
+    held = held and "| learn " not in per_arm and "| apf " in per_arm
     return held, f"exit {proc.returncode}; problems: {' '.join(problems.split())[:150]}"
 
 
