@@ -66,9 +66,9 @@ def _stopped_while_starting(signum, frame) -> NoReturn:
 
     print("analysis.report: stopped before it read anything; nothing was written.", file=sys.stderr)
     try:
-        from museum.pools import end_forkserver
+        from museum.pools import kill_forkserver_now
 
-        end_forkserver()  # it may be importing for seconds yet
+        kill_forkserver_now()  # it may be importing for seconds yet (no lock taken: this is a signal handler)
     finally:
         os._exit(130)
 

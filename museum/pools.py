@@ -212,19 +212,40 @@ def end_forkserver() -> None:
     pool's semaphores, prints a traceback and holds the terminal's stderr until the server ends. Call this
     only once the pool's started workers have ended (they are the server's children and die with it). The
     next pool starts a new server. Nothing where there is no forkserver."""
-    import os
-    import signal
 
     if START_METHOD != "forkserver":
         return
     from multiprocessing import forkserver
 
     server = forkserver._forkserver
-    pid = getattr(server, "_forkserver_pid", None)
-    if pid is None:
+    if not kill_forkserver_now():
         return
+    # reap it and forget it, so the next pool starts a new one; a thread starting a worker holds the lock
+    # until the dead server fails it, and a stop inside the lock's holder must not wait for itself
+    if server._lock.acquire(timeout=1.0):
+        try:
+            server._stop_unlocked()
+        except (OSError, AttributeError):  # gone already (reaped elsewhere), or a Python without it
+            pass
+        finally:
+            server._lock.release()
+
+
+def kill_forkserver_now() -> bool:
+    """SIGKILL this process's forkserver (it ignores SIGINT, and would finish its preload before SIGTERM's),
+    taking no lock: safe inside a signal handler. True if there was one."""
+    import os
+    import signal
+
+    if START_METHOD != "forkserver":
+        return False
+    from multiprocessing import forkserver
+
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
+    if pid is None:
+        return False
     try:
-        os.kill(pid, signal.SIGKILL)  # it ignores SIGINT, and would finish its preload before SIGTERM's
-        server._stop()  # reaps it and forgets it, so the next pool starts a new one
-    except (OSError, AttributeError):  # gone already (reaped elsewhere), or a Python without _stop
-        pass
+        os.kill(pid, signal.SIGKILL)
+    except OSError:
+        return False
+    return True

@@ -39,6 +39,20 @@ def living(session: int) -> list[int]:
     return alive
 
 
+def ended(proc: subprocess.Popen) -> None:
+    """Whatever a test left running of ``proc``'s session, killed, and its pipes closed."""
+    for pid in living(proc.pid):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+    proc.kill()
+    proc.wait()
+    for stream in (proc.stdout, proc.stderr):
+        if stream is not None:
+            stream.close()
+
+
 def cold_report(logs: Path, out: Path) -> subprocess.Popen:
     """The report on ``logs`` with every row cache removed, in a session of its own, once its workers'
     server runs (so it is in the middle of its work)."""
@@ -67,7 +81,10 @@ def test_a_stopped_report_ends_within_a_second_with_one_line_and_leaves_the_last
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal does: the whole process group
     else:
         proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=30)
+    try:
+        _, err = proc.communicate(timeout=30)
+    finally:
+        ended(proc)
     while living(proc.pid) and time.monotonic() - began < 5:
         time.sleep(0.02)
     took = time.monotonic() - began
