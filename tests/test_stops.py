@@ -10,7 +10,9 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.timed
+# deadlines: `make test` runs these alone, last (timed); the other interpreters of CI, which run beside it at a
+# lower priority, leave them out (slow), as they do the fault cases
+pytestmark = [pytest.mark.timed, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
