@@ -4,7 +4,7 @@ read logs, start its workers' server.
 The report imports pandas and the rest for 0.5-0.7 s before its first stage; its workers' forkserver then
 imports pandas, matplotlib and the reader for about 1.6 s before the first log is read, while the other
 core has nothing to do. Started first, the server imports beside the report (a cold report 0.3-0.8 s
-sooner: docs/performance.md, session 15). Only when some log has no row cached beside it, so that a
+sooner: docs/performance.md). Only when some log has no row cached beside it, so that a
 cached report starts no process. Stdlib only: this runs before anything heavy is imported.
 """
 
