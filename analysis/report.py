@@ -53,6 +53,7 @@ from analysis.stats import (
 from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, dotted_columns, identity_diff, section_columns
 from museum.provenance import UNKNOWN_CODE
+from museum.stored import same_value, value_text
 from museum.written import OutputSet
 
 
@@ -211,21 +212,6 @@ class ReportError(ValueError):
     """A report argument that does not fit the logs (e.g. a ``--baseline`` no configuration has)."""
 
 
-def _value_text(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return "null" if value is None else (json.dumps(value) if isinstance(value, list) else str(value))
-
-
-def _matches(value, text: str) -> bool:
-    if _value_text(value).lower() == text.strip().lower():
-        return True
-    try:
-        return not isinstance(value, bool) and float(value) == float(text)
-    except (TypeError, ValueError):
-        return False
-
-
 def configuration_table(df: pd.DataFrame, baseline: str | None = None) -> pd.DataFrame:
     """One row per distinct configuration (every config field but the seed) when the logs hold several:
     the fields that differ among them as columns, by dotted name; each metric's mean and interval; and the
@@ -240,11 +226,11 @@ def configuration_table(df: pd.DataFrame, baseline: str | None = None) -> pd.Dat
         return pd.DataFrame()
     idents = {c: json.loads(keyed.loc[keyed["config_id"] == c, "identity"].iloc[0] or "{}") for c in ids}
     names = sorted({k for ident in idents.values() for k in ident})
-    fields = [k for k in names if len({_value_text(i.get(k)) for i in idents.values()}) > 1]
+    fields = [k for k in names if len({value_text(i.get(k)) for i in idents.values()}) > 1]
     base = ids[0]
     if baseline:
         key, sep, value = baseline.partition("=")
-        found = [c for c in ids if key.strip() in idents[c] and _matches(idents[c][key.strip()], value)]
+        found = [c for c in ids if key.strip() in idents[c] and same_value(idents[c][key.strip()], value)]
         if not sep or not found:
             raise ReportError(
                 f"--baseline {baseline} matches no configuration of these logs; give KEY=VALUE with KEY a "
@@ -256,7 +242,7 @@ def configuration_table(df: pd.DataFrame, baseline: str | None = None) -> pd.Dat
     rows = []
     for c in ids:
         g = per_config[c]
-        row = {k: _value_text(idents[c].get(k, "(absent)")) for k in fields}
+        row = {k: value_text(idents[c].get(k, "(absent)")) for k in fields}
         row.update({"episodes": len(g), "track %": fmt_interval(*mean_interval(g["track_pct"]), len(g)),
                     "waste %": fmt_interval(*mean_interval(g["waste_pct"]), len(g)),
                     "busy": fmt_interval(*mean_interval(g["busy_robots"]), len(g), 2)})  # fmt: skip

@@ -31,10 +31,18 @@ import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from museum.stored import flat_config, job_config, number, read_json, summary_rows
+from museum.stored import (
+    JOB_METRICS,
+    flat_config,
+    job_config,
+    number,
+    read_json,
+    same_value,
+    summary_rows,
+    value_text,
+)
 
-METRICS = ("track_pct", "waste_pct", "busy_robots", "tracked_targets", "weight_diff_level")
-"""the metrics the catalog summarises, by the names the episode rows use"""
+METRICS = JOB_METRICS
 JOB_COLUMNS = ("job", "status", "started", "finished", "episodes", "version", "code", "git_commit",
                "git_dirty", "config_hash")  # fmt: skip
 """the columns every listing starts with (``--columns`` chooses others)"""
@@ -254,33 +262,18 @@ def parse_where(text: str) -> tuple[str, str, list[str]]:
                        "KEY>VALUE or KEY=A,B (KEY a dotted config field or a metric).")  # fmt: skip
 
 
-def _as_text(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if value is None:
-        return "null"
-    return str(value)
-
-
 def _matches(job: dict, key: str, op: str, values: list[str]) -> bool:
     if key not in job:
         return op == "!="
     have = job[key]
     if op in ("=", "!="):
-        hit = any(_equal(have, v) for v in values)
+        hit = any(same_value(have, v) for v in values)
         return hit if op == "=" else not hit
     left, right = number(have) if not isinstance(have, bool) else None, number(values[0])
     if left is None or right is None:
         raise CatalogError(f"--where {key}{op}{values[0]}: {key} is {have!r}, not a number; <, >, <= and >= "
                            "compare numbers.")  # fmt: skip
     return {"<": left < right, ">": left > right, "<=": left <= right, ">=": left >= right}[op]
-
-
-def _equal(have, text: str) -> bool:
-    if _as_text(have).lower() == text.lower():
-        return True
-    a, b = number(have) if not isinstance(have, bool) else None, number(text)
-    return a is not None and b is not None and a == b
 
 
 def select(jobs: list[dict], where: list[str]) -> list[dict]:
@@ -307,7 +300,7 @@ def sort_jobs(jobs: list[dict], key: str | None) -> list[dict]:
             value is None,
             as_number is None,
             as_number if as_number is not None else 0.0,
-            _as_text(value),
+            value_text(value),
         )
 
     return sorted(jobs, key=rank, reverse=descending)
@@ -335,7 +328,7 @@ def _cell(job: dict, column: str, pretty: bool) -> str:
         return str(value)[:10]
     if isinstance(value, float):
         return f"{value:.6g}"
-    return "" if value is None else _as_text(value)
+    return "" if value is None else value_text(value)
 
 
 def _bound(value) -> str:
@@ -428,7 +421,7 @@ def diff(a_text: str, b_text: str, dirs: list[Path]) -> str:
     fields = sorted(
         {n for job in a_jobs + b_jobs for n in job["_fields"]} - {"progress", "workers", "resume"}
     )
-    value = lambda jobs, n: ", ".join(sorted({_as_text(j.get(n)) for j in jobs}))  # noqa: E731
+    value = lambda jobs, n: ", ".join(sorted({value_text(j.get(n)) for j in jobs}))  # noqa: E731
     changed = [n for n in fields if value(a_jobs, n) != value(b_jobs, n)]
     lines += [f"  {n}: {value(a_jobs, n)} -> {value(b_jobs, n)}" for n in changed] or ["  none"]
     a_eps, b_eps = _episodes(a_jobs), _episodes(b_jobs)

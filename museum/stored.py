@@ -63,3 +63,25 @@ def number(text) -> float | None:
     except (TypeError, ValueError):
         return None
     return value if math.isfinite(value) else None
+
+
+JOB_METRICS = ("track_pct", "waste_pct", "busy_robots", "tracked_targets", "weight_diff_level")
+"""the metrics a job is summarised by, as its episode rows name them (the run catalog, MLflow)"""
+
+
+def value_text(value) -> str:
+    """A config value as a user writes it on the command line: true/false, null, a list as JSON."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return "null"
+    return json.dumps(value) if isinstance(value, list) else str(value)
+
+
+def same_value(value, text: str) -> bool:
+    """``text`` (from a command line: ``--where``, ``--baseline``) names ``value``: the same text, any case,
+    or the same number (``0.5`` and ``.5``; never a bool as a number)."""
+    if value_text(value).lower() == text.strip().lower():
+        return True
+    a, b = number(value) if not isinstance(value, bool) else None, number(text)
+    return a is not None and b is not None and a == b

@@ -23,11 +23,10 @@ import hashlib
 import time
 from pathlib import Path
 
-from museum.stored import flat_config, job_config, number, read_json, summary_rows
+from museum.stored import JOB_METRICS, flat_config, job_config, number, read_json, summary_rows
 
 EXTRA = 'pip install -e ".[mlflow]" (or pip install "mlflow>=3,<4")'
 RUN_KEY, SWEEP_KEY = "museum.run_key", "museum.sweep_key"
-METRICS = ("track_pct", "waste_pct", "busy_robots", "tracked_targets", "weight_diff_level")
 STATUS = {"complete": "FINISHED", "interrupted": "KILLED", "failed": "FAILED"}
 """a job's status (job.json) as an MLflow run status"""
 
@@ -142,8 +141,8 @@ class Tracker:
             k = int(float(row.get("episode", -1)))
             if k in logged:
                 continue
-            metrics += [Metric(m, v, now, k) for m in METRICS if (v := number(row.get(m))) is not None]
-        for m in METRICS:
+            metrics += [Metric(m, v, now, k) for m in JOB_METRICS if (v := number(row.get(m))) is not None]
+        for m in JOB_METRICS:
             values = [v for v in (number(r.get(m)) for r in rows) if v is not None]
             if values and (metrics or found is None):
                 metrics.append(Metric(f"{m}_mean", sum(values) / len(values), now, 0))
