@@ -9,7 +9,10 @@ when there are too few episodes to say anything.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -18,16 +21,48 @@ MIN_EPISODES = 5
 BOOTSTRAP = 4000
 """bootstrap resamples per interval"""
 Z95 = 1.959963984540054
+_LEVEL = contextvars.ContextVar("confidence", default=0.95)
+
+
+@contextlib.contextmanager
+def confidence(level: float) -> Iterator[None]:
+    """Intervals at ``level`` instead of 95% within the block (a group-sequential protocol's corrected
+    level: ``analysis.claims.look_level``)."""
+    token = _LEVEL.set(level)
+    try:
+        yield
+    finally:
+        _LEVEL.reset(token)
+
+
+def level() -> float:
+    """The confidence level intervals are computed at (95% unless ``confidence`` says otherwise)."""
+    return _LEVEL.get()
+
+
+def z_two_sided() -> float:
+    """z of a two-sided interval at ``level()``: 1.96 at 95%."""
+    if level() == 0.95:
+        return Z95
+    from scipy.special import ndtri
+
+    return float(ndtri(1 - (1 - level()) / 2))
+
+
+def _percentiles() -> list[float]:
+    tail = 100 * (1 - level()) / 2
+    return [tail, 100 - tail]
 
 
 def wilson(successes: int, n: int) -> tuple[float, float, float]:
-    """(share, low, high) of a 95% Wilson score interval; NaNs when n = 0."""
+    """(share, low, high) of a Wilson score interval at ``level()``; NaNs when n = 0."""
     if n <= 0:
         return math.nan, math.nan, math.nan
     p = successes / n
-    z2 = Z95 * Z95
+    z = z_two_sided()
+    z2 = z * z
     centre = (p + z2 / (2 * n)) / (1 + z2 / n)
-    half = Z95 * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
     return p, max(0.0, centre - half), min(1.0, centre + half)
 
 
@@ -38,6 +73,33 @@ def share_interval(flags) -> tuple[float, float, float]:
     if f.size < MIN_EPISODES:
         return p, math.nan, math.nan
     return p, lo, hi
+
+
+def share_difference_interval(a, b) -> tuple[float, float, float]:
+    """(share(a) - share(b), low, high): Newcombe's 95% hybrid score interval of a difference of two
+    independent shares (from each share's Wilson interval; within [-1, 1]); none below MIN_EPISODES each."""
+    a, b = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
+    if not (a.size and b.size):
+        return math.nan, math.nan, math.nan
+    (p1, l1, u1), (p2, l2, u2) = wilson(int(a.sum()), a.size), wilson(int(b.sum()), b.size)
+    gap = p1 - p2
+    if min(a.size, b.size) < MIN_EPISODES:
+        return gap, math.nan, math.nan
+    low = gap - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2)
+    high = gap + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
+    return gap, max(-1.0, low), min(1.0, high)
+
+
+def share_difference_test(a, b, offset: float = 0.0) -> float:
+    """Two-sided p of the z-test of share(a) - share(b) = ``offset`` (unpooled standard error)."""
+    from scipy.special import ndtr
+
+    a, b = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
+    p1, p2 = a.mean(), b.mean()
+    se = math.sqrt(p1 * (1 - p1) / a.size + p2 * (1 - p2) / b.size)
+    if se == 0:
+        return math.nan
+    return float(2 * ndtr(-abs((p1 - p2 - offset) / se)))
 
 
 def _bootstrap_means(v: np.ndarray, seed: int = 0) -> np.ndarray:
@@ -56,7 +118,7 @@ def mean_interval(values) -> tuple[float, float, float]:
         return mean, math.nan, math.nan
     if float(v.min()) == float(v.max()):
         return mean, mean, mean
-    lo, hi = np.percentile(_bootstrap_means(v), [2.5, 97.5])
+    lo, hi = np.percentile(_bootstrap_means(v), _percentiles())
     return mean, min(float(lo), mean), max(float(hi), mean)
 
 
@@ -67,7 +129,7 @@ def difference_interval(a, b) -> tuple[float, float, float]:
     if min(a.size, b.size) < MIN_EPISODES:
         return gap, math.nan, math.nan
     diffs = _bootstrap_means(a, 1) - _bootstrap_means(b, 2)
-    lo, hi = np.percentile(diffs, [2.5, 97.5])
+    lo, hi = np.percentile(diffs, _percentiles())
     return gap, min(float(lo), gap), max(float(hi), gap)
 
 
@@ -130,13 +192,14 @@ def paired_t_test(a, b) -> float:
 def binomial_test(successes: int, n: int, share: float) -> float:
     """Two-sided p of the exact binomial test of ``successes`` in ``n`` at ``share`` (scipy's
     ``binomtest``): the probability of every outcome no more likely than the one seen."""
-    from scipy.special import bdtr, bdtrc
-    from scipy.special import binom as choose
+    from scipy.special import bdtr, bdtrc, gammaln, xlog1py, xlogy
 
     k, p = int(successes), float(share)
 
-    def pmf(x: int) -> float:
-        return float(choose(n, x) * p**x * (1 - p) ** (n - x))
+    def pmf(x: int) -> float:  # in logs: the binomial coefficient alone overflows beyond n ~ 1000
+        return float(
+            np.exp(gammaln(n + 1) - gammaln(x + 1) - gammaln(n - x + 1) + xlogy(x, p) + xlog1py(n - x, -p))
+        )
 
     def cdf(x: int) -> float:
         return 0.0 if x < 0 else 1.0 if x >= n else float(bdtr(x, n, p))

@@ -92,14 +92,53 @@ def test_t_tests_give_scipys_p_values():
 
 @pytest.mark.parametrize("share", [0.5, 0.8, 0.95, 0.05, 1 / 3, 0.1, 0.0, 1.0])
 def test_binomial_test_gives_scipys_p_value_at_every_outcome(share):
-    """Every k of every n to 40, and of 60, 90, 120 and 300 episodes: scipy's binomtest to a relative
-    1e-9 (both sum the same outcomes; the tails differ only in how the last bits are summed), or both
+    """Every k of every n to 40, and of 60, 90, 120 and 300 episodes, and every 41st of 1,600 (where the
+    binomial coefficient alone overflows): scipy's binomtest to a relative 1e-9 (both sum the same outcomes; the tails differ only in how the last bits are summed), or both
     below 1e-250, where scipy's sum underflows to 0 sooner."""
     from scipy import stats as scipy_stats
 
     from analysis.stats import binomial_test
 
-    for n in [*range(1, 41), 60, 90, 120, 300]:
-        for k in range(n + 1):
+    for n in [*range(1, 41), 60, 90, 120, 300, 1600]:
+        for k in range(0, n + 1, 1 if n <= 300 else 41):
             expected = scipy_stats.binomtest(k, n, share).pvalue
             assert binomial_test(k, n, share) == pytest.approx(expected, rel=1e-9, abs=1e-250), (k, n)
+
+
+def test_the_difference_of_two_shares_is_newcombes_interval_by_hand():
+    """Newcombe (1998), Stat. Med. 17:873, Table II, method 10: 56/70 - 48/80 = 0.2000, 95% CI 0.0524 to
+    0.3339."""
+    from analysis.stats import share_difference_interval, share_difference_test
+
+    a, b = np.arange(70) < 56, np.arange(80) < 48
+    gap, low, high = share_difference_interval(a, b)
+    assert gap == pytest.approx(0.2) and low == pytest.approx(0.0524, abs=5e-5)
+    assert high == pytest.approx(0.3339, abs=5e-5)
+    se = np.sqrt(0.8 * 0.2 / 70 + 0.6 * 0.4 / 80)  # the unpooled z-test of the difference = 0.1
+    assert share_difference_test(a, b, 0.1) == pytest.approx(2 * scipy_norm_sf(0.1 / se))
+
+
+def scipy_norm_sf(z: float) -> float:
+    from scipy import stats as scipy_stats
+
+    return float(scipy_stats.norm.sf(z))
+
+
+def test_intervals_take_the_level_they_are_asked_for_and_95_percent_otherwise():
+    from analysis.stats import confidence, level, mean_interval, wilson
+
+    assert level() == 0.95
+    p, low, high = wilson(30, 100)
+    with confidence(0.99):
+        assert level() == 0.99
+        p99, low99, high99 = wilson(30, 100)
+        _, m_low, m_high = mean_interval(np.arange(40.0))
+    assert level() == 0.95 and p99 == p and low99 < low and high99 > high
+    z = 2.5758293035489  # two-sided 99%: the Wilson interval by hand
+    centre, half = (
+        (0.3 + z * z / 200) / (1 + z * z / 100),
+        z * np.sqrt(0.21 / 100 + z * z / 40000) / (1 + z * z / 100),
+    )
+    assert (low99, high99) == pytest.approx((centre - half, centre + half), rel=1e-12)
+    _, b_low, b_high = mean_interval(np.arange(40.0))
+    assert m_low < b_low and m_high > b_high  # the bootstrap's percentiles widen with the level
