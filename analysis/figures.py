@@ -51,15 +51,23 @@ def arm_order(labels) -> list[str]:
     return sorted(set(labels), key=lambda s: (key.get(s.split()[0], 9), s))
 
 
-def draw_png(draw, args: tuple) -> bytes | None:
-    """One figure as PNG bytes, or None when its data is absent (runs in a worker process too)."""
+PAGE_WIDTH = 9.0
+"""inches: the widest a figure is drawn, so that at the PNG's 110 dpi it fits the report's 1000-pixel page"""
+
+
+def draw_figure(draw, args: tuple) -> tuple[bytes, bytes] | None:
+    """One figure as (PNG, SVG) bytes, or None when its data is absent (runs in a worker process too).
+    Both are the same bytes for the same table: the SVG carries no date and fixed element ids."""
     fig = draw(*args)
     if fig is None:
         return None
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    out = []
+    for fmt in ("png", "svg"):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=110, metadata={"Date": None} if fmt == "svg" else None)
+        out.append(buf.getvalue())
     _plt().close(fig)
-    return buf.getvalue()
+    return out[0], out[1]
 
 
 def _plt():
@@ -68,21 +76,46 @@ def _plt():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    plt.rcParams["svg.hashsalt"] = "museum"  # element ids from this salt, not from a random one
     return plt
 
 
 def fig_weight_difference(simplest: pd.DataFrame):
-    """Fig. 2: learned-weight-difference levels in state (1,1), % of trials, by team and coordination."""
+    """Fig. 2: learned-weight-difference levels in state (1,1), % of trials, by team, without and with
+    coordination side by side; and, when both were run, their contrast: the share at each level without
+    minus with coordination, with its 95% Newcombe interval, beside the claim's smallest effect."""
+    from analysis.claims import EQUAL_CONTRAST
+    from analysis.stats import share_difference_interval
+
     learn = simplest[(simplest["mode"] == "learn") & simplest["weight_diff_level"].notna()]
     if learn.empty:
         return None
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5), sharey=True)
+    both = learn["coordination"].astype(bool).nunique() == 2
+    fig, axes = plt.subplots(1, 3 if both else 2, figsize=(PAGE_WIDTH, 3.5), squeeze=False)
+    axes = axes[0]
+    axes[1].sharey(axes[0])
     levels = np.arange(max(3, int(learn["weight_diff_level"].max()) + 1))
-    for ax, coord in zip(axes, (False, True), strict=True):
+    teams = team_order(learn["team"])
+    width, offsets = _slots(len(teams))
+    if both:
+        ax = axes[2]
+        for k, (team, offset) in enumerate(zip(teams, offsets, strict=True)):
+            t = learn[learn["team"] == team]
+            free, coord = (t[t["coordination"].astype(bool) == c]["weight_diff_level"] for c in (False, True))
+            stats = [share_difference_interval(free == lv, coord == lv) for lv in levels]
+            ax.bar(levels + offset, [100 * g for g, _, _ in stats], width=width, color=f"C{k}",
+                   yerr=100 * error_bars(stats), capsize=3)  # fmt: skip
+        ax.axhline(0, color="black", linewidth=0.8)
+        ax.axhline(100 * EQUAL_CONTRAST, color="grey", linestyle="--", linewidth=0.8)
+        ax.annotate("smallest contrast\nthat counts (level 0)", (levels[-1] + 0.5, 100 * EQUAL_CONTRAST),
+                    fontsize=7, ha="right", va="bottom", color="grey")  # fmt: skip
+        ax.set_title("without minus with")
+        ax.set_xlabel("level")
+        ax.set_ylabel("points")
+        ax.set_xticks(levels)
+    for ax, coord in zip(axes[:2], (False, True), strict=True):
         part = learn[learn["coordination"].astype(bool) == coord]
-        teams = team_order(learn["team"])
-        width, offsets = _slots(len(teams))
         for team, offset in zip(teams, offsets, strict=True):
             t = part[part["team"] == team]
             if t.empty:
@@ -93,7 +126,7 @@ def fig_weight_difference(simplest: pd.DataFrame):
         ax.set_xlabel("weight difference level in state (1,1)")
         ax.set_xticks(levels)
     axes[0].set_ylabel("% of trials")
-    axes[1].legend()
+    axes[1].legend(fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -162,7 +195,9 @@ def fig_learning_curves(simplest: pd.DataFrame):
         for t, c in groups
         if not learn[(learn["team"] == t) & (learn["coordination"].astype(bool) == c)].empty
     ]
-    fig, axes = plt.subplots(2, len(groups), figsize=(3.2 * len(groups), 5.6), squeeze=False, sharex=True)
+    fig, axes = plt.subplots(
+        2, len(groups), figsize=(min(PAGE_WIDTH, 3.2 * len(groups)), 5.6), squeeze=False, sharex=True
+    )
     for k, (team, coord) in enumerate(groups):
         part = learn[(learn["team"] == team) & (learn["coordination"].astype(bool) == coord)]
         tracker = _curve(part, lambda r: f"curve_weight_r{int(r['tracker'])}")
@@ -232,6 +267,8 @@ def fig_sensitivity(simplest: pd.DataFrame):
         data = sensitivity_rows(simplest, param)
         return bool((data.dropna(subset=[param]).groupby("arm")[param].nunique() > 1).any())
 
+    if "tag" not in simplest or not simplest["tag"].fillna("").ne("").any():
+        return None  # its experiment (experiment=sensitivity, whose jobs are tagged) did not run
     params = [p for p in varying_parameters(simplest) if varies_within_an_arm(p)]
     if not params:
         return None
@@ -240,7 +277,13 @@ def fig_sensitivity(simplest: pd.DataFrame):
     color = {a: f"C{k}" for k, a in enumerate(arms)}  # one colour per arm in every panel
     cols = min(4, len(params))
     rows = -(-len(params) // cols)
-    fig, axes = plt.subplots(2 * rows, cols, figsize=(4 * cols, 5.2 * rows), squeeze=False)
+    fig, axes = plt.subplots(
+        2 * rows,
+        cols,
+        figsize=(PAGE_WIDTH, 5.2 * rows * PAGE_WIDTH / (4 * cols)),
+        squeeze=False,
+        layout="constrained",
+    )
     for k, param in enumerate(params):
         top, bottom = axes[2 * (k // cols), k % cols], axes[2 * (k // cols) + 1, k % cols]
         data = sensitivity_rows(simplest, param)
@@ -266,6 +309,11 @@ def fig_sensitivity(simplest: pd.DataFrame):
     for k in range(len(params), rows * cols):
         axes[2 * (k // cols), k % cols].set_visible(False)
         axes[2 * (k // cols) + 1, k % cols].set_visible(False)
-    axes[0, 0].legend(fontsize=8)
-    fig.tight_layout()
+    handles: dict = {}
+    for ax in axes.flat:  # one legend for every panel, outside the data
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, h)
+    fig.legend(
+        list(handles.values()), list(handles), loc="outside lower center", ncol=len(handles), fontsize=8
+    )
     return fig

@@ -25,11 +25,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.claims import evaluate_claims, fmt_n
+from analysis.claims import UNDECIDED, evaluate_claims, fmt_n
 from analysis.figures import (
     arm_order,
     arms,
-    draw_png,
+    draw_figure,
     fig_freeze_timing,
     fig_learning_curves,
     fig_sensitivity,
@@ -57,17 +57,22 @@ from museum.stored import same_value, value_text
 from museum.written import OutputSet
 
 
-def claims(df: pd.DataFrame, missing: list[str] | None = None) -> list[tuple[str, str, str, str, str]]:
+def claims(
+    df: pd.DataFrame, missing: list[str] | None = None, looks: int = 1, results: list | None = None
+) -> list[tuple[str, str, str, str, str]]:
     """(paper's claim, our numbers, verdict, the test behind it, episodes per cell now and needed to
     decide it) for every claim of ``analysis.claims`` whose data is present; the claims whose data is
-    absent are appended to ``missing`` with what they need."""
+    absent are appended to ``missing`` with what they need. ``looks``: as one look of a protocol that may
+    look that many times (``analysis.claims.look_level``); ``results``: ``evaluate_claims``' already."""
     missing = [] if missing is None else missing
     out = []
-    for claim, result in evaluate_claims(df):
+    for claim, result in evaluate_claims(df, looks) if results is None else results:
         if result is None:
             missing.append(f"{claim.paper}: needs {claim.needs}")
         else:
-            n = f"{result.n:,}; to decide: {fmt_n(result.n_needed)}"
+            n = f"{result.n:,}" + (
+                f"; to decide: {fmt_n(result.n_needed)}" if result.verdict == UNDECIDED else ""
+            )
             out.append((claim.paper, result.ours, result.verdict, result.detail, n))
     return out
 
@@ -426,21 +431,83 @@ episodes: the figures are drawn in worker processes beside the claims (starting 
 report costs more than drawing its figures here)"""
 
 
+def _figure_digest(files: tuple[bytes | None, bytes | None]) -> list[str] | None:
+    """The digests of a figure's PNG and SVG (None when either is absent)."""
+    return None if None in files else [png_digest(f) for f in files]
+
+
 def _json_default(value):
     return value.item() if isinstance(value, np.generic) else str(value)
 
 
-def _claims_stage(paper: pd.DataFrame, cache: StageCache) -> tuple[list[tuple], list[str], str]:
-    """(verdicts, missing claims, model line), from the cache when ``paper`` is unchanged."""
-    key = rows_key("claims", paper)
-    hit, value = cache.get("claims", key)
+def abstract(results: list, looks: int = 1) -> list[str]:
+    """The report's opening, computed from the verdicts: how many claims reproduce, differ or are undecided;
+    which reproduce; each that differs, with our numbers against the paper's and what the mechanism study
+    (``analysis.claims.MECHANISMS``) found for it; each undecided one, with the episodes that would decide it.
+    Markdown lines; [] when no claim has its data."""
+    from analysis.claims import AGREES, DIFFERS, MECHANISMS
+
+    decided = [(c, r) for c, r in results if r is not None]
+    if not decided:
+        return []
+    by = {v: [(c, r) for c, r in decided if r.verdict == v] for v in (AGREES, DIFFERS, UNDECIDED)}
+    absent = len(results) - len(decided)
+    lines = [f"Of the paper's {len(results)} claims, {len(decided)} have their data in these logs: "
+             f"**{len(by[AGREES])} reproduce, {len(by[DIFFERS])} differ, {len(by[UNDECIDED])} are undecided**"
+             + (f"; {absent} lack their data (see Missing)" if absent else "") + "."]  # fmt: skip
+    if by[AGREES]:
+        lines += ["", "Reproduced: " + "; ".join(c.paper for c, _ in by[AGREES]) + "."]
+    if by[DIFFERS]:
+        lines += ["", "Differ:"]
+        for c, r in by[DIFFERS]:
+            why = MECHANISMS.get(c.id, "not part of the mechanism study")
+            lines.append(f"- {c.paper} (paper: {c.paper_value}). Ours: {r.ours}; {r.detail.split('; the data allow')[0]}. "
+                         f"Mechanism study: {why}.")  # fmt: skip
+    if by[UNDECIDED]:
+        lines += ["", "Undecided:"]
+        lines += [f"- {c.paper}: {r.ours}; {fmt_n(r.n_needed)} episodes per cell would decide it at 80% power "
+                  f"(`python -m pipelines.paper --powered`)." for c, r in by[UNDECIDED]]  # fmt: skip
+    return lines
+
+
+def abstract_html(lines: list[str]) -> str:
+    """``abstract``'s Markdown lines as HTML: paragraphs, one list per run of '- ' lines, **bold**, `code`."""
+    import re
+
+    def inline(text: str) -> str:
+        text = html.escape(text)
+        text = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", text)
+        return re.sub(r"`(.+?)`", r"<code>\1</code>", text)
+
+    out, items = [], []
+    for line in [*lines, ""]:
+        if line.startswith("- "):
+            items.append(f"<li>{inline(line[2:])}</li>")
+            continue
+        if items:
+            out.append("<ul>" + "".join(items) + "</ul>")
+            items = []
+        if line:
+            out.append(f"<p>{inline(line)}</p>")
+    return "".join(out)
+
+
+def _claims_stage(
+    paper: pd.DataFrame, cache: StageCache, looks: int
+) -> tuple[list[tuple], list[str], str, list[str]]:
+    """(verdicts, missing claims, model line, abstract), from the cache when ``paper`` and ``looks`` are
+    unchanged."""
+    key = rows_key("claims", paper, str(looks))
+    hit, value = cache.get("claims", key, valid=lambda v: isinstance(v, dict) and "abstract" in v)
     if hit:
-        return [tuple(v) for v in value["verdicts"]], value["missing"], value["model"]
+        return [tuple(v) for v in value["verdicts"]], value["missing"], value["model"], value["abstract"]
     missing: list[str] = []
-    verdicts = claims(paper, missing)
+    results = evaluate_claims(paper, looks) if not paper.empty else []
+    verdicts = claims(paper, missing, looks, results or None)
     model = models_line(paper)
-    cache.put("claims", key, {"verdicts": verdicts, "missing": missing, "model": model})
-    return verdicts, missing, model
+    summary = abstract(results, looks)
+    cache.put("claims", key, {"verdicts": verdicts, "missing": missing, "model": model, "abstract": summary})
+    return verdicts, missing, model, summary
 
 
 CONFIGURATIONS = "Per configuration: the fields that differ, and the waste against the baseline"
@@ -475,6 +542,7 @@ def build_report(
     stages: Stages | None = None,
     allow_mixed_code: bool = False,
     baseline: str | None = None,
+    looks: int = 1,
 ) -> int:
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable).
     ``stages`` receives the wall time of each stage; ``allow_mixed_code`` pools the episodes of a cell that
@@ -484,7 +552,7 @@ def build_report(
     # the forkserver imports what reading and drawing need once, while this process imports what the
     # claims need (``_prepare_claims``): on 2 cores the two overlap
     with LazyPool(cpu_count(), preload=WORKER_PRELOAD) as pool:
-        return _build_report(dirs, out, stages or Stages(), pool, allow_mixed_code, baseline)
+        return _build_report(dirs, out, stages or Stages(), pool, allow_mixed_code, baseline, looks)
 
 
 def prepare(dirs: list[Path]) -> None:
@@ -509,7 +577,13 @@ def _prepare_claims() -> None:
 
 
 def _build_report(
-    dirs: list[Path], out: Path, stages: Stages, pool, allow_mixed_code: bool, baseline: str | None
+    dirs: list[Path],
+    out: Path,
+    stages: Stages,
+    pool,
+    allow_mixed_code: bool,
+    baseline: str | None,
+    looks: int,
 ) -> int:
     notes: list[str] = []
     df, problems = load_rows(dirs, pool=pool, while_starting=_prepare_claims, notes=notes)
@@ -545,14 +619,13 @@ def _build_report(
     problems += mixed + [p for p in mixed_variants if p not in mixed]
     stages.done("cells")
     figures = figure_jobs(paper, all_simplest)
-    images: dict[str, bytes | None] = {}
+    images: dict[str, tuple[bytes, bytes] | None] = {}
     todo = []
     for name, _title, draw, args in figures:
-        key, data = rows_key(name, *args), read_file(out / f"{name}.png")
-        # a drawn figure is reused while its PNG in ``out`` is the one this cache entry wrote
-        hit, digest = cache.get(
-            name, key, valid=lambda d, data=data: d is None or (data is not None and png_digest(data) == d)
-        )
+        key = rows_key(name, *args)
+        data = (read_file(out / f"{name}.png"), read_file(out / f"{name}.svg"))
+        # a drawn figure is reused while its PNG and SVG in ``out`` are the ones this cache entry wrote
+        hit, digest = cache.get(name, key, valid=lambda d, data=data: d is None or _figure_digest(data) == d)
         if hit:
             images[name] = None if digest is None else data
         else:
@@ -563,20 +636,21 @@ def _build_report(
     # the heaviest figure first, so that the last one to finish is a light one
     todo.sort(key=lambda job: job[0] != "fig6_learning_curves")
     drawing = (
-        {name: pool.get().submit(draw_png, draw, args) for name, _, draw, args in todo} if parallel else {}
+        {name: pool.get().submit(draw_figure, draw, args) for name, _, draw, args in todo} if parallel else {}
     )
-    verdicts, missing_claims, model = _claims_stage(paper, cache)
-    outputs.put("claims.md", claims_table(verdicts, len(paper), model))
+    verdicts, missing_claims, model, summary = _claims_stage(paper, cache, looks)
+    outputs.put("claims.md", claims_table(verdicts, len(paper), model, looks))
     stages.done("claims")
     unmixed = split_mixed(df, CELL_KEYS, allow_mixed_code)[0]  # the mixed cells' problems: above
     tabs = _tables_stage(paper, unmixed, df, cache, baseline)
     stages.done("tables")
     for name, key, draw, args in todo:
-        images[name] = drawing[name].result() if parallel else draw_png(draw, args)
-        cache.put(name, key, None if images[name] is None else png_digest(images[name]))
+        images[name] = drawing[name].result() if parallel else draw_figure(draw, args)
+        cache.put(name, key, None if images[name] is None else _figure_digest(images[name]))
     images = {name: images[name] for name, *_ in figures if images[name] is not None}  # the report's order
-    for name, png in images.items():
+    for name, (png, svg) in images.items():
         outputs.put(f"{name}.png", png)
+        outputs.put(f"{name}.svg", svg)  # for papers: the same figure as vectors
     stages.done("figures")
     titles = {name: title for name, title, *_ in figures}
     missing = [
@@ -586,15 +660,17 @@ def _build_report(
     jobs = df["job"].nunique()
     m = md_escape
     judged = judged_line(df, paper)
-    md = ["# museum report", "", f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
+    md = ["# museum report", ""] + (["## Abstract", "", *summary, ""] if summary else [])
+    md += [f"{len(df)} episodes from {jobs} jobs.", "", "## Claims", ""]
+    level = f"Each verdict is {interval_words(looks)} against the claim's smallest effect of interest."
     if verdicts:
-        md += [m(model), "", m(judged), ""]
+        md += [m(model), "", m(judged), "", level, ""]
         md += ["| paper | ours | verdict | test | episodes per cell |", "|---|---|---|---|---|"]
         md += [f"| {m(c)} | {m(n)} | {m(v)} | {m(d)} | {m(k)} |" for c, n, v, d, k in verdicts]
     else:
         md += ["No claim of the paper has its data in these logs (see Missing)."]
     for name in images:
-        md += ["", f"## {titles[name]}", "", f"![{titles[name]}]({name}.png)"]
+        md += ["", f"## {titles[name]}", "", f"![{titles[name]}]({name}.png)", "", f"[SVG]({name}.svg)"]
     for title, t in tabs:
         md += ["", f"## {title}", "", _md_table(t)]
     if missing:
@@ -604,14 +680,15 @@ def _build_report(
     e = html.escape
     h = [
         "<!doctype html><html><head><meta charset='utf-8'><title>museum report</title>",
-        "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}"
+        "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}img{max-width:100%}table{border-collapse:collapse}"
         "td,th{border:1px solid #ccc;padding:3px 6px}.differs{color:#b00}.agrees{color:#070}.undecided{color:#a60}</style></head><body>",
         "<h1>museum report</h1>",
+        *(["<h2>Abstract</h2>", abstract_html(summary)] if summary else []),
         f"<p>{len(df)} episodes from {jobs} jobs.</p>",
         "<h2>Claims</h2>",
     ]
     if verdicts:
-        h.append(f"<p>{e(model)}</p><p>{e(judged)}</p>")
+        h.append(f"<p>{e(model)}</p><p>{e(judged)}</p><p>{e(level)}</p>")
         h.append(
             "<table><tr><th>paper</th><th>ours</th><th>verdict</th><th>test</th><th>episodes per cell</th></tr>"
         )
@@ -622,10 +699,11 @@ def _build_report(
         h.append("</table>")
     else:
         h.append("<p>No claim of the paper has its data in these logs (see Missing).</p>")
-    for name, png in images.items():
+    for name, (png, _svg) in images.items():
         data = base64.b64encode(png).decode()
         title = titles[name]
-        h.append(f"<h2>{e(title)}</h2><img alt='{e(title)}' src='data:image/png;base64,{data}'>")
+        h.append(f"<h2>{e(title)}</h2><img alt='{e(title)}' src='data:image/png;base64,{data}'>"
+                 f"<p><a href='{e(name)}.svg'>SVG</a></p>")  # fmt: skip
     for title, t in tabs:
         h.append(f"<h2>{e(title)}</h2>" + t.to_html(index=False, escape=True))
     if missing:
@@ -650,12 +728,24 @@ README_START, README_END = "<!-- claims:start -->", "<!-- claims:end -->"
 """the README's generated claims table lies between these two lines (``--readme``)"""
 
 
-def claims_table(verdicts: list[tuple[str, str, str, str, str]], episodes: int, model: str = "") -> str:
+def interval_words(looks: int) -> str:
+    """What the verdicts' intervals are: '95%', or the corrected level of a protocol's looks."""
+    if looks == 1:
+        return "a decision on a 95% interval"
+    from analysis.claims import look_level
+
+    return (f"a decision on a {100 * look_level(looks):.2f}% interval: one of the {looks} looks the powered "
+            "protocol may take, together at 95% (Bonferroni)")  # fmt: skip
+
+
+def claims_table(
+    verdicts: list[tuple[str, str, str, str, str]], episodes: int, model: str = "", looks: int = 1
+) -> str:
     """The claims as a Markdown table: claim, verdict, our numbers, episodes per cell, the test; after the
     model the verdicts come from (``analysis.models.models_line``)."""
     m = md_escape
-    lines = [f"{episodes} episodes of the paper's runs; each verdict is a decision on a 95% interval "
-             f"(analysis/claims.py). {m(model)}".rstrip(), "", "| claim | verdict | ours | episodes per cell | test |",
+    lines = [f"{episodes} episodes of the paper's runs; each verdict is {interval_words(looks)} against the "
+             f"claim's smallest effect of interest (analysis/claims.py, docs/spec.md). {m(model)}".rstrip(), "", "| claim | verdict | ours | episodes per cell | test |",
              "|---|---|---|---|---|"]  # fmt: skip
     lines += [f"| {m(c)} | {m(v)} | {m(n)} | {m(k)} | {m(d)} |" for c, n, v, d, k in verdicts]
     return "\n".join(lines) + "\n"
@@ -710,7 +800,7 @@ def _main(argv: list[str] | None) -> int:
     stages = Stages()
     try:
         with FolderLock(args.out, "analysis.report"):
-            n = build_report(args.dirs, args.out, stages, args.allow_mixed_code, args.baseline)
+            n = build_report(args.dirs, args.out, stages, args.allow_mixed_code, args.baseline, args.looks)
     except FolderBusy as err:
         print(f"analysis.report: {err}", file=sys.stderr)
         return 1

@@ -19,6 +19,21 @@ WORKER_PRELOAD = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
 """what the report's worker processes import once, in the forkserver"""
 
 
+def looks_count(text: str) -> int:
+    """``--looks``: a whole number of at least 1."""
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed; give the number of looks, a whole number of at least 1"
+        )
+    return value
+
+
 def parser() -> argparse.ArgumentParser:
     """The report's command line."""
     ap = argparse.ArgumentParser(description="Build the paper's figures and report from stored episode logs.")
@@ -28,6 +43,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--timings", action="store_true", help="print the wall time of each stage")
     ap.add_argument("--baseline", metavar="KEY=VALUE", help="the configuration the per-configuration table "
                     "compares the others with (default: the first)")  # fmt: skip
+    ap.add_argument("--looks", type=looks_count, default=1, help="decide the claims as one look of a protocol "
+                    "that may look this many times (pipelines.paper --powered): each interval at 1 - 0.05 / LOOKS")  # fmt: skip
     ap.add_argument("--allow-mixed-code", action="store_true", help="pool a cell's episodes even when "
                     "different code versions made them (each such cell is listed under Problems)")  # fmt: skip
     return ap

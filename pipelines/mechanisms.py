@@ -83,7 +83,7 @@ def contrast(df) -> str:
 
 HEADER = (
     "| row | what | weight gap hom - het | faster robot the tracker (het) | equal weights c vs nc | "
-    "the other 13 claims agree | verdicts changed from baseline |\n|---|---|---|---|---|---|---|\n"
+    "the other claims that agree | verdicts changed from baseline |\n|---|---|---|---|---|---|---|\n"
 )
 
 

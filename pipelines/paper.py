@@ -209,23 +209,64 @@ POWER_CAP = 800
 full-rate logs (1.99 GB at 1000: the two learning cells of the simplest scenario, at 0.5 MB an episode)"""
 
 
+def powered_sizes(out: Path, cap: int) -> tuple[int, ...]:
+    """The looks of the powered protocol on ``out``'s sweeps: from the episodes their sweeps planned (the
+    fewest, 30 as shipped; Hydra's multirun.yaml, which the powered runs leave as it was) to ``cap``
+    (``analysis.claims.look_sizes``)."""
+    import yaml
+
+    from analysis.claims import look_sizes
+
+    planned = []
+    for preset in PRESETS:
+        try:
+            planned.append(int(yaml.safe_load((out / preset / "multirun.yaml").read_text())["episodes"]))
+        except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
+            continue
+    return look_sizes(min(min(planned, default=cap), cap), cap)
+
+
 def powered_runs(out: Path, cap: int) -> int:
-    """Extend every job an undecided claim uses to the episodes that decide it (at most ``cap``)."""
+    """The powered protocol, a group-sequential design fixed before it starts: it looks at the sizes
+    ``powered_sizes`` gives, each look's intervals at the corrected level (``analysis.claims.look_level``);
+    at each look, every job an undecided claim uses is raised to the look that decides it at 80% power,
+    and the protocol stops when every claim is decided or the last look is taken."""
     from analysis.claims import powered_plan
     from analysis.report import claim_rows
 
-    df, _ = claim_rows([out / p for p in PRESETS])  # the episodes the report decides its claims on
-    if df.empty:
-        return 0
-    plan, short = powered_plan(df, cap)
-    for line in short:
-        print(f"[paper] --powered: the cap leaves undecided: {line}", flush=True)
-    for job, episodes in sorted(plan.items()):
-        print(f"[paper] --powered: {Path(job).name} to {episodes} episodes", flush=True)
-        status = extend_job(Path(job), episodes)
-        if status != 0:
-            return status
+    sizes = powered_sizes(out, cap)
+    print(f"[paper] --powered: looks at {', '.join(map(str, sizes))} episodes per cell, each interval at "
+          f"{100 * (1 - 0.05 / len(sizes)):.2f}%", flush=True)  # fmt: skip
+    for _ in sizes[1:]:
+        df, _problems = claim_rows([out / p for p in PRESETS])  # the episodes the report decides on
+        if df.empty:
+            return 0
+        plan, short = powered_plan(df, cap, sizes)
+        if not plan:
+            break
+        for line in short:
+            print(
+                f"[paper] --powered: at the observed effect, the cap may leave undecided: {line}", flush=True
+            )
+        for job, episodes in sorted(plan.items()):
+            print(f"[paper] --powered: {Path(job).name} to {episodes} episodes", flush=True)
+            status = extend_job(Path(job), episodes)
+            if status != 0:
+                return status
+    print(f"[paper] --powered: {undecided_line([out / p for p in PRESETS], len(sizes))}", flush=True)
     return 0
+
+
+def undecided_line(dirs: list[Path], looks: int) -> str:
+    """Which claims the stored logs of ``dirs`` leave undecided, after the powered runs."""
+    from analysis.claims import UNDECIDED, evaluate_claims
+    from analysis.report import claim_rows
+
+    df, _ = claim_rows(dirs)
+    left = [
+        claim.id for claim, result in evaluate_claims(df, looks) if result and result.verdict == UNDECIDED
+    ]
+    return f"still undecided: {', '.join(left)}" if left else "every claim with data is decided"
 
 
 def job_overrides(job: Path) -> list[str]:
@@ -353,7 +394,8 @@ def _main(args: argparse.Namespace) -> int:
         prefetch.join()
     from analysis.report import main as report
 
-    status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report")])
+    looks = ["--looks", str(len(powered_sizes(args.out, args.cap)))] if args.powered else []
+    status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report"), *looks])
     stages["the report"] = time.perf_counter() - began
     size = sum(p.stat().st_size for p in args.out.rglob("*") if p.is_file() and not p.is_symlink())
     print(f"[paper] done in {time.perf_counter() - start:.1f} s, {size / 1e9:.2f} GB in {args.out} "

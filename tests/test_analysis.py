@@ -66,6 +66,16 @@ def test_report_holds_figures_and_escapes(tmp_path, small_cfg):
         "fig7_freeze_timing.png",
     ]
     assert page.count("data:image/png;base64,") == len(figures)  # no extended data, no sensitivity sweep
+    assert sorted(p.name for p in (tmp_path / "out").glob("fig*.svg")) == [
+        f.replace(".png", ".svg") for f in figures
+    ]
+    from PIL import Image
+
+    from analysis.figures import PAGE_WIDTH
+
+    for name in figures:  # each fits the page (Fig. 6 draws a panel per team and coordination)
+        with Image.open(tmp_path / "out" / name) as image:
+            assert image.size[0] <= 110 * PAGE_WIDTH, name
     assert "&lt;b&gt;hom&lt;/b&gt;" in page and "<b>hom</b>" not in page
     assert "junk.mcap" in page
     assert "Fig. 4" in (tmp_path / "out" / "report.md").read_text().split("## Missing")[1]

@@ -29,16 +29,17 @@ def flags(k: int, n: int) -> np.ndarray:
     return np.array([1] * k + [0] * (n - k))
 
 
-def table(scenario="simplest", team="homogeneous", **columns_by_arm) -> pd.DataFrame:
+def table(scenario="simplest", team="homogeneous", n_robots=2, **columns_by_arm) -> pd.DataFrame:
     """Rows of the given arms: ``arm_label={"waste_pct": values, ...}`` (arm labels with spaces as '_')."""
     rows = []
     for key, columns in columns_by_arm.items():
         mode, ratio, coordination = MODES[KEYS[key]]
         n = len(next(iter(columns.values())))
         for k in range(n):
-            row = {"scenario": scenario, "team": team, "mode": mode, "ratio": ratio, "coordination": coordination,
-                   "episode": k, "track_pct": 98.0, "waste_pct": 20.0, "tracked_targets": 2.95,
-                   "busy_robots": 4.0, "weight_diff_level": np.nan, "weight_diff": np.nan, "tracker": np.nan}  # fmt: skip
+            row = {"scenario": scenario, "team": team, "n_robots": n_robots, "mode": mode, "ratio": ratio,
+                   "coordination": coordination, "episode": k, "track_pct": 98.0, "waste_pct": 20.0,
+                   "tracked_targets": 2.95, "busy_robots": 4.0, "weight_diff_level": np.nan, "weight_diff": np.nan,
+                   "tracker": np.nan}  # fmt: skip
             if mode == "learn":
                 row.update(weight_diff_level=2, weight_diff=2.0, tracker=1)
             row.update({c: v[k] for c, v in columns.items()})
@@ -57,19 +58,92 @@ def both_teams(hom: np.ndarray, het: np.ndarray) -> pd.DataFrame:
     return pd.concat([learners("homogeneous", weight_diff=hom), learners("heterogeneous", weight_diff=het)])
 
 
+def equal_pairs(free: tuple[int, int], coord: tuple[int, int]) -> pd.DataFrame:
+    """Learners without and with coordination: (equal-weight trials, trials) of each."""
+    return pd.concat([learners("homogeneous", False, weight_diff_level=2 * (1 - flags(*free))),
+                      learners("homogeneous", weight_diff_level=2 * (1 - flags(*coord)))])  # fmt: skip
+
+
+def levels(*counts: int) -> np.ndarray:
+    """Weight-difference levels: ``counts[k]`` trials at level k."""
+    return np.concatenate([np.full(c, k) for k, c in enumerate(counts)])
+
+
 def waste(team="homogeneous", **arms) -> pd.DataFrame:
     return table(team=team, **{a: {"waste_pct": v} for a, v in arms.items()})
 
 
-def extended(column: str, **arms) -> pd.DataFrame:
-    return table(scenario="extended", **{a: {column: v} for a, v in arms.items()})
+def track(team="homogeneous", **arms) -> pd.DataFrame:
+    return table(team=team, **{a: {"track_pct": v} for a, v in arms.items()})
+
+
+def extended(column: str, n_robots: int = 3, **arms) -> pd.DataFrame:
+    return table(scenario="extended", n_robots=n_robots, **{a: {column: v} for a, v in arms.items()})
 
 
 CASES = {
     "simplest_tracking": {
         AGREES: table(apf={"track_pct": normal(98, 0.5)}, learn={"track_pct": normal(99, 0.5)}),
         DIFFERS: table(apf={"track_pct": normal(98, 0.5)}, learn={"track_pct": normal(90, 0.5)}),
-        UNDECIDED: table(apf={"track_pct": normal(98, 0.5)}, learn={"track_pct": normal(95, 3)}),
+        UNDECIDED: table(apf={"track_pct": normal(98, 0.5)}, learn={"track_pct": normal(96, 3)}),
+    },
+    **{
+        f"coordination_waste_{team}": {
+            AGREES: waste(team, learn__no_coord=normal(20, 1), learn=normal(15, 1)),
+            DIFFERS: waste(team, learn__no_coord=normal(15, 1, seed=1), learn=normal(15, 1, seed=2)),
+            UNDECIDED: waste(
+                team, learn__no_coord=normal(17, 4, 10, seed=1), learn=normal(15, 4, 10, seed=2)
+            ),
+        }
+        for team in ("homogeneous", "heterogeneous")
+    },
+    **{
+        f"coordination_tracking_{team}": {
+            AGREES: track(team, learn=normal(99, 0.3), learn__no_coord=normal(96, 0.3)),
+            DIFFERS: track(team, learn=normal(98, 0.3, seed=1), learn__no_coord=normal(98, 0.3, seed=2)),
+            UNDECIDED: track(
+                team, learn=normal(99, 2, 10, seed=1), learn__no_coord=normal(98, 2, 10, seed=2)
+            ),
+        }
+        for team in ("homogeneous", "heterogeneous")
+    },
+    "fig2_coordination_contrast": {
+        AGREES: equal_pairs((30, 100), (0, 100)),
+        DIFFERS: equal_pairs((2, 200), (2, 200)),
+        UNDECIDED: equal_pairs((4, 30), (0, 30)),
+    },
+    "fig2_coordination_none_equal": {
+        AGREES: learners("homogeneous", weight_diff_level=2 * (1 - flags(0, 60))),
+        DIFFERS: learners("homogeneous", weight_diff_level=2 * (1 - flags(30, 60))),
+        UNDECIDED: learners("homogeneous", weight_diff_level=2 * (1 - flags(3, 30))),
+    },
+    "fig2_no_coordination_some_equal": {
+        AGREES: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(10, 60))),
+        DIFFERS: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(0, 300))),
+        UNDECIDED: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(0, 30))),
+    },
+    **{
+        f"fig2_various_levels_{team}": {
+            AGREES: learners(team, weight_diff_level=levels(0, 30, 30)),
+            DIFFERS: learners(team, weight_diff_level=levels(0, 0, 200)),
+            UNDECIDED: learners(team, weight_diff_level=levels(0, 3, 27)),
+        }
+        for team in ("homogeneous", "heterogeneous")
+    },
+    "fig2_weight_gap": {
+        AGREES: both_teams(normal(2.0, 0.3), normal(1.0, 0.3)),
+        DIFFERS: both_teams(normal(1.5, 0.3, seed=1), normal(1.5, 0.3, seed=2)),
+        UNDECIDED: both_teams(normal(1.8, 1.0, seed=1), normal(1.5, 1.0, seed=2)),
+    },
+    "tracker_heterogeneous": {
+        AGREES: learners("heterogeneous", tracker=1 - flags(48, 60)),
+        DIFFERS: learners("heterogeneous", tracker=1 - flags(12, 60)),
+        UNDECIDED: learners("heterogeneous", tracker=1 - flags(16, 30)),
+    },
+    "tracker_homogeneous": {
+        AGREES: learners("homogeneous", tracker=1 - flags(100, 200)),
+        DIFFERS: learners("homogeneous", tracker=1 - flags(54, 60)),
+        UNDECIDED: learners("homogeneous", tracker=1 - flags(5, 10)),
     },
     **{
         f"fig3_apf_{team}": {
@@ -97,40 +171,37 @@ CASES = {
         }
         for team in ("homogeneous", "heterogeneous")
     },
-    "fig2_coordination_none_equal": {
-        AGREES: learners("homogeneous", weight_diff_level=2 * (1 - flags(0, 60))),
-        DIFFERS: learners("homogeneous", weight_diff_level=2 * (1 - flags(30, 60))),
-        UNDECIDED: learners("homogeneous", weight_diff_level=2 * (1 - flags(3, 30))),
+    "fig3_learning_better_heterogeneous": {
+        AGREES: waste("heterogeneous", selective_0_1=normal(20, 1), learn=normal(15, 1)),
+        DIFFERS: waste("heterogeneous", selective_0_1=normal(20, 1, seed=1), learn=normal(20, 1, seed=2)),
+        UNDECIDED: waste("heterogeneous", selective_0_1=normal(20, 4, seed=1), learn=normal(19, 4, seed=2)),
     },
-    "fig2_no_coordination_some_equal": {
-        AGREES: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(10, 60))),
-        DIFFERS: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(0, 200))),
-        UNDECIDED: learners("homogeneous", False, weight_diff_level=2 * (1 - flags(0, 30))),
+    "learning_worse_than_selective_simplest": {
+        AGREES: waste(selective_0_1=normal(10, 1), learn=normal(15, 1)),
+        DIFFERS: waste(selective_0_1=normal(10, 1, seed=1), learn=normal(10, 1, seed=2)),
+        UNDECIDED: waste(selective_0_1=normal(10, 4, 10, seed=1), learn=normal(12, 4, 10, seed=2)),
     },
-    "fig2_weight_gap": {
-        AGREES: both_teams(normal(2.0, 0.3), normal(1.0, 0.3)),
-        DIFFERS: both_teams(normal(1.0, 0.3), normal(2.0, 0.3)),
-        UNDECIDED: both_teams(normal(1.5, 1.0, seed=1), normal(1.5, 1.0, seed=2)),
-    },
-    "tracker_heterogeneous": {
-        AGREES: learners("heterogeneous", tracker=1 - flags(48, 60)),
-        DIFFERS: learners("heterogeneous", tracker=1 - flags(12, 60)),
-        UNDECIDED: learners("heterogeneous", tracker=1 - flags(16, 30)),
-    },
-    "tracker_homogeneous": {
-        AGREES: learners("homogeneous", tracker=1 - flags(100, 200)),
-        DIFFERS: learners("homogeneous", tracker=1 - flags(54, 60)),
-        UNDECIDED: learners("homogeneous", tracker=1 - flags(5, 10)),
+    "learning_worse_than_selective_extended": {
+        AGREES: extended("busy_robots", selective_0_5=normal(4, 0.1), learn=normal(5, 0.1)),
+        DIFFERS: extended("busy_robots", selective_0_5=normal(4, 0.1, seed=1), learn=normal(4, 0.1, seed=2)),
+        UNDECIDED: extended(
+            "busy_robots", selective_0_5=normal(4, 1, 10, seed=1), learn=normal(4.5, 1, 10, seed=2)
+        ),
     },
     "fig4_tracked": {
         AGREES: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.9, 0.02)),
         DIFFERS: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.0, 0.05)),
         UNDECIDED: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.7, 0.1)),
     },
+    "fig4_similar": {
+        AGREES: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.93, 0.02)),
+        DIFFERS: extended("tracked_targets", apf=normal(2.95, 0.02), learn=normal(2.5, 0.02)),
+        UNDECIDED: extended("tracked_targets", apf=normal(2.95, 0.1, 10), learn=normal(2.8, 0.1, 10)),
+    },
     "fig5_apf_busiest": {
         AGREES: extended("busy_robots", apf=normal(8, 0.3), all_0_8=normal(4, 0.3), learn=normal(4.5, 0.3)),
         DIFFERS: extended("busy_robots", apf=normal(4, 0.3), all_0_8=normal(6, 0.3), learn=normal(4.5, 0.3)),
-        UNDECIDED: extended("busy_robots", apf=normal(5, 1, seed=1), all_0_8=normal(5, 1, seed=2)),
+        UNDECIDED: extended("busy_robots", apf=normal(5.5, 1, seed=1), all_0_8=normal(5, 1, seed=2)),
     },
     "fig5_learning_busy": {
         AGREES: extended("busy_robots", all_0_8=normal(4, 0.1), learn=normal(4.05, 0.1)),
@@ -204,7 +275,7 @@ def test_the_powered_plan_raises_only_the_cells_of_undecided_claims_and_caps_the
 
     frame = pd.concat([
         CASES["fig2_weight_gap"][UNDECIDED],  # learn cells of both teams: undecided
-        waste(apf=normal(90, 2), selective_0_1=normal(10, 2), selective_0_5=normal(30, 2)),  # all decided
+        waste(apf=normal(90, 2), selective_0_1=normal(14, 1), selective_0_5=normal(30, 1)),  # all decided
     ])  # fmt: skip
     frame["job"] = frame["team"] + "/" + frame["arm"]
     plan, short = powered_plan(frame, cap=400)
@@ -241,4 +312,133 @@ def test_powered_runs_extend_the_jobs_of_undecided_claims_to_the_cap(tmp_path, c
     assert counts["1_mode=learn"] == 9  # the tracker claims are undecided at 5: raised to the cap
     assert set(counts.values()) <= {5, 9}
     printed = capsys.readouterr().out
-    assert "1_mode=learn to 9 episodes" in printed and "the cap leaves undecided" in printed
+    assert "1_mode=learn to 9 episodes" in printed and "the cap may leave undecided" in printed
+    assert "still undecided: " in printed  # at 9 episodes, said after the runs
+
+
+PAPER_SOURCES = {
+    # each threshold recomputed from what the paper says (docs/spec.md's inventory quotes it)
+    "TRACK_ALL": 98 - 2,  # "around 98%"
+    "TRACK_EFFECT": 2 / 2,  # half the 2-point band of "around 98%"
+    "APF_WASTE_FACTOR": 2.0,  # "greatly shorten": at least halve
+    "RATIO_SPREAD": 2.5 * 2.0,  # two and a half times WASTE_EFFECT
+    "WASTE_EFFECT": 2.0,  # a tenth of the heuristics' 10-40% in Fig. 3, rounded
+    "SLIGHTLY_BETTER": 2.0 / 2,
+    "NONE_SHARE": 1 - 0.05 ** (1 / 30),  # 0 of 30 trials
+    "SOME_SHARE": 1 - 0.5 ** (1 / 30),  # some of 30 trials, more often than not
+    "EQUAL_CONTRAST": 3 / 30,  # 3 of the paper's 30 trials
+    "FIXED_LEVEL": 1 - 3 / 30,  # 3 of 30 trials at another level
+    "GAP_EFFECT": (3.0 - 0.1) / 10,  # a tenth of the widest weight difference
+    "EVEN_MARGIN": 18 / 30 - 0.5,  # 60% is "more likely"
+    "FASTER_TRACKER": 0.5 + (0.5 - 14 / 30),  # 46.7% is "almost the same chance"
+    "TRACKED_ALL": 0.9 * 3,  # "almost all" of 3 targets
+    "TRACKED_SIMILAR": 0.05 * 3,
+    "BUSY_EFFECT": 0.5,  # half a robot
+}
+
+
+def test_every_threshold_is_pinned_to_its_source():
+    import analysis.claims as claims
+
+    named = {
+        n
+        for n, v in vars(claims).items()
+        if n.isupper() and isinstance(v, float) and n not in ("Z_POWER80", "ALPHA")
+    }
+    assert named == set(claims.THRESHOLD_SOURCES) == set(PAPER_SOURCES)  # each one has a source
+    for name, value in PAPER_SOURCES.items():
+        assert getattr(claims, name) == pytest.approx(value, rel=1e-12), name
+    kinds = {kind for kind, _ in claims.THRESHOLD_SOURCES.values()}
+    assert kinds <= {claims.PAPERS_NUMBER, claims.PAPERS_WORDS, claims.CONVENTION}
+    for claim in CLAIMS:  # every claim names the threshold it is decided against
+        assert claim.threshold.split(" = ")[0] in claims.THRESHOLD_SOURCES, claim.id
+
+
+@pytest.mark.parametrize("bound", [0.0, 2.0, -1.0])
+def test_each_decision_rule_at_its_bound(bound):
+    from analysis.claims import decide_at_least, decide_at_most, decide_within, every, some
+
+    eps = 1e-9
+    assert decide_at_least(bound, bound + 1, bound) == AGREES  # the bound itself is on the claim's side
+    assert decide_at_least(bound - eps, bound + 1, bound) == UNDECIDED
+    assert decide_at_least(bound - 1, bound - eps, bound) == DIFFERS
+    assert decide_at_least(bound - 1, bound, bound) == UNDECIDED
+    assert decide_at_most(bound - 1, bound, bound) == AGREES
+    assert decide_at_most(bound - 1, bound + eps, bound) == UNDECIDED
+    assert decide_at_most(bound + eps, bound + 1, bound) == DIFFERS
+    assert decide_at_most(bound, bound + 1, bound) == UNDECIDED
+    lo, hi = bound - 1, bound + 1
+    assert decide_within(lo, hi, lo, hi) == AGREES
+    assert (
+        decide_within(lo - eps, hi, lo, hi) == UNDECIDED and decide_within(lo, hi + eps, lo, hi) == UNDECIDED
+    )
+    assert (
+        decide_within(lo - 2, lo - eps, lo, hi) == DIFFERS
+        and decide_within(hi + eps, hi + 2, lo, hi) == DIFFERS
+    )
+    for rule in (decide_at_least, decide_at_most):
+        assert rule(float("nan"), float("nan"), bound) == UNDECIDED  # no interval: never decided
+    assert every([AGREES, AGREES]) == AGREES and every([AGREES, UNDECIDED]) == UNDECIDED
+    assert every([AGREES, UNDECIDED, DIFFERS]) == DIFFERS
+    assert some([DIFFERS, AGREES]) == AGREES and some([DIFFERS, UNDECIDED]) == UNDECIDED
+    assert some([DIFFERS, DIFFERS]) == DIFFERS
+
+
+def test_a_claim_across_team_sizes_decides_on_every_size():
+    agree = extended("busy_robots", 3, apf=normal(8, 0.3), all_0_8=normal(4, 0.3))
+    close = extended("busy_robots", 6, apf=normal(4.2, 0.3), all_0_8=normal(4, 0.3))  # 0.2 above: under 0.5
+    assert result_of("fig5_apf_busiest", agree).verdict == AGREES
+    both = result_of("fig5_apf_busiest", pd.concat([agree, close]))
+    assert both.verdict == DIFFERS and "6 robots" in both.detail and "3 robots" in both.detail
+    # 'sometimes worse': one team size where learning is worse is enough
+    worse = extended("busy_robots", 3, selective_0_5=normal(4, 0.1), learn=normal(5, 0.1))
+    same = extended("busy_robots", 6, selective_0_5=normal(4, 0.1, seed=1), learn=normal(4, 0.1, seed=2))
+    assert result_of("learning_worse_than_selective_extended", pd.concat([worse, same])).verdict == AGREES
+    assert result_of("learning_worse_than_selective_extended", same).verdict == DIFFERS
+
+
+def test_the_powered_plan_raises_only_the_undecided_team_sizes_and_arms():
+    from analysis.claims import powered_plan
+
+    decided = extended("tracked_targets", 6, apf=normal(2.95, 0.02), learn=normal(2.95, 0.02))
+    open_size = extended("tracked_targets", 3, apf=normal(2.95, 0.02), learn=normal(2.7, 0.1))
+    frame = pd.concat([decided, open_size])
+    frame["job"] = frame["n_robots"].astype(str) + "/" + frame["arm"]
+    plan, _ = powered_plan(frame, cap=400)
+    assert set(plan) == {"3/learn"}  # fig4_tracked is open only for learning at 3 robots
+
+
+def test_a_pooled_claim_asks_each_team_for_its_share_of_the_trials():
+    one = result_of(
+        "fig2_no_coordination_some_equal",
+        learners("homogeneous", False, weight_diff_level=2 * (1 - flags(1, 30))),
+    )
+    two = result_of(
+        "fig2_no_coordination_some_equal",
+        pd.concat(
+            [
+                learners(t, False, weight_diff_level=2 * (1 - flags(k, 15)))
+                for t, k in (("homogeneous", 1), ("heterogeneous", 0))
+            ]
+        ),
+    )
+    assert one.verdict == two.verdict == UNDECIDED
+    assert two.n_needed == np.ceil(one.n_needed / 2)
+
+
+def test_the_powered_protocol_looks_at_sizes_fixed_in_advance_each_at_the_corrected_level():
+    from analysis.claims import look_level, look_sizes, powered_plan
+
+    assert look_sizes(30, 800) == (30, 90, 270, 800) and look_sizes(30, 30) == (30,)
+    assert look_sizes(10, 100) == (10, 30, 90, 100)
+    assert look_level(1) == 0.95 and look_level(4) == pytest.approx(1 - 0.05 / 4)
+    # 218 of 400: robot 0's share's 95% interval lies within 50 +- 10 (49.6-59.3%), its 98.75% one does not
+    frame = learners("homogeneous", tracker=1 - flags(218, 400))
+    once, four = (
+        result_of("tracker_homogeneous", frame),
+        dict((c.id, r) for c, r in evaluate_claims(frame, looks=4))["tracker_homogeneous"],
+    )
+    assert once.verdict == AGREES and four.verdict == UNDECIDED
+    frame["job"] = "hom/learn"
+    plan, _ = powered_plan(frame, cap=800, sizes=(30, 90, 270, 800))
+    assert plan == {"hom/learn": 800}  # raised to the next look of the protocol above its 400 episodes

@@ -5,8 +5,8 @@ the episode table: a change that breaks the science fails here. Claims it does n
 import pandas as pd
 import pytest
 
+from analysis.claims import evaluate_claims
 from analysis.figures import arm
-from analysis.report import claims
 from museum.config import AdjustMode, ApfMode, Config, LearnMode, RecordConfig, ScenarioConfig, TeamConfig
 from museum.job import run_job
 
@@ -62,9 +62,9 @@ def test_learning_is_about_as_good_as_the_heuristics(simplest):
     waste = simplest.groupby("arm")["waste_pct"].mean()
     heuristics = waste.drop(["apf", "learn"])
     assert waste["learn"] <= heuristics.max() + 3
-    verdicts = {c: v for c, _, v, *_ in claims(simplest)}
+    verdicts = {claim.id: result.verdict for claim, result in evaluate_claims(simplest) if result}
     team = simplest["team"].iloc[0]
-    assert verdicts[f"Fig. 3 ({team}): pure APF waste is high, heuristics much lower"] == "agrees"
+    assert verdicts[f"fig3_apf_{team}"] == "agrees"
 
 
 def test_extended_all_targets_tracked_and_apf_keeps_most_robots_busy(extended):
