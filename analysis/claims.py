@@ -134,6 +134,8 @@ class Result:
     n_needed: float = math.nan  # episodes per cell to decide it at 95% confidence and 80% power (inf: never)
     open_cells: tuple[tuple[str | None, int | None], ...] | None = None
     """(arm, team size) of the parts still undecided, None for any; None: every cell the claim uses"""
+    decisive: str = ""
+    """for a claim of several parts: the first part whose verdict is the claim's, its numbers and test"""
 
 
 Z_POWER80 = 0.8416212335729143
@@ -315,7 +317,9 @@ def combined(parts: dict[str, Result], rule, sizes: dict[str, int] | None = None
     undecided = [k for k, r in parts.items() if r.verdict == UNDECIDED]
     needed = max(parts[k].n_needed for k in undecided) if verdict == UNDECIDED and undecided else math.nan
     open_cells = tuple((None, sizes[k]) for k in undecided) if sizes is not None else None
-    return Result(ours, verdict, detail, min(r.n for r in parts.values()), needed, open_cells)
+    first = next(k for k, r in parts.items() if r.verdict == verdict)
+    decisive = f"{first}: {parts[first].ours}; {parts[first].detail.split('; the data allow')[0]}"
+    return Result(ours, verdict, detail, min(r.n for r in parts.values()), needed, open_cells, decisive)
 
 
 # --- selections ----------------------------------------------------------------------------------------

@@ -92,7 +92,9 @@ def fig_weight_difference(simplest: pd.DataFrame):
         return None
     plt = _plt()
     both = learn["coordination"].astype(bool).nunique() == 2
-    fig, axes = plt.subplots(1, 3 if both else 2, figsize=(PAGE_WIDTH, 3.5), squeeze=False)
+    fig, axes = plt.subplots(
+        1, 3 if both else 2, figsize=(PAGE_WIDTH, 3.7), squeeze=False, layout="constrained"
+    )
     axes = axes[0]
     axes[1].sharey(axes[0])
     levels = np.arange(max(3, int(learn["weight_diff_level"].max()) + 1))
@@ -108,8 +110,8 @@ def fig_weight_difference(simplest: pd.DataFrame):
                    yerr=100 * error_bars(stats), capsize=3)  # fmt: skip
         ax.axhline(0, color="black", linewidth=0.8)
         ax.axhline(100 * EQUAL_CONTRAST, color="grey", linestyle="--", linewidth=0.8)
-        ax.annotate("smallest contrast\nthat counts (level 0)", (levels[-1] + 0.5, 100 * EQUAL_CONTRAST),
-                    fontsize=7, ha="right", va="bottom", color="grey")  # fmt: skip
+        ax.annotate("smallest contrast that\ncounts (level 0)", (levels[-1] + 0.4, 100 * EQUAL_CONTRAST),
+                    fontsize=7, ha="right", va="top", color="grey")  # fmt: skip
         ax.set_title("without minus with")
         ax.set_xlabel("level")
         ax.set_ylabel("points")
@@ -126,8 +128,8 @@ def fig_weight_difference(simplest: pd.DataFrame):
         ax.set_xlabel("weight difference level in state (1,1)")
         ax.set_xticks(levels)
     axes[0].set_ylabel("% of trials")
-    axes[1].legend(fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside upper center", ncol=len(labels), fontsize=8)  # outside the data
     return fig
 
 

@@ -459,10 +459,15 @@ def abstract(results: list, looks: int = 1) -> list[str]:
         lines += ["", "Reproduced: " + "; ".join(c.paper for c, _ in by[AGREES]) + "."]
     if by[DIFFERS]:
         lines += ["", "Differ:"]
-        for c, r in by[DIFFERS]:
-            why = MECHANISMS.get(c.id, "not part of the mechanism study")
-            lines.append(f"- {c.paper} (paper: {c.paper_value}). Ours: {r.ours}; {r.detail.split('; the data allow')[0]}. "
-                         f"Mechanism study: {why}.")  # fmt: skip
+        reasons: dict[str, list[int]] = {}
+        for k, (c, r) in enumerate(by[DIFFERS], 1):
+            ours = r.decisive or f"{r.ours}; {r.detail.split('; the data allow')[0]}"
+            lines.append(f"- ({k}) {c.paper} (paper: {c.paper_value}). Ours: {ours}.")
+            reasons.setdefault(MECHANISMS.get(c.id, ""), []).append(k)
+        lines += ["", "Why, per the mechanism study (docs/model.md):"]
+        lines += [f"- ({', '.join(map(str, ks))}) {why}." for why, ks in reasons.items() if why]
+        if "" in reasons:
+            lines.append(f"- ({', '.join(map(str, reasons['']))}) not part of the mechanism study.")
     if by[UNDECIDED]:
         lines += ["", "Undecided:"]
         lines += [f"- {c.paper}: {r.ours}; {fmt_n(r.n_needed)} episodes per cell would decide it at 80% power "

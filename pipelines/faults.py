@@ -593,7 +593,7 @@ def report_lists_odd_entries(tmp: Path):
     md = (tmp / "report" / "report.md").read_text() if (tmp / "report" / "report.md").exists() else ""
     problems = md.split("## Problems")[-1]
     named = all(f"ep_{k:03d}.mcap" in problems for k in (9, 10, 11, 12))
-    held = proc.returncode == 0 and clean(proc) and named and md.startswith("# museum report\n\n3 episodes")
+    held = proc.returncode == 0 and clean(proc) and named and "\n3 episodes from 1 jobs." in md
     return held, f"{summary_of(proc)}; 4 odd entries under Problems: {named}"
 
 

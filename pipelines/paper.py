@@ -10,10 +10,12 @@ stake: the shipped presets are checked by the test suite, and Hydra composes eve
 runs -- composing all 30 jobs once more would cost 3 s.) Ctrl-C or SIGTERM stops cleanly; every finished
 episode is kept.
 
-``--powered`` then reads the report's claims off the stored logs and, for each job that an undecided
-claim uses, runs more episodes of it -- as many as decide the claim at 95% confidence and 80% power from
-the observed variance (``analysis.claims.powered_plan``), at most ``--cap`` (default 800) -- then writes
-the report again. The claims the cap leaves undecided are printed. Logs stay at full rate.
+``--powered`` then decides every claim with a group-sequential design fixed before it starts
+(``powered_runs``): it looks at the sweeps' episodes, then twice as many each look, up to ``--cap`` (30,
+60, 120, 240, 480, 800 as shipped); at each look every job that a still undecided claim uses is raised to
+the next look; each look's intervals are at 1 - 0.05 / looks (Bonferroni), and the report is written with
+``--looks`` so that it says so. The claims left undecided at the last look are printed. Logs stay at full
+rate.
 """
 
 from __future__ import annotations
@@ -205,8 +207,8 @@ def _run(cmd: list[str]) -> int:
 
 
 POWER_CAP = 800
-"""--powered runs at most this many episodes of a job: the whole powered protocol then stays within 2 GB of
-full-rate logs (1.99 GB at 1000: the two learning cells of the simplest scenario, at 0.5 MB an episode)"""
+"""--powered runs at most this many episodes of a job: its last look (docs/model.md, "How the powered protocol
+was chosen": as shipped, no claim needs it and the protocol ends at 480, with 2.01 GB of full-rate logs)"""
 
 
 def powered_sizes(out: Path, cap: int) -> tuple[int, ...]:
@@ -295,8 +297,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Reproduce the paper: both sweeps, then the report.")
     ap.add_argument("--out", type=Path, default=Path("outputs/paper"), help="folder for everything")
     ap.add_argument("--fresh", action="store_true", help="delete museum's earlier results in DIR first")
-    ap.add_argument("--powered", action="store_true", help="then run every undecided claim's jobs at the n "
-                    "that decides it (95%% confidence, 80%% power), at most --cap episodes per job")  # fmt: skip
+    ap.add_argument("--powered", action="store_true", help="then more episodes of the jobs of undecided claims, "
+                    "look by look (30, 60, ... --cap per cell), until every claim is decided")  # fmt: skip
     ap.add_argument("--cap", type=int, default=POWER_CAP, help="--powered: episodes per job at most")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both sweeps")
     args = ap.parse_args(argv)

@@ -429,8 +429,8 @@ def test_a_pooled_claim_asks_each_team_for_its_share_of_the_trials():
 def test_the_powered_protocol_looks_at_sizes_fixed_in_advance_each_at_the_corrected_level():
     from analysis.claims import look_level, look_sizes, powered_plan
 
-    assert look_sizes(30, 800) == (30, 90, 270, 800) and look_sizes(30, 30) == (30,)
-    assert look_sizes(10, 100) == (10, 30, 90, 100)
+    assert look_sizes(30, 800) == (30, 60, 120, 240, 480, 800) and look_sizes(30, 30) == (30,)
+    assert look_sizes(10, 100) == (10, 20, 40, 80, 100)
     assert look_level(1) == 0.95 and look_level(4) == pytest.approx(1 - 0.05 / 4)
     # 218 of 400: robot 0's share's 95% interval lies within 50 +- 10 (49.6-59.3%), its 98.75% one does not
     frame = learners("homogeneous", tracker=1 - flags(218, 400))
@@ -440,5 +440,5 @@ def test_the_powered_protocol_looks_at_sizes_fixed_in_advance_each_at_the_correc
     )
     assert once.verdict == AGREES and four.verdict == UNDECIDED
     frame["job"] = "hom/learn"
-    plan, _ = powered_plan(frame, cap=800, sizes=(30, 90, 270, 800))
+    plan, _ = powered_plan(frame, cap=800, sizes=(30, 90, 270, 800))  # any sizes fixed in advance
     assert plan == {"hom/learn": 800}  # raised to the next look of the protocol above its 400 episodes

@@ -24,9 +24,13 @@ def test_the_abstract_counts_the_verdicts_and_gives_each_difference_its_numbers_
     lines = abstract(results)
     counts = f"**{verdicts.count(AGREES)} reproduce, {verdicts.count(DIFFERS)} differ, {verdicts.count(UNDECIDED)} are undecided**"
     assert counts in lines[0] and f"Of the paper's {len(results)} claims, {len(verdicts)} have" in lines[0]
-    differ = [line for line in lines if line.startswith("- heterogeneous: the faster robot")]
+    differ = [line for line in lines if "heterogeneous: the faster robot" in line]
     assert len(differ) == 1 and "Ours: 20% (12 of 60)" in differ[0] and "(paper: 60%)" in differ[0]
-    assert "Mechanism study: two robots that both stay" in differ[0]
+    number = differ[0].split(")")[0] + ")"  # '- (k)': the mechanism study's answer names it by k
+    assert any(
+        line.startswith(number) and "two robots that both stay" in line
+        for line in lines[lines.index(differ[0]) + 1 :]
+    )
     assert any(line.startswith("Reproduced: ") and "pure APF is unacceptable" in line for line in lines)
     page = abstract_html(lines)
     assert page.count("<li>") == sum(line.startswith("- ") for line in lines) and "<strong>" in page
@@ -83,3 +87,15 @@ def test_a_figure_is_the_same_png_and_svg_each_time():
         png, svg = draw_figure(draw, (frame,))
         assert png.startswith(b"\x89PNG") and b"<svg" in svg
         assert draw_figure(draw, (frame,)) == (png, svg)  # no date, no random ids
+
+
+def test_a_claim_of_several_team_sizes_is_summed_up_by_the_size_that_decides_it():
+    from analysis.claims import evaluate_claims
+    from analysis.report import abstract
+    from tests.test_claim_verdicts import extended
+
+    agree = extended("busy_robots", 3, apf=normal(8, 0.3), all_0_8=normal(4, 0.3))
+    close = extended("busy_robots", 6, apf=normal(4.2, 0.3), all_0_8=normal(4, 0.3))  # 0.2 above: differs
+    lines = abstract(evaluate_claims(pd.concat([agree, close])))
+    line = next(line for line in lines if "pure APF requires more robots" in line)
+    assert "Ours: 6 robots: APF 4.20" in line and "3 robots" not in line
