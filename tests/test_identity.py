@@ -161,3 +161,31 @@ def test_resume_does_not_keep_a_log_whose_full_rate_chunk_is_damaged(tmp_path, s
     run_job(cfg, tmp_path)
     assert log.read_bytes() == good  # redone: the same seed, the same bytes
     read_episode(log)
+
+
+@pytest.mark.parametrize(
+    "change, named",
+    [
+        (lambda cfg: setattr(cfg.learn, "alpha", 0.9), "learn.alpha"),
+        (lambda cfg: setattr(cfg.scenario, "sense_radius", 1.4), "scenario.sense_radius"),
+        (lambda cfg: setattr(cfg, "steps", 300), "steps"),
+        (lambda cfg: setattr(cfg, "seed", 7), "seed"),
+    ],
+)
+def test_resume_refuses_logs_of_another_configuration_naming_the_field_and_writing_nothing(
+    tmp_path, small_cfg, change, named
+):
+    from museum.job import JobError, episode_path, run_job
+
+    cfg = small_cfg("learn", steps=200)
+    cfg.workers = 1
+    run_job(cfg, tmp_path)
+    before = {p.name: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file() and "lock" not in p.name}
+    change(cfg)
+    cfg.episodes = 3
+    with pytest.raises(JobError, match="another configuration") as err:
+        run_job(cfg, tmp_path)
+    assert named in str(err.value) and "resume=false" in str(err.value)
+    assert not episode_path(tmp_path, 2).exists()
+    after = {p.name: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file() and "lock" not in p.name}
+    assert after == before  # nothing run or written

@@ -465,3 +465,48 @@ def test_pose_messages_are_byte_for_byte_protobufs_own():
                 pose.orientation.w = 1.0
                 pose.position.x, pose.position.y = x, y
             assert got[k] == msg.SerializeToString(), k
+
+
+def test_every_field_of_every_event_topic_round_trips(tmp_path, small_cfg):
+    """Each decision field, each reward term, each weight change, read back in its own column: a writer that
+    swaps two of them (explored and frozen, nr and wt) fails here."""
+    from museum.kernel_data import DECISION_FIELDS, N_DECISION_FIELDS
+    from museum.states import state_counts
+
+    cfg = small_cfg("learn", steps=20000)
+    result = run_episode(cfg, 0, record=True)
+    path = tmp_path / "ep_000.mcap"
+    write_episode(path, cfg, result)
+    log, rows = read_episode(path), result.trace.decisions
+    col = {name: rows[:, k] for k, name in enumerate(DECISION_FIELDS)}
+    for name in ("explored", "frozen", "froze_prev"):  # flags that differ from each other in this episode
+        assert 0 < col[name].sum() < len(rows), name
+    assert (col["explored"] != col["frozen"]).any() and (col["frozen"] != col["froze_prev"]).any()
+    for name in (
+        "step",
+        "robot",
+        "prev_state",
+        "state",
+        "action",
+        "weight",
+        "explored",
+        "frozen",
+        "froze_prev",
+    ):
+        np.testing.assert_array_equal(log.decisions[name].to_numpy(dtype=float), col[name], err_msg=name)
+    targets, robots = state_counts(col["state"].astype(np.int64), cfg.learn.max_robots_state)
+    np.testing.assert_array_equal(log.decisions["state_targets"].to_numpy(), targets)
+    np.testing.assert_array_equal(log.decisions["state_robots"].to_numpy(), robots)
+    np.testing.assert_array_equal(np.array(log.decisions["q"].tolist()), rows[:, N_DECISION_FIELDS:])
+    updates = rows[col["prev_state"] >= 0]
+    ucol = {name: updates[:, k] for k, name in enumerate(DECISION_FIELDS)}
+    for term in ("tt", "nr", "sc", "wt"):
+        assert np.any(ucol[f"reward_{term}"] != 0), term  # each term is present, so a swap shows
+        np.testing.assert_array_equal(log.rewards[term].to_numpy(), ucol[f"reward_{term}"], err_msg=term)
+    np.testing.assert_array_equal(log.rewards["total"].to_numpy(), ucol["reward"])
+    for name, source in (("step", "step"), ("robot", "robot"), ("state", "prev_state")):
+        np.testing.assert_array_equal(log.rewards[name].to_numpy(dtype=float), ucol[source], err_msg=name)
+    changes = np.flatnonzero(np.any(np.diff(log.weight, axis=0) != 0, axis=1)) + 1
+    assert set(log.weights["step"]) >= set(
+        changes.tolist()
+    )  # every change of the full-rate weight is an event
