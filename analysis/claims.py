@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from analysis.stats import (
+from museum.analysis.stats import (
     MIN_EPISODES,
     binomial_test,
     confidence,

@@ -8,7 +8,7 @@ import io
 import numpy as np
 import pandas as pd
 
-from analysis.stats import error_bars, mean_interval
+from museum.analysis.stats import error_bars, mean_interval
 from museum.config import MODES, PARAMETER_SECTIONS, action_name, section_columns
 
 TEAMS = ("homogeneous", "heterogeneous")
@@ -84,8 +84,8 @@ def fig_weight_difference(simplest: pd.DataFrame):
     """Fig. 2: learned-weight-difference levels in state (1,1), % of trials, by team, without and with
     coordination side by side; and, when both were run, their contrast: the share at each level without
     minus with coordination, with its 95% Newcombe interval, beside the claim's smallest effect."""
-    from analysis.claims import EQUAL_CONTRAST
-    from analysis.stats import share_difference_interval
+    from museum.analysis.claims import EQUAL_CONTRAST
+    from museum.analysis.stats import share_difference_interval
 
     learn = simplest[(simplest["mode"] == "learn") & simplest["weight_diff_level"].notna()]
     if learn.empty:
@@ -128,9 +128,18 @@ def fig_weight_difference(simplest: pd.DataFrame):
         ax.set_xlabel("weight difference level in state (1,1)")
         ax.set_xticks(levels)
     axes[0].set_ylabel("% of trials")
-    handles, labels = axes[1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside upper center", ncol=len(labels), fontsize=8)  # outside the data
+    _legend_outside(fig, axes[:2], "outside upper center")
     return fig
+
+
+def _legend_outside(fig, axes, loc: str) -> None:
+    """One legend of every label the panels draw, outside the data (none when they draw nothing)."""
+    handles: dict = {}
+    for ax in axes:
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, h)
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc=loc, ncol=len(handles), fontsize=8)
 
 
 def fig_waste(simplest: pd.DataFrame):
@@ -311,11 +320,5 @@ def fig_sensitivity(simplest: pd.DataFrame):
     for k in range(len(params), rows * cols):
         axes[2 * (k // cols), k % cols].set_visible(False)
         axes[2 * (k // cols) + 1, k % cols].set_visible(False)
-    handles: dict = {}
-    for ax in axes.flat:  # one legend for every panel, outside the data
-        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
-            handles.setdefault(label, h)
-    fig.legend(
-        list(handles.values()), list(handles), loc="outside lower center", ncol=len(handles), fontsize=8
-    )
+    _legend_outside(fig, axes.flat, "outside lower center")
     return fig

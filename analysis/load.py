@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.log_files import ROW_CACHE as CACHE
-from analysis.log_files import find_logs
+from museum.analysis.log_files import ROW_CACHE as CACHE
+from museum.analysis.log_files import find_logs
 from museum.config import ACTION_NAMES, PARAMETER_SECTIONS, section_columns
 from museum.metrics import METRIC_NAMES
 from museum.written import write_recorded
@@ -175,22 +175,23 @@ def _read_cache(path: Path) -> dict:
 
 ROW_SOURCES = (
     "analysis/load.py",
-    "museum/config.py",
-    "museum/metrics.py",
-    "museum/states.py",
-    "museum/logs/reader.py",
-    "museum/logs/schemas.py",
-    "museum/logs/wire.py",
+    "config.py",
+    "metrics.py",
+    "states.py",
+    "logs/reader.py",
+    "logs/schemas.py",
+    "logs/wire.py",
 )
-"""the code that turns a log into its row: a cached row is used only while these are as they were"""
+"""the code that turns a log into its row, inside the museum package: a cached row is used only while these
+are as they were"""
 
 
 @functools.cache
 def rows_code() -> str:
     """A digest of ``ROW_SOURCES`` as they are now (their bytes: a false miss only reads a log again)."""
-    import analysis
+    import museum
 
-    root = Path(analysis.__file__).resolve().parent.parent
+    root = Path(museum.__file__).parent
     digest = hashlib.sha256(str(ROWS_VERSION).encode())
     for name in ROW_SOURCES:
         digest.update(name.encode() + b"\0" + (root / name).read_bytes())
@@ -332,7 +333,7 @@ def load_rows(
                     while_starting()
                 results = list(pool.get().map(_safe_row, todo, chunksize=8))
             else:
-                with process_pool(n, preload=("analysis.load",)) as own:
+                with process_pool(n, preload=("museum.analysis.load",)) as own:
                     results = list(own.map(_safe_row, todo, chunksize=8))
         else:
             results = [_safe_row(p) for p in todo]

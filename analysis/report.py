@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 
 if __name__ == "__main__":  # run as a program: the workers' server imports beside this process's imports
-    from analysis.report_start import start_workers_early, stop_quietly_while_starting
+    from museum.analysis.report_start import start_workers_early, stop_quietly_while_starting
 
     stop_quietly_while_starting()
     start_workers_early(sys.argv[1:])
@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.claims import UNDECIDED, evaluate_claims, fmt_n
-from analysis.figures import (
+from museum.analysis.claims import UNDECIDED, evaluate_claims, fmt_n
+from museum.analysis.figures import (
     arm_order,
     arms,
     draw_figure,
@@ -38,11 +38,11 @@ from analysis.figures import (
     fig_weight_difference,
     varying_parameters,
 )
-from analysis.load import drop_duplicate_episodes, load_rows
-from analysis.models import models_line
-from analysis.report_start import WORKER_PRELOAD, parser
-from analysis.stage_cache import CACHE_FILE, StageCache, png_digest, read_file, rows_key
-from analysis.stats import (
+from museum.analysis.load import drop_duplicate_episodes, load_rows
+from museum.analysis.models import models_line
+from museum.analysis.report_start import WORKER_PRELOAD, parser
+from museum.analysis.stage_cache import CACHE_FILE, StageCache, png_digest, read_file, rows_key
+from museum.analysis.stats import (
     difference_interval,
     fmt_interval,
     mean_interval,
@@ -445,7 +445,7 @@ def abstract(results: list, looks: int = 1) -> list[str]:
     which reproduce; each that differs, with our numbers against the paper's and what the mechanism study
     (``analysis.claims.MECHANISMS``) found for it; each undecided one, with the episodes that would decide it.
     Markdown lines; [] when no claim has its data."""
-    from analysis.claims import AGREES, DIFFERS, MECHANISMS
+    from museum.analysis.claims import AGREES, DIFFERS, MECHANISMS
 
     decided = [(c, r) for c, r in results if r is not None]
     if not decided:
@@ -576,7 +576,7 @@ def _prepare_claims() -> None:
     ahead of it."""
     import scipy.special  # noqa: F401
 
-    from analysis.models import presets
+    from museum.analysis.models import presets
 
     presets()
 
@@ -737,7 +737,7 @@ def interval_words(looks: int) -> str:
     """What the verdicts' intervals are: '95%', or the corrected level of a protocol's looks."""
     if looks == 1:
         return "a decision on a 95% interval"
-    from analysis.claims import look_level
+    from museum.analysis.claims import look_level
 
     return (f"a decision on a {100 * look_level(looks):.2f}% interval: one of the {looks} looks the powered "
             "protocol may take, together at 95% (Bonferroni)")  # fmt: skip

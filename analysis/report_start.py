@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-WORKER_PRELOAD = ("analysis.load", "analysis.figures", "matplotlib.pyplot")
+WORKER_PRELOAD = ("museum.analysis.load", "museum.analysis.figures", "matplotlib.pyplot")
 """what the report's worker processes import once, in the forkserver"""
 
 
@@ -67,7 +67,7 @@ def start_workers_early(argv: Sequence[str]) -> None:
     except ValueError:
         return
     try:
-        from analysis.log_files import logs_to_read
+        from museum.analysis.log_files import logs_to_read
 
         if logs_to_read(args.dirs):
             from museum.pools import start_server
@@ -105,6 +105,6 @@ def cli() -> None:
 
     stop_quietly_while_starting()
     start_workers_early(sys.argv[1:])
-    from analysis.report import main
+    from museum.analysis.report import main
 
     sys.exit(main())

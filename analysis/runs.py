@@ -409,7 +409,7 @@ def diff(a_text: str, b_text: str, dirs: list[Path]) -> str:
     import numpy as np
     from scipy.stats import t as student_t
 
-    from analysis.stats import paired_t_test, welch_t_test
+    from museum.analysis.stats import paired_t_test, welch_t_test
 
     (a_name, a_jobs), (b_name, b_jobs) = _side(a_text, dirs), _side(b_text, dirs)
     lines = [

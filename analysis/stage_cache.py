@@ -28,13 +28,13 @@ def code_digest() -> str:
     """A digest of everything beside the rows that a stage's result depends on."""
     from importlib.metadata import PackageNotFoundError, version
 
-    import analysis
     import museum
     from museum.config import CONF_DIR
 
     digest = hashlib.sha256()
-    sources = [Path(p).parent for p in (analysis.__file__, museum.__file__)]
-    files = [f for d in sources for f in sorted(d.rglob("*.py"))] + sorted(
+    root = Path(museum.__file__).parent  # museum/analysis is a link in a checkout, a folder in a wheel
+    found = {f.resolve(): f.relative_to(root) for d in (root, root / "analysis") for f in d.rglob("*.py")}
+    files = [f for f, _ in sorted(found.items(), key=lambda item: str(item[1]))] + sorted(
         (CONF_DIR / "model").glob("*.yaml")
     )
     for f in files:

@@ -311,11 +311,38 @@ def bool_fields() -> set[str]:
     return out
 
 
+OPTION_EXTRAS = {
+    ("launcher", "slurm"): ("hydra_plugins.hydra_submitit_launcher", "slurm"),
+    ("launcher", "submitit_local"): ("hydra_plugins.hydra_submitit_launcher", "slurm"),
+    ("launcher", "ray"): ("hydra_plugins.hydra_ray_launcher", "ray"),
+    ("tracking", "mlflow"): ("mlflow", "mlflow"),
+}
+"""(config group, option) -> (the module it needs, the pyproject extra that installs it)"""
+
+
+def missing_extra(group: str, option: str) -> str | None:
+    """One line naming the extra to install, when ``group=option`` needs a module that is not installed."""
+    import importlib.util
+
+    module, extra = OPTION_EXTRAS.get((group, option), (None, None))
+    if module is None:
+        return None
+    try:
+        found = importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        found = False
+    if found:
+        return None
+    return (f"{group}={option} needs the optional dependency {extra!r}, which is not installed: "
+            f"pip install 'museum[{extra}]' (from a clone: pip install -e '.[{extra}]').")  # fmt: skip
+
+
 def override_problem(args: list[str]) -> str | None:
     """One paragraph for an override whose value Hydra would take in the wrong sense: a config group given
-    something other than an option's name (``mode=1``, ``record=false``: Hydra's traceback), or a true/false
-    field given a number (``resume=1``: OmegaConf would read it as true). None when every override is
-    fine, or when one does not parse (Hydra then says why)."""
+    something other than an option's name (``mode=1``, ``record=false``: Hydra's traceback), a true/false
+    field given a number (``resume=1``: OmegaConf would read it as true), or an option whose extra is not
+    installed (``launcher=ray``: Hydra's "Could not find"). None when every override is fine, or when one
+    does not parse (Hydra then says why)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
 
@@ -344,6 +371,9 @@ def override_problem(args: list[str]) -> str | None:
                 options = sorted(p.stem for p in (CONF_DIR / key).glob("*.yaml"))
                 return (f"{key}={bad[0]!r} is not allowed: {key} is a config group, and takes the name of "
                         f"one of its options: {', '.join(options)}.")  # fmt: skip
+            for option in items:
+                if (needs := missing_extra(key, option)) is not None:
+                    return needs
         elif key.removeprefix("+") in bools:
             bad = [v for v in values if not isinstance(v, bool)]
             if bad:

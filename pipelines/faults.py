@@ -197,7 +197,7 @@ def job(tmp: Path, name: str, *overrides: str) -> Path:
 
 
 def report(tmp: Path, *dirs: Path, out: str = "report"):
-    return run_module("analysis.report", *map(str, dirs), "--out", str(tmp / out), cwd=tmp)
+    return run_module("museum.analysis.report", *map(str, dirs), "--out", str(tmp / out), cwd=tmp)
 
 
 # --- 1. --fresh deletes only what museum wrote ---------------------------------------------------------
@@ -214,7 +214,7 @@ def _fresh_with_bad_override(tmp: Path, inside: str, ours: bool):
     if ours:  # as museum records what it writes (museum.written)
         record(tmp / "D", ".museum-paper", f"{Path(inside).parent}/")
         record((tmp / "D" / inside).parent, Path(inside).name)
-    proc = run_module("pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
+    proc = run_module("museum.pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
     return proc, (tmp / "D" / inside).is_file()
 
 
@@ -236,7 +236,7 @@ def fresh_refuses_a_users_file_before_composing_any_job(tmp: Path):
 @case(1, "paper --fresh on a folder museum did not make: refused, nothing deleted")
 def fresh_refuses_a_foreign_folder(tmp: Path):
     (tmp / "notes.txt").write_text("mine")
-    proc = run_module("pipelines.paper", "--out", ".", "--fresh", *TINY, cwd=tmp)
+    proc = run_module("museum.pipelines.paper", "--out", ".", "--fresh", *TINY, cwd=tmp)
     kept = (tmp / "notes.txt").is_file()
     return proc.returncode == 2 and kept and clean(
         proc
@@ -250,21 +250,21 @@ def fresh_refuses_a_foreign_folder(tmp: Path):
 )
 def fresh_deletes_only_museum_files(tmp: Path):
     out = tmp / "pa,per's"
-    first = run_module("pipelines.paper", "--out", str(out), *TINY, cwd=tmp)
+    first = run_module("museum.pipelines.paper", "--out", str(out), *TINY, cwd=tmp)
     if first.returncode != 0 or not (out / "report" / "report.html").is_file():
         return False, f"first run: {summary_of(first)}"
     mine = next(out.glob("simplest/*/episodes")) / "my_notes.txt"
     mine.write_text("mine")
     before = snapshot(out)
-    refused = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
+    refused = run_module("museum.pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
     untouched = snapshot(out) == before
     mine.unlink()
     named_like_ours = next(out.glob("simplest/*/episodes")) / "ep_007.mcap"
     named_like_ours.write_bytes(b"a user's file")  # a name museum writes, but not written by museum
-    also_refused = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
+    also_refused = run_module("museum.pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
     kept = named_like_ours.read_bytes() == b"a user's file"
     named_like_ours.unlink()
-    fresh = run_module("pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
+    fresh = run_module("museum.pipelines.paper", "--out", str(out), "--fresh", *TINY, cwd=tmp)
     held = (
         refused.returncode == 2 and "my_notes.txt" in refused.stderr and untouched
         and also_refused.returncode == 2 and "ep_007.mcap" in also_refused.stderr and kept
@@ -411,7 +411,9 @@ def workers_exit_with_their_parent(tmp: Path):
 
 @case(4, "kill -9 of pipelines.paper: its child run and the run's workers exit within 3 s", timed=True)
 def pipeline_child_exits_with_the_pipeline(tmp: Path):
-    proc = start("pipelines.paper", "--out", "P", "episodes=4", "steps=50000000", "record=none", cwd=tmp)
+    proc = start(
+        "museum.pipelines.paper", "--out", "P", "episodes=4", "steps=50000000", "record=none", cwd=tmp
+    )
 
     def run_started() -> bool:
         return any(len(pool_workers(c)) >= 1 for c in children(proc.pid))
@@ -877,7 +879,7 @@ def read_only_folders_are_one_line(tmp: Path):
         runs = [
             run_module(RUN, *run_cmd(str(d), "episodes=5", "steps=500"), cwd=tmp),
             run_module(RUN, *run_cmd(str(tmp / "ro" / "new"), "episodes=1", "steps=50"), cwd=tmp),
-            run_module("analysis.report", str(d), "--out", str(tmp / "ro" / "report"), cwd=tmp),
+            run_module("museum.analysis.report", str(d), "--out", str(tmp / "ro" / "report"), cwd=tmp),
             run_module("museum.replay", str(log), "--save", str(tmp / "ro" / "ep.rrd"), cwd=tmp),
         ]
     same = snapshot(tmp / "ro") == before
@@ -894,8 +896,8 @@ def a_file_where_a_folder_belongs(tmp: Path):
     d = job(tmp, "D")
     runs = [
         run_module(RUN, *run_cmd(str(f), "episodes=1", "steps=50"), cwd=tmp),
-        run_module("analysis.report", str(d), "--out", str(f), cwd=tmp),
-        run_module("pipelines.paper", "--out", str(f), *TINY, cwd=tmp),
+        run_module("museum.analysis.report", str(d), "--out", str(f), cwd=tmp),
+        run_module("museum.pipelines.paper", "--out", str(f), *TINY, cwd=tmp),
         run_module(
             "museum.replay", str(d / "episodes" / "ep_000.mcap"), "--save", str(f / "ep.rrd"), cwd=tmp
         ),
@@ -912,7 +914,7 @@ def paper_refuses_bad_overrides_first(tmp: Path):
     out = []
     for override in ("mode=bogus", "episodes=abc", "scenario.dt=nan"):
         t0 = time.monotonic()
-        proc = run_module("pipelines.paper", "--out", "P", override, cwd=tmp)
+        proc = run_module("museum.pipelines.paper", "--out", "P", override, cwd=tmp)
         ran = (tmp / "P" / "simplest").exists()
         out.append((proc.returncode == 2 and clean(proc) and override.split("=")[0] in proc.stderr and not ran,
                     f"{override}: {summary_of(proc)} in {time.monotonic() - t0:.1f} s"))  # fmt: skip

@@ -45,7 +45,7 @@ OPEN_CLAIMS = ("fig2_weight_gap", "tracker_heterogeneous")
 def run_row(out: Path, row: str, learn_episodes: int, extra: list[str]) -> int:
     """The paper's sweeps with the row's overrides (then ``extra``), then its learning jobs raised. Returns
     the exit status."""
-    from pipelines.paper import PRESETS, _run, extend_job, job_overrides, sweep_command
+    from museum.pipelines.paper import PRESETS, _run, extend_job, job_overrides, sweep_command
 
     overrides = [*ROWS[row][1], *extra]
     for preset in PRESETS:
@@ -62,7 +62,7 @@ def run_row(out: Path, row: str, learn_episodes: int, extra: list[str]) -> int:
 
 def paper_table(folder: Path):
     """A row's episodes as the report decides its claims on them (``analysis.report.claim_rows``)."""
-    from analysis.report import claim_rows
+    from museum.analysis.report import claim_rows
 
     df, problems = claim_rows([folder / "simplest", folder / "extended"])
     if problems:
@@ -72,8 +72,8 @@ def paper_table(folder: Path):
 
 def contrast(df) -> str:
     """Coordination's contrast on Fig. 2: equal-weight shares with and without it, and their difference."""
-    from analysis.claims import equal_weight_flags
-    from analysis.stats import difference_interval
+    from museum.analysis.claims import equal_weight_flags
+    from museum.analysis.stats import difference_interval
 
     c, nc = equal_weight_flags(df, True), equal_weight_flags(df, False)
     gap, lo, hi = difference_interval(nc.astype(float), c.astype(float))
@@ -89,9 +89,9 @@ HEADER = (
 
 def table_row(row: str, folder: Path, base: dict | None) -> tuple[str, dict]:
     """One row of the study's table (and its verdicts); writes the row's claims.md."""
-    from analysis.claims import AGREES, evaluate_claims
-    from analysis.models import models_line
-    from analysis.report import claims, claims_table
+    from museum.analysis.claims import AGREES, evaluate_claims
+    from museum.analysis.models import models_line
+    from museum.analysis.report import claims, claims_table
     from museum.atomic import write_atomic
 
     df = paper_table(folder)
@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{row:14} {what:42} {' '.join(overrides)}")
         return 0
     if not args.table_only:
-        from pipelines.paper import PipelineError, check_overrides
+        from museum.pipelines.paper import PipelineError, check_overrides
 
         try:
             for row in args.rows:  # every job of every row composes and validates before anything runs

@@ -62,7 +62,11 @@ def check_overrides(overrides: list[str]) -> int:
     from omegaconf import OmegaConf
 
     from museum.config import CONF_DIR, ConfigError, from_dict
+    from museum.run import override_problem
 
+    problem = override_problem(overrides)  # a group given a non-name, an option whose extra is missing
+    if problem is not None:
+        raise PipelineError(problem)
     total = 0
     for preset in PRESETS:
         try:
@@ -217,7 +221,7 @@ def powered_sizes(out: Path, cap: int) -> tuple[int, ...]:
     (``analysis.claims.look_sizes``)."""
     import yaml
 
-    from analysis.claims import look_sizes
+    from museum.analysis.claims import look_sizes
 
     planned = []
     for preset in PRESETS:
@@ -233,8 +237,8 @@ def powered_runs(out: Path, cap: int) -> int:
     ``powered_sizes`` gives, each look's intervals at the corrected level (``analysis.claims.look_level``);
     at each look, every job an undecided claim uses is raised to the look that decides it at 80% power,
     and the protocol stops when every claim is decided or the last look is taken."""
-    from analysis.claims import powered_plan
-    from analysis.report import claim_rows
+    from museum.analysis.claims import powered_plan
+    from museum.analysis.report import claim_rows
 
     sizes = powered_sizes(out, cap)
     print(f"[paper] --powered: looks at {', '.join(map(str, sizes))} episodes per cell, each interval at "
@@ -261,8 +265,8 @@ def powered_runs(out: Path, cap: int) -> int:
 
 def undecided_line(dirs: list[Path], looks: int) -> str:
     """Which claims the stored logs of ``dirs`` leave undecided, after the powered runs."""
-    from analysis.claims import UNDECIDED, evaluate_claims
-    from analysis.report import claim_rows
+    from museum.analysis.claims import UNDECIDED, evaluate_claims
+    from museum.analysis.report import claim_rows
 
     df, _ = claim_rows(dirs)
     left = [
@@ -394,7 +398,7 @@ def _main(args: argparse.Namespace) -> int:
     began = time.perf_counter()
     if prefetch is not None:
         prefetch.join()
-    from analysis.report import main as report
+    from museum.analysis.report import main as report
 
     looks = ["--looks", str(len(powered_sizes(args.out, args.cap)))] if args.powered else []
     status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report"), *looks])
@@ -410,7 +414,7 @@ def _prepare_report(out: Path, presets: tuple[str, ...]) -> None:
     """``analysis.report.prepare`` on the finished sweeps; a failure here only means the report does
     that work itself."""
     try:
-        from analysis.report import prepare
+        from museum.analysis.report import prepare
 
         prepare([out / p for p in presets])
     except Exception:

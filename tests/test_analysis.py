@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.load import load_rows
-from analysis.report import build_report
+from museum.analysis.load import load_rows
+from museum.analysis.report import build_report
 from museum.episode import run_episode
 from museum.job import run_job
 from museum.logs.writer import write_episode
@@ -71,7 +71,7 @@ def test_report_holds_figures_and_escapes(tmp_path, small_cfg):
     ]
     from PIL import Image
 
-    from analysis.figures import PAGE_WIDTH
+    from museum.analysis.figures import PAGE_WIDTH
 
     for name in figures:  # each fits the page (Fig. 6 draws a panel per team and coordination)
         with Image.open(tmp_path / "out" / name) as image:
@@ -88,7 +88,7 @@ def test_rows_of_a_copied_job_name_the_copy_as_rows_read_afresh_do(tmp_path, sma
     import os
     import shutil
 
-    from analysis.load import CACHE
+    from museum.analysis.load import CACHE
 
     run_job(small_cfg("apf", steps=300), tmp_path / "a" / "job")
     original, _ = load_rows([tmp_path / "a"])  # writes the row cache beside the logs
@@ -110,7 +110,7 @@ def test_learning_history_from_the_log(tmp_path, small_cfg):
     result = run_episode(cfg, 0, record=True)
     path = tmp_path / "job" / "episodes" / "ep_000.mcap"
     write_episode(path, cfg, result)
-    from analysis.load import CURVE_BINS, row_from_log
+    from museum.analysis.load import CURVE_BINS, row_from_log
 
     row = row_from_log(path)
     from museum.states import state_index
@@ -129,7 +129,7 @@ def test_learning_history_from_the_log(tmp_path, small_cfg):
 
 
 def test_sensitivity_uses_each_parameter_alone():
-    from analysis.figures import fig_sensitivity, sensitivity_rows
+    from museum.analysis.figures import fig_sensitivity, sensitivity_rows
 
     rows = []
     for tag, radius, alpha in (("base", 1.0, 0.1), ("sense_radius", 0.8, 0.1), ("alpha", 1.0, 0.2)):
@@ -154,14 +154,14 @@ def test_sensitivity_uses_each_parameter_alone():
 
 def test_nothing_readable_exits_nonzero(tmp_path):
     (tmp_path / "a.mcap").write_text("nope")
-    proc = run_module("analysis.report", tmp_path, "--out", tmp_path / "o")
+    proc = run_module("museum.analysis.report", tmp_path, "--out", tmp_path / "o")
     assert (
         proc.returncode == 1 and "no readable episode log" in proc.stderr and "Traceback" not in proc.stderr
     )
 
 
 def test_first_freeze_table_counts_by_hand():
-    from analysis.report import first_freeze_table
+    from museum.analysis.report import first_freeze_table
 
     rows = [  # (freeze r0, freeze r1, action r0, action r1)
         (100, 500, 0, 2),  # r0 first, froze small, other large
@@ -189,7 +189,7 @@ def test_first_freeze_table_counts_by_hand():
 
 
 def test_markdown_escapes_markup_from_logs():
-    from analysis.report import md_escape
+    from museum.analysis.report import md_escape
 
     assert md_escape("<script>x</script>|[a](b)") == "&lt;script&gt;x&lt;/script&gt;\\|\\[a\\](b)"
     assert md_escape("tag\n# heading\r\n- bullet") == "tag # heading - bullet"
@@ -200,7 +200,7 @@ def test_an_arm_of_two_configurations_is_not_pooled():
 
     import pandas as pd
 
-    from analysis.report import CELL_KEYS, split_mixed
+    from museum.analysis.report import CELL_KEYS, split_mixed
 
     def rows(arm, config_id, alpha, n):
         ident = json.dumps({"learn.alpha": alpha})
@@ -217,8 +217,8 @@ def test_an_arm_of_two_configurations_is_not_pooled():
 def test_every_config_field_is_a_column_so_a_new_sweep_axis_needs_no_code(tmp_path, small_cfg):
     """A parameter no analysis code names (behaviour.wall_gain) swept in two jobs: the episode table has it
     as a column, the report's sensitivity axes include it, and the two jobs are not pooled."""
-    from analysis.figures import varying_parameters
-    from analysis.report import PAIR_KEYS
+    from museum.analysis.figures import varying_parameters
+    from museum.analysis.report import PAIR_KEYS
     from museum.config import config_columns, identity
 
     for gain in (1.0, 2.5):
@@ -266,7 +266,7 @@ def test_every_file_the_report_writes_is_recorded_as_museums(tmp_path, small_cfg
 def test_the_report_names_the_model_each_verdict_comes_from(tmp_path, small_cfg):
     """Runs of the calibrated model say so; runs with a mechanism on say which preset and what differs; runs
     of two models name each with its cells (literal's learner beside a calibrated apf)."""
-    from analysis.models import label, models_line, presets
+    from museum.analysis.models import label, models_line, presets
     from museum.config import LearnConfig, compose
 
     assert label(presets()["literal"]) == "literal" and label(presets()["calibrated"]) == "calibrated"
@@ -291,7 +291,7 @@ def test_timings_name_every_stage_of_the_report(tmp_path, small_cfg):
     import re
 
     run_job(small_cfg("apf", steps=200), tmp_path / "apf")
-    r = run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "out", "--timings")
+    r = run_module("museum.analysis.report", tmp_path / "apf", "--out", tmp_path / "out", "--timings")
     assert r.returncode == 0, r.stderr
     line = r.stdout.strip().splitlines()[-1]
     stages = re.findall(r"([a-zA-Z ]+) (\d+\.\d\d) s", line.split(": ", 1)[1].split(";")[0])
@@ -301,13 +301,16 @@ def test_timings_name_every_stage_of_the_report(tmp_path, small_cfg):
     # the total is the stages' sum, and each of the 8 printed figures is rounded to 0.01 s: off by 0.04 at most
     assert abs(sum(float(s) for _, s in stages) - total) <= 0.005 * (len(stages) + 1) + 1e-9
     assert line.endswith("; 9 of 9 figures drawn")  # a small report draws here, not in worker processes
-    again = run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "out", "--timings")
+    again = run_module("museum.analysis.report", tmp_path / "apf", "--out", tmp_path / "out", "--timings")
     assert (
         again.stdout.strip()
         .splitlines()[-1]
         .endswith("; 0 of 9 figures drawn; from the cache: " + ", ".join([*FIGURES, "claims", "tables"]))
     )
-    assert "timings:" not in run_module("analysis.report", tmp_path / "apf", "--out", tmp_path / "o2").stdout
+    assert (
+        "timings:"
+        not in run_module("museum.analysis.report", tmp_path / "apf", "--out", tmp_path / "o2").stdout
+    )
 
 
 def _outputs(folder):
@@ -318,9 +321,9 @@ def test_a_cached_report_equals_a_cold_one_byte_for_byte(tmp_path, small_cfg, mo
     """Every stage result the report reuses gives the files a report built from scratch gives: after no
     change, after a log changed, after a PNG was overwritten, with a corrupt cache file, and a change of
     the code empties the cache. A report whose every stage is cached starts no worker process."""
-    import analysis.stage_cache as stage_cache
+    import museum.analysis.stage_cache as stage_cache
     import museum.pools
-    from analysis.report import Stages
+    from museum.analysis.report import Stages
 
     logs = tmp_path / "logs"
     for mode in ("apf", "learn"):
@@ -366,7 +369,7 @@ def test_paired_differences_pair_episodes_of_the_same_world_by_hand():
     values), one that differs does not; the t-test is scipy's on those pairs."""
     from scipy import stats
 
-    from analysis.report import tables
+    from museum.analysis.report import tables
 
     waste = {"learn": {0: 10.0, 1: 20.0, 2: 30.0, 3: 40.0, 4: 50.0, 5: 99.0, 6: 70.0},
              "apf": {0: 5.0, 1: 5.0, 2: 5.0, 3: 5.0, 4: 60.0, 6: 1.0}}  # fmt: skip
@@ -389,8 +392,8 @@ def test_paired_differences_pair_episodes_of_the_same_world_by_hand():
 def test_preparing_a_report_on_the_finished_logs_caches_their_rows_and_changes_nothing(tmp_path, small_cfg):
     import json
 
-    from analysis.load import CACHE
-    from analysis.report import prepare
+    from museum.analysis.load import CACHE
+    from museum.analysis.report import prepare
 
     for mode in ("apf", "learn"):
         cfg = small_cfg(mode, steps=400)
@@ -408,7 +411,7 @@ def test_preparing_a_report_on_the_finished_logs_caches_their_rows_and_changes_n
 def test_the_os_is_asked_to_read_ahead_each_logs_head_and_tail_by_hand(tmp_path, monkeypatch):
     import os
 
-    import analysis.load as load
+    import museum.analysis.load as load
 
     small, big = tmp_path / "small.mcap", tmp_path / "big.mcap"
     small.write_bytes(b"x" * 1000)
@@ -427,7 +430,7 @@ def test_an_episode_shorter_than_the_learning_curve_bins_reads_without_numpy_war
     screen; the others are the mean weight of their steps."""
     import warnings
 
-    from analysis.load import CURVE_BINS
+    from museum.analysis.load import CURVE_BINS
 
     run_job(small_cfg("learn", steps=5), tmp_path / "job")
     with warnings.catch_warnings():
@@ -451,9 +454,9 @@ def test_the_report_starts_its_workers_early_only_when_it_will_read_logs(
     import os
 
     import museum.pools
-    from analysis import report_start
-    from analysis.load import load_rows
-    from analysis.log_files import ROW_CACHE
+    from museum.analysis import report_start
+    from museum.analysis.load import load_rows
+    from museum.analysis.log_files import ROW_CACHE
 
     started = []
     monkeypatch.setattr(museum.pools, "start_server", lambda preload: started.append(preload))
@@ -485,7 +488,7 @@ def test_the_report_starts_its_workers_early_only_when_it_will_read_logs(
 
 
 def test_the_claims_say_which_cells_they_judged_and_what_they_left_out_by_hand():
-    from analysis.report import judged_line, paper_frame
+    from museum.analysis.report import judged_line, paper_frame
 
     def rows(arm, config_id, n, motion="random_walk", tag=""):
         return [dict(scenario="simplest", team="homogeneous", n_robots=2, n_targets=1, arm=arm, tag=tag,

@@ -7,8 +7,8 @@ import shutil
 
 import pytest
 
-from analysis import load
-from analysis.load import CACHE, load_rows
+from museum.analysis import load
+from museum.analysis.load import CACHE, load_rows
 from museum.config import ApfMode, Config
 from museum.job import episode_path, run_job
 
@@ -80,8 +80,8 @@ def test_the_row_code_digest_covers_every_module_that_shapes_a_row():
 
 
 def test_a_hand_edited_report_stage_is_made_again_and_the_report_equals_a_cold_one(two_tags, capsys):
-    from analysis.report import main
-    from analysis.stage_cache import CACHE_FILE
+    from museum.analysis.report import main
+    from museum.analysis.stage_cache import CACHE_FILE
 
     out = two_tags / "out"
     assert main([str(two_tags / "aa"), "--out", str(out)]) == 0

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.claims import AGREES, CLAIMS, DIFFERS, UNDECIDED, evaluate_claims
-from analysis.figures import arm
+from museum.analysis.claims import AGREES, CLAIMS, DIFFERS, UNDECIDED, evaluate_claims
+from museum.analysis.figures import arm
 
 MODES = {"apf": ("apf", None, None), "all 0.8": ("all", 0.8, None), "selective 0.1": ("selective", 0.1, None),
          "selective 0.5": ("selective", 0.5, None), "learn": ("learn", None, True),
@@ -240,7 +240,7 @@ def test_too_few_episodes_are_undecided_for_every_claim():
 
 
 def test_a_claim_without_its_data_is_missing_not_decided():
-    from analysis.report import claims
+    from museum.analysis.report import claims
 
     missing: list[str] = []
     decided = claims(waste(apf=normal(90, 2), selective_0_1=normal(10, 2)), missing)
@@ -261,7 +261,7 @@ def test_equivalence_claims_differ_on_the_other_side_too(claim_id, frame):
 
 
 def test_episodes_needed_by_hand():
-    from analysis.claims import n_for_difference, n_for_mean, n_for_share
+    from museum.analysis.claims import n_for_difference, n_for_mean, n_for_share
 
     a, b = normal(1.0, 0.9, 10), normal(0.0, 0.9, 10)  # sample variance 0.81 * 10 / 9 = 0.9
     assert n_for_difference(a, b, 1.0) == np.ceil((1.959964 + 0.841621) ** 2 * (0.9 + 0.9))  # 15
@@ -271,7 +271,7 @@ def test_episodes_needed_by_hand():
 
 
 def test_the_powered_plan_raises_only_the_cells_of_undecided_claims_and_caps_them():
-    from analysis.claims import powered_plan
+    from museum.analysis.claims import powered_plan
 
     frame = pd.concat([
         CASES["fig2_weight_gap"][UNDECIDED],  # learn cells of both teams: undecided
@@ -285,7 +285,7 @@ def test_the_powered_plan_raises_only_the_cells_of_undecided_claims_and_caps_the
 
 
 def test_the_readme_block_is_replaced_and_nothing_else(tmp_path):
-    from analysis.report import README_END, README_START, update_readme
+    from museum.analysis.report import README_END, README_START, update_readme
 
     readme = tmp_path / "README.md"
     readme.write_text(f"# x\n\nbefore\n{README_START}\nold table\n{README_END}\nafter\n")
@@ -299,7 +299,7 @@ def test_the_readme_block_is_replaced_and_nothing_else(tmp_path):
 
 @pytest.mark.slow
 def test_powered_runs_extend_the_jobs_of_undecided_claims_to_the_cap(tmp_path, capsys):
-    from pipelines.paper import powered_runs
+    from museum.pipelines.paper import powered_runs
     from tests.conftest import run_module
 
     out = tmp_path / "p"
@@ -338,7 +338,7 @@ PAPER_SOURCES = {
 
 
 def test_every_threshold_is_pinned_to_its_source():
-    import analysis.claims as claims
+    import museum.analysis.claims as claims
 
     named = {
         n
@@ -356,7 +356,7 @@ def test_every_threshold_is_pinned_to_its_source():
 
 @pytest.mark.parametrize("bound", [0.0, 2.0, -1.0])
 def test_each_decision_rule_at_its_bound(bound):
-    from analysis.claims import decide_at_least, decide_at_most, decide_within, every, some
+    from museum.analysis.claims import decide_at_least, decide_at_most, decide_within, every, some
 
     eps = 1e-9
     assert decide_at_least(bound, bound + 1, bound) == AGREES  # the bound itself is on the claim's side
@@ -398,7 +398,7 @@ def test_a_claim_across_team_sizes_decides_on_every_size():
 
 
 def test_the_powered_plan_raises_only_the_undecided_team_sizes_and_arms():
-    from analysis.claims import powered_plan
+    from museum.analysis.claims import powered_plan
 
     decided = extended("tracked_targets", 6, apf=normal(2.95, 0.02), learn=normal(2.95, 0.02))
     open_size = extended("tracked_targets", 3, apf=normal(2.95, 0.02), learn=normal(2.7, 0.1))
@@ -427,7 +427,7 @@ def test_a_pooled_claim_asks_each_team_for_its_share_of_the_trials():
 
 
 def test_the_powered_protocol_looks_at_sizes_fixed_in_advance_each_at_the_corrected_level():
-    from analysis.claims import look_level, look_sizes, powered_plan
+    from museum.analysis.claims import look_level, look_sizes, powered_plan
 
     assert look_sizes(30, 800) == (30, 60, 120, 240, 480, 800) and look_sizes(30, 30) == (30,)
     assert look_sizes(10, 100) == (10, 20, 40, 80, 100)

@@ -186,7 +186,7 @@ def test_the_disk_estimate_bounds_a_real_log(tmp_path, small_cfg):
 
 @pytest.mark.parametrize("cap", ["0", "-5"])
 def test_the_paper_pipeline_checks_cap_before_any_work(tmp_path, cap, capsys):
-    from pipelines.paper import main
+    from museum.pipelines.paper import main
 
     assert main(["--out", str(tmp_path / "p"), "--powered", "--cap", cap]) == 2
     assert f"--cap {cap} is not allowed" in capsys.readouterr().err
@@ -200,3 +200,42 @@ def test_a_single_run_is_named_by_its_overrides(tmp_path):
     (day,) = (tmp_path / "outputs" / "runs").iterdir()
     (run,) = day.iterdir()
     assert re.fullmatch(r"\d\d-\d\d-\d\d_learn\.alpha=0\.5,mode=learn", run.name), run.name
+
+
+@pytest.mark.parametrize(
+    "override, module, extra",
+    [
+        ("launcher=ray", "hydra_plugins.hydra_ray_launcher", "ray"),
+        ("launcher=submitit_local", "hydra_plugins.hydra_submitit_launcher", "slurm"),
+        ("launcher=slurm", "hydra_plugins.hydra_submitit_launcher", "slurm"),
+        ("tracking=mlflow", "mlflow", "mlflow"),
+        ("launcher=joblib,ray", "hydra_plugins.hydra_ray_launcher", "ray"),  # one option of a sweep
+    ],
+)
+def test_an_option_whose_extra_is_missing_names_the_extra_in_one_line(monkeypatch, override, module, extra):
+    import importlib.util
+
+    from museum.run import override_problem
+
+    assert override_problem([override, "mode=apf"]) is None  # installed here: no problem
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == module else real(name, *a)
+    )
+    problem = override_problem(["-m", override, "mode=apf"])
+    assert problem is not None and "\n" not in problem
+    assert f"pip install 'museum[{extra}]'" in problem and override.split(",")[0].split("=")[0] in problem
+    assert override_problem(["mode=apf"]) is None  # only when the option is chosen
+
+
+def test_the_paper_pipeline_names_a_missing_extra_before_anything_runs(monkeypatch, tmp_path):
+    import importlib.util
+
+    from museum.pipelines.paper import PipelineError, check_overrides
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if "ray" in name else real(name, *a)
+    )
+    with pytest.raises(PipelineError, match=r"launcher=ray needs the optional dependency 'ray'"):
+        check_overrides(["launcher=ray"])

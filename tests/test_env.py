@@ -199,7 +199,7 @@ def test_adjust_modes_config_still_gives_the_weight_choice():
 
 
 def test_the_independent_q_example_runs_against_the_env_api(capsys):
-    from pipelines.independent_q import main
+    from museum.pipelines.independent_q import main
 
     main(["--episodes", "2", "--decision-steps", "20", "steps=3000"])
     lines = capsys.readouterr().out.splitlines()

@@ -4,7 +4,7 @@ Real processes, signals and mounts; a case that needs root for a mount is skippe
 
 import pytest
 
-from pipelines.faults import CASES, run_case
+from museum.pipelines.faults import CASES, run_case
 from tests.conftest import run_module
 
 
@@ -23,7 +23,7 @@ def test_fault_case(case):
 
 
 def test_the_faults_command_lists_every_case():
-    out = run_module("pipelines.faults", "--list")
+    out = run_module("museum.pipelines.faults", "--list")
     assert out.returncode == 0, out.stderr
     assert [line.split()[1].rstrip(":") for line in out.stdout.splitlines()] == [c.name for c in CASES]
 

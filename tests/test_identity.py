@@ -84,7 +84,7 @@ def test_resume_keeps_episodes_of_the_same_code(tmp_path, small_cfg, monkeypatch
 
 
 def report_md(tmp_path, *args) -> tuple[int, str]:
-    from analysis.report import main
+    from museum.analysis.report import main
 
     status = main([str(tmp_path / "runs"), "--out", str(tmp_path / "out"), *args])
     return status, (tmp_path / "out" / "report.md").read_text()

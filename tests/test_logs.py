@@ -278,7 +278,7 @@ def test_read_events_skips_the_full_rate_chunks_and_matches_the_whole_log(learn_
 def test_a_row_parses_no_reward_block_and_equals_the_row_from_every_light_channel(learn_log, monkeypatch):
     """The rewards share the decisions' chunks but no column of a row: a row never decodes their blocks,
     and it is the row read from every light channel."""
-    import analysis.load as load
+    import museum.analysis.load as load
     import museum.logs.reader as reader
     from museum.logs.schemas import LIGHT_TOPICS
 
@@ -300,7 +300,7 @@ def test_a_row_parses_no_reward_block_and_equals_the_row_from_every_light_channe
 def test_a_row_of_a_log_that_did_not_learn_decodes_no_event_block(tmp_path, small_cfg, monkeypatch):
     """Only learning curves need events: the row of an adjusting team's log (thousands of weight changes)
     decodes none of its blocks, and is the row it was when every block was decoded."""
-    import analysis.load as load
+    import museum.analysis.load as load
     import museum.logs.reader as reader
 
     cfg = small_cfg("all", steps=1500)
@@ -326,7 +326,7 @@ def test_an_event_block_that_does_not_parse_is_a_clear_error(learn_log, tmp_path
     the whole log and the row each fail with a LogError naming the file, decoded early or late."""
     from mcap.writer import Writer
 
-    from analysis.load import row_from_log
+    from museum.analysis.load import row_from_log
     from museum.logs.reader import read_events
 
     cfg, result, good = learn_log
@@ -365,7 +365,7 @@ def test_logs_of_the_old_layout_read_the_same(learn_log, tmp_path, monkeypatch):
     """Logs written before the light channels had chunks of their own (every chunk held every topic, in
     time order) give the same events, summary and rows: only slower, since every chunk is read."""
     import museum.logs.writer as writer
-    from analysis.load import row_from_log
+    from museum.analysis.load import row_from_log
     from museum.logs.reader import read_events
 
     cfg, result, path = learn_log

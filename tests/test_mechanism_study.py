@@ -2,8 +2,8 @@
 
 import pytest
 
-from analysis.load import load_rows
-from pipelines.mechanisms import OPEN_CLAIMS, ROWS
+from museum.analysis.load import load_rows
+from museum.pipelines.mechanisms import OPEN_CLAIMS, ROWS
 from tests.conftest import run_module
 
 
@@ -17,11 +17,11 @@ def test_every_row_is_a_valid_set_of_overrides_of_a_known_mechanism():
 
 
 def test_an_unknown_row_or_a_bad_override_is_named_before_anything_runs(tmp_path):
-    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "M9")
+    r = run_module("museum.pipelines.mechanisms", "--out", tmp_path, "--rows", "M9")
     assert r.returncode == 2 and "no row 'M9'" in r.stderr and "M4_k2" in r.stderr
-    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "episodes=3")
+    r = run_module("museum.pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "episodes=3")
     assert r.returncode == 2 and "no row 'episodes=3' (Hydra overrides go before --rows)" in r.stderr
-    r = run_module("pipelines.mechanisms", "--out", tmp_path, "learn.alpha=7", "--rows", "M4")
+    r = run_module("museum.pipelines.mechanisms", "--out", tmp_path, "learn.alpha=7", "--rows", "M4")
     assert r.returncode == 2 and "learn.alpha=7" in r.stderr and "Traceback" not in r.stderr
     assert not any(tmp_path.iterdir())
 
@@ -33,7 +33,7 @@ def test_a_row_runs_and_the_table_holds_every_row_run(tmp_path):
     the second against the first's verdicts (the same logs: nothing changed)."""
     import shutil
 
-    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "--learn-episodes", "4",
+    r = run_module("museum.pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "--learn-episodes", "4",
                    "episodes=2", "steps=400", "record.block_steps=100", timeout=600)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
     df, problems = load_rows([tmp_path / "M4" / "simplest"])
@@ -45,7 +45,7 @@ def test_a_row_runs_and_the_table_holds_every_row_run(tmp_path):
     assert (df[df["mode"] != "learn"].groupby("job").size() == 2).all()
     assert (tmp_path / "M4" / "claims.md").read_text().startswith("2 episodes")  # the smallest job
     shutil.copytree(tmp_path / "M4", tmp_path / "baseline")
-    r = run_module("pipelines.mechanisms", "--out", tmp_path, "--table-only")
+    r = run_module("museum.pipelines.mechanisms", "--out", tmp_path, "--table-only")
     assert r.returncode == 0, r.stderr[-3000:]
     table = (tmp_path / "mechanisms.md").read_text().splitlines()
     assert [line.split(" | ")[0] for line in table[2:]] == ["| baseline", "| M4"]

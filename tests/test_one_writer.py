@@ -78,7 +78,7 @@ def test_museum_run_into_a_busy_dir_is_one_paragraph_and_exit_1(held):
 
 
 def test_a_report_into_a_busy_out_is_refused(held, tmp_path, small_cfg, capsys):
-    from analysis.report import main
+    from museum.analysis.report import main
     from museum.job import run_job
 
     folder, proc = held
@@ -91,7 +91,7 @@ def test_a_report_into_a_busy_out_is_refused(held, tmp_path, small_cfg, capsys):
 
 
 def test_the_paper_pipeline_into_a_busy_out_is_refused(held, capsys):
-    from pipelines.paper import main
+    from museum.pipelines.paper import main
 
     folder, proc = held
     assert main(["--out", str(folder), "episodes=1", "steps=50"]) == 1

@@ -158,7 +158,7 @@ def test_planning_and_checking_jobs_never_loads_the_compiler():
     code = (
         "import sys\n"
         "import museum.job, museum.run, museum.callbacks, museum.logs.writer, museum.logs.reader\n"
-        "import analysis.load, analysis.report, pipelines.paper\n"
+        "import museum.analysis.load, museum.analysis.report, museum.pipelines.paper\n"
         "from museum.config import compose\n"
         "from museum.episode import memory_estimate\n"
         "memory_estimate(compose(['scenario=extended']), record=True)\n"
@@ -175,9 +175,9 @@ def test_the_reports_statistics_never_import_scipy_stats():
     a fifth of a cold report."""
     code = (
         "import sys\n"
-        "import analysis.report as report\n"
-        "from analysis.claims import binomial_p, one_sample_p, welch_p\n"
-        "from analysis.stats import paired_t_test\n"
+        "import museum.analysis.report as report\n"
+        "from museum.analysis.claims import binomial_p, one_sample_p, welch_p\n"
+        "from museum.analysis.stats import paired_t_test\n"
         "report._prepare_claims()\n"
         "ps = [welch_p([1, 2, 4], [2, 7, 9]), one_sample_p([1, 2, 4], 0.5), binomial_p(3, 10, 0.8),\n"
         "      paired_t_test([1, 2, 4], [2, 2, 9])]\n"
@@ -201,3 +201,31 @@ def test_make_setup_leaves_bytecode_for_what_every_process_imports():
         if not Path(importlib.util.cache_from_source(origin)).is_file():
             missing.append(name)
     assert not missing, f"no bytecode for {missing}: reinstall with `make clean setup`"
+
+
+@pytest.mark.slow
+def test_the_wheel_installs_no_generic_top_level_names(wheel_venv):
+    """analysis/ and pipelines/ install as museum.analysis and museum.pipelines: site-packages gets museum
+    and its metadata only, so no other package named analysis or pipelines is shadowed."""
+    venv, work = wheel_venv
+    site = run(venv, work, "python", "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])").stdout
+    names = {p.name for p in Path(site.strip()).iterdir()} - {"museum_test_deps.pth", "__pycache__"}
+    assert {n for n in names if not n.startswith("museum")} <= {"_virtualenv.py", "_virtualenv.pth"}, names
+    top = run(
+        venv,
+        work,
+        "python",
+        "-c",
+        "import importlib.util as u; print(u.find_spec('analysis'), u.find_spec('pipelines'))",
+    )
+    assert top.stdout.split() == ["None", "None"], top.stdout + top.stderr
+
+
+@pytest.mark.slow
+def test_the_wheel_carries_its_licence(wheel_venv):
+    venv, work = wheel_venv
+    code = ("from importlib.metadata import files, metadata\n"
+            "print('License :: OSI Approved :: BSD License' in metadata('museum').get_all('Classifier'))\n"
+            "print(any(f.name == 'LICENSE' and 'BSD 3-Clause' in f.read_text() for f in files('museum')))\n")  # fmt: skip
+    proc = run(venv, work, "python", "-c", code)
+    assert proc.stdout.split() == ["True", "True"], proc.stdout + proc.stderr

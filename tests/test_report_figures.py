@@ -12,8 +12,8 @@ AGREES, DIFFERS, UNDECIDED = "agrees", "differs", "undecided"
 
 
 def test_the_abstract_counts_the_verdicts_and_gives_each_difference_its_numbers_and_mechanism():
-    from analysis.claims import evaluate_claims
-    from analysis.report import abstract, abstract_html
+    from museum.analysis.claims import evaluate_claims
+    from museum.analysis.report import abstract, abstract_html
 
     frame = pd.concat([
         CASES["fig3_apf_homogeneous"][AGREES],  # decides the Fig. 3 claims of the homogeneous team
@@ -38,9 +38,9 @@ def test_the_abstract_counts_the_verdicts_and_gives_each_difference_its_numbers_
 
 
 def test_fig2_draws_the_contrast_of_the_two_learners_with_its_interval():
-    from analysis.claims import EQUAL_CONTRAST
-    from analysis.figures import fig_weight_difference
-    from analysis.stats import share_difference_interval
+    from museum.analysis.claims import EQUAL_CONTRAST
+    from museum.analysis.figures import fig_weight_difference
+    from museum.analysis.stats import share_difference_interval
 
     frame = equal_pairs((6, 20), (0, 20))  # homogeneous: 30% equal without, none with
     fig = fig_weight_difference(frame)
@@ -70,7 +70,7 @@ def _sensitivity_rows(tagged: bool) -> pd.DataFrame:
 
 
 def test_fig8_appears_only_when_its_experiment_ran_with_its_legend_outside_the_data():
-    from analysis.figures import PAGE_WIDTH, fig_sensitivity
+    from museum.analysis.figures import PAGE_WIDTH, fig_sensitivity
 
     assert fig_sensitivity(_sensitivity_rows(tagged=False)) is None  # a parameter varied by hand: no Fig. 8
     fig = fig_sensitivity(_sensitivity_rows(tagged=True))
@@ -80,7 +80,7 @@ def test_fig8_appears_only_when_its_experiment_ran_with_its_legend_outside_the_d
 
 
 def test_a_figure_is_the_same_png_and_svg_each_time():
-    from analysis.figures import draw_figure, fig_waste, fig_weight_difference
+    from museum.analysis.figures import draw_figure, fig_waste, fig_weight_difference
 
     frame = pd.concat([equal_pairs((6, 20), (0, 20)), waste(apf=normal(90, 2), selective_0_1=normal(10, 2))])
     for draw in (fig_weight_difference, fig_waste):
@@ -90,8 +90,8 @@ def test_a_figure_is_the_same_png_and_svg_each_time():
 
 
 def test_a_claim_of_several_team_sizes_is_summed_up_by_the_size_that_decides_it():
-    from analysis.claims import evaluate_claims
-    from analysis.report import abstract
+    from museum.analysis.claims import evaluate_claims
+    from museum.analysis.report import abstract
     from tests.test_claim_verdicts import extended
 
     agree = extended("busy_robots", 3, apf=normal(8, 0.3), all_0_8=normal(4, 0.3))
@@ -99,3 +99,12 @@ def test_a_claim_of_several_team_sizes_is_summed_up_by_the_size_that_decides_it(
     lines = abstract(evaluate_claims(pd.concat([agree, close])))
     line = next(line for line in lines if "pure APF requires more robots" in line)
     assert "Ours: 6 robots: APF 4.20" in line and "3 robots" not in line
+
+
+@pytest.mark.parametrize("coordination", [True, False])
+def test_fig2_of_one_learner_alone_draws_its_panel_and_the_others_empty(coordination):
+    from museum.analysis.figures import fig_weight_difference
+
+    fig = fig_weight_difference(learners("homogeneous", coordination, weight_diff_level=np.full(20, 2)))
+    drawn = [len(ax.patches) for ax in fig.axes]
+    assert drawn == ([0, 3] if coordination else [3, 0]) and len(fig.legends) == 1

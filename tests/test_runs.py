@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from analysis import runs
+from museum.analysis import runs
 from tests.conftest import run_module
 
 
@@ -152,7 +152,7 @@ def test_a_second_listing_comes_from_the_cache_and_a_changed_job_is_read_again(s
 def test_diff_of_two_jobs_pairs_their_episodes_and_names_the_field(sweep):
     import numpy as np
 
-    from analysis.stats import paired_t_test
+    from museum.analysis.stats import paired_t_test
 
     jobs = sorted(p for p in (sweep / "sweep").iterdir() if p.is_dir() and not p.name.startswith("."))
     status, out, _ = listing("diff", jobs[0], jobs[3])
@@ -170,7 +170,7 @@ def test_the_report_has_a_row_per_configuration_with_a_test_against_the_baseline
 
     import numpy as np
 
-    from analysis.report import CONFIGURATIONS, main
+    from museum.analysis.report import CONFIGURATIONS, main
 
     def table(md: str) -> list[list[str]]:
         block = md.split(f"## {CONFIGURATIONS}")[1].split("\n## ")[0]
@@ -199,7 +199,7 @@ def test_config_fields_have_one_name_in_every_file_a_user_reads(sweep, tmp_path)
     """The catalog, episodes.csv, episodes.parquet and summary.csv name a config field alike: learn.alpha."""
     import pandas as pd
 
-    from analysis.report import main
+    from museum.analysis.report import main
 
     assert main([str(sweep / "sweep"), "--out", str(tmp_path / "out")]) == 0
     episodes = pd.read_csv(tmp_path / "out" / "episodes.csv")

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from analysis.stats import (
+from museum.analysis.stats import (
     MIN_EPISODES,
     difference_interval,
     fmt_interval,
@@ -72,7 +72,7 @@ def test_t_tests_give_scipys_p_values():
     a relative 1e-10, from p near 1 to p below 1e-30, on hand-made and random samples."""
     from scipy import stats as scipy_stats
 
-    from analysis.stats import one_sample_t_test, paired_t_test, welch_t_test
+    from museum.analysis.stats import one_sample_t_test, paired_t_test, welch_t_test
 
     smallest = 1.0
     for a, b in [*SAMPLES, *_random_samples(400)]:
@@ -97,7 +97,7 @@ def test_binomial_test_gives_scipys_p_value_at_every_outcome(share):
     below 1e-250, where scipy's sum underflows to 0 sooner."""
     from scipy import stats as scipy_stats
 
-    from analysis.stats import binomial_test
+    from museum.analysis.stats import binomial_test
 
     for n in [*range(1, 41), 60, 90, 120, 300, 1600]:
         for k in range(0, n + 1, 1 if n <= 300 else 41):
@@ -108,7 +108,7 @@ def test_binomial_test_gives_scipys_p_value_at_every_outcome(share):
 def test_the_difference_of_two_shares_is_newcombes_interval_by_hand():
     """Newcombe (1998), Stat. Med. 17:873, Table II, method 10: 56/70 - 48/80 = 0.2000, 95% CI 0.0524 to
     0.3339."""
-    from analysis.stats import share_difference_interval, share_difference_test
+    from museum.analysis.stats import share_difference_interval, share_difference_test
 
     a, b = np.arange(70) < 56, np.arange(80) < 48
     gap, low, high = share_difference_interval(a, b)
@@ -125,7 +125,7 @@ def scipy_norm_sf(z: float) -> float:
 
 
 def test_intervals_take_the_level_they_are_asked_for_and_95_percent_otherwise():
-    from analysis.stats import confidence, level, mean_interval, wilson
+    from museum.analysis.stats import confidence, level, mean_interval, wilson
 
     assert level() == 0.95
     p, low, high = wilson(30, 100)

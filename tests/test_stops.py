@@ -61,7 +61,7 @@ def cold_report(logs: Path, out: Path) -> subprocess.Popen:
     for cache in logs.glob("*/episodes/.museum_rows.json"):
         cache.unlink()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "analysis.report", str(logs), "--out", str(out)],
+        [sys.executable, "-m", "museum.analysis.report", str(logs), "--out", str(out)],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
         start_new_session=True,
     )  # fmt: skip
@@ -127,7 +127,7 @@ def test_a_stopped_catalog_ends_within_a_second_with_one_line(tmp_path, how):
         (job / "job.json").write_text(info)
         (job / "summary.csv").write_text("episode,seed,waste_pct\n0,0,10.0\n1,0,12.0\n")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "analysis.runs", str(tmp_path / "runs"), "--format", "csv"],
+        [sys.executable, "-m", "museum.analysis.runs", str(tmp_path / "runs"), "--format", "csv"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
         start_new_session=True,
     )  # fmt: skip

@@ -14,8 +14,8 @@ from hydra import compose, initialize_config_dir
 from museum.config import CONF_DIR, from_dict, register_configs
 from museum.layout import episode_path
 from museum.logs.reader import read_summary
-from pipelines.faults import wait_for
-from pipelines.paper import preset_jobs
+from museum.pipelines.faults import wait_for
+from museum.pipelines.paper import preset_jobs
 from tests.conftest import run_module
 
 
@@ -31,7 +31,7 @@ def test_paper_presets_list_the_papers_jobs():
 
 def test_every_job_of_the_shipped_paper_presets_is_a_valid_config():
     """pipelines.paper skips its own check of every job when given no overrides; this is that check."""
-    from pipelines.paper import check_overrides, planned_episodes
+    from museum.pipelines.paper import check_overrides, planned_episodes
 
     assert check_overrides([]) == planned_episodes() == 30 * (14 + 16)
 
@@ -217,7 +217,7 @@ def test_sigterm_keeps_finished_episodes_and_resume_redoes_the_rest(tmp_path):
 
 
 def test_calibrate_summary_line_by_hand():
-    from pipelines.calibrate import summarise
+    from museum.pipelines.calibrate import summarise
 
     rows = [
         {"track_pct": 100.0, "waste_pct": 10.0, "weight_diff_level": 0, "tracker": -1},
@@ -241,8 +241,8 @@ def test_a_sweep_over_target_motion_models_and_modes(tmp_path):
 def test_extended_large_sweeps_the_density_scenario_and_the_report_draws_it(tmp_path):
     """experiment=extended_large: four team sizes at the extended scenario's density with n / 4 targets (its
     scenario files hold museum.config.density_scenario's numbers), drawn as Fig. 4 and Fig. 5 at scale."""
-    from analysis.load import load_rows
-    from analysis.report import build_report
+    from museum.analysis.load import load_rows
+    from museum.analysis.report import build_report
     from museum.config import compose, density_scenario
 
     for n in (12, 24, 48, 96):
@@ -265,7 +265,7 @@ def test_extended_large_sweeps_the_density_scenario_and_the_report_draws_it(tmp_
 
 
 def test_the_paper_breakdown_sums_each_jobs_worker_seconds_by_hand(tmp_path):
-    from pipelines.paper import breakdown
+    from museum.pipelines.paper import breakdown
 
     for preset, rows in (("simplest", "seconds,log_seconds\n1.5,0.25\n2.0,0.5\n"),
                          ("extended", "seconds,log_seconds\n4.0,1.0\n,\n")):  # fmt: skip

@@ -79,7 +79,9 @@ def test_export_of_untracked_runs_makes_each_run_once(tmp_path):
     assert done.returncode == 0, done.stderr
     uri = f"sqlite:///{tmp_path}/export.db"
     for _ in range(2):
-        out = run_module("analysis.runs", "export", "--mlflow", uri, str(tmp_path / "sweep"), cwd=tmp_path)
+        out = run_module(
+            "museum.analysis.runs", "export", "--mlflow", uri, str(tmp_path / "sweep"), cwd=tmp_path
+        )
         assert out.returncode == 0, out.stderr
         found = runs_of(uri)
         assert len(found) == 3  # two jobs and their sweep
@@ -103,7 +105,7 @@ def test_a_stopped_job_reads_killed_and_an_interrupted_one_exports_killed(tmp_pa
     assert proc.returncode == 130, err
     (run,) = runs_of(uri)
     assert run.info.status == "KILLED"
-    out = run_module("analysis.runs", "export", "--mlflow", f"sqlite:///{tmp_path}/other.db", str(tmp_path / "run"),
+    out = run_module("museum.analysis.runs", "export", "--mlflow", f"sqlite:///{tmp_path}/other.db", str(tmp_path / "run"),
                      cwd=tmp_path)  # fmt: skip
     assert out.returncode == 0, out.stderr
     (exported,) = runs_of(f"sqlite:///{tmp_path}/other.db")

@@ -94,7 +94,7 @@ def test_an_output_set_that_cannot_be_written_leaves_the_last_one_whole(tmp_path
 
 
 def test_the_report_removes_its_figures_that_no_longer_have_data_and_keeps_a_users(tmp_path, small_cfg):
-    from analysis.report import build_report
+    from museum.analysis.report import build_report
     from museum.job import run_job
 
     learn, apf = small_cfg("learn", steps=300), small_cfg("apf", steps=300)
@@ -112,7 +112,7 @@ def test_the_report_removes_its_figures_that_no_longer_have_data_and_keeps_a_use
 
 
 def test_a_report_into_one_of_its_inputs_is_refused(tmp_path, small_cfg, capsys):
-    from analysis.report import main
+    from museum.analysis.report import main
     from museum.job import run_job
 
     cfg = small_cfg("apf", steps=200)
@@ -132,7 +132,7 @@ def test_every_file_a_job_writes_is_recorded(tmp_path):
     done = run_module("museum.run", "-m", "mode=apf,learn", "episodes=2", "steps=100", "record=mcap_rerun",
                       f"hydra.sweep.dir={tmp_path}/sweep", "progress=false", cwd=tmp_path, timeout=180)  # fmt: skip
     assert done.returncode == 0, done.stderr
-    from analysis.load import load_rows
+    from museum.analysis.load import load_rows
 
     load_rows([tmp_path / "sweep"], workers=1)  # the row caches beside the logs: museum's too
     assert unrecorded(tmp_path / "sweep") == []
