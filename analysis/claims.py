@@ -96,26 +96,26 @@ half a robot"""
 
 PAPERS_NUMBER, PAPERS_WORDS, CONVENTION = "the paper's number", "the paper's words", "a convention"
 THRESHOLD_SOURCES: dict[str, tuple[str, str]] = {
-    "TRACK_ALL": (PAPERS_NUMBER, "Sec. IV-B1: 'around 98%', read as within 2 points"),
+    "TRACK_ALL": (PAPERS_NUMBER, "Sec. IV-C1: 'around 98%', read as within 2 points"),
     "TRACK_EFFECT": (CONVENTION, "half the 2-point band of 'around 98%'"),
     "APF_WASTE_FACTOR": (
         PAPERS_WORDS,
-        "Sec. IV-B1: 'greatly shorten the waste time', read as at least halve",
+        "Sec. IV-C1: 'greatly shorten the waste time', read as at least halve",
     ),
     "RATIO_SPREAD": (CONVENTION, "two and a half times WASTE_EFFECT: 'unacceptable' vs 'satisfactory'"),
     "WASTE_EFFECT": (CONVENTION, "2 points of waste, a tenth of the heuristics' 10-40% range in Fig. 3"),
     "SLIGHTLY_BETTER": (CONVENTION, "half of WASTE_EFFECT: 'slightly'"),
-    "NONE_SHARE": (PAPERS_NUMBER, "Sec. IV-B1: none of 30 trials, 1 - 0.05^(1/30)"),
-    "SOME_SHARE": (PAPERS_NUMBER, "Sec. IV-B1: some of 30 trials ('sometimes'), 1 - 0.5^(1/30)"),
+    "NONE_SHARE": (PAPERS_NUMBER, "Sec. IV-C1: none of 30 trials, 1 - 0.05^(1/30)"),
+    "SOME_SHARE": (PAPERS_NUMBER, "Sec. IV-C1: some of 30 trials ('sometimes'), 1 - 0.5^(1/30)"),
     "EQUAL_CONTRAST": (PAPERS_NUMBER, "Fig. 2: 3 of the paper's 30 trials, 'sometimes' against 'none'"),
     "FIXED_LEVEL": (PAPERS_NUMBER, "Fig. 2: 'not a fixed one', 3 of the paper's 30 trials at another level"),
     "GAP_EFFECT": (CONVENTION, "a tenth of the widest weight difference, 3.0 - 0.1"),
-    "EVEN_MARGIN": (PAPERS_NUMBER, "Sec. IV-B1: 60% (18 of 30) is 'more likely', 10 points from 50%"),
+    "EVEN_MARGIN": (PAPERS_NUMBER, "Sec. IV-C1: 60% (18 of 30) is 'more likely', 10 points from 50%"),
     "FASTER_TRACKER": (
         PAPERS_NUMBER,
-        "Sec. IV-B1: 46.7% (14 of 30) is 'almost the same chance', 3.3 points from 50%",
+        "Sec. IV-C1: 46.7% (14 of 30) is 'almost the same chance', 3.3 points from 50%",
     ),
-    "TRACKED_ALL": (PAPERS_WORDS, "Sec. IV-B2: 'almost all the targets', read as 90% of 3"),
+    "TRACKED_ALL": (PAPERS_WORDS, "Sec. IV-C2: 'almost all the targets', read as 90% of 3"),
     "TRACKED_SIMILAR": (CONVENTION, "5% of the 3 targets: 'quite similar'"),
     "BUSY_EFFECT": (CONVENTION, "half a robot"),
 }
@@ -717,11 +717,11 @@ CLAIMS: tuple[Claim, ...] = (
           "~98%", "mean track % per arm", f"TRACK_ALL = {TRACK_ALL:g}", "each arm's bootstrap interval vs the threshold",
           "scenario=simplest runs", every_arm_at_least("track_pct", TRACK_ALL, 1, "simplest"), cells("simplest")),
     *(c for team in TEAMS for c in (
-        Claim(f"coordination_waste_{team}", f"Sec. IV-C ({team}): learning with coordination performs better than "
+        Claim(f"coordination_waste_{team}", f"Sec. IV-C1 ({team}): learning with coordination performs better than "
               "without (waste)", "better", "waste % without minus with coordination", f"WASTE_EFFECT = {WASTE_EFFECT:g}",
               "bootstrap interval of the difference vs the smallest effect", f"mode=learn and learn_nc runs, team={team}",
               coordination_better(team, "waste_pct"), cells("simplest", team, ("learn", "learn (no coord)"))),
-        Claim(f"coordination_tracking_{team}", f"Sec. IV-C ({team}): learning with coordination performs better "
+        Claim(f"coordination_tracking_{team}", f"Sec. IV-C1 ({team}): learning with coordination performs better "
               "than without (tracking)", "better", "track % with minus without coordination",
               f"TRACK_EFFECT = {TRACK_EFFECT:g}", "bootstrap interval of the difference vs the smallest effect",
               f"mode=learn and learn_nc runs, team={team}", coordination_better(team, "track_pct"),
@@ -781,13 +781,13 @@ CLAIMS: tuple[Claim, ...] = (
           "mode=learn and heuristic runs, team=heterogeneous",
           versus_heuristics("heterogeneous", "learn", learning_versus_heuristics(-SLIGHTLY_BETTER, "below them")),
           cells("simplest", "heterogeneous", ("learn", "heuristic"))),
-    Claim("learning_worse_than_selective_simplest", "Sec. IV-C: learning is sometimes worse than the "
+    Claim("learning_worse_than_selective_simplest", "Sec. IV-C2: learning is sometimes worse than the "
           "selective-adjust heuristic (simplest scenario)", "sometimes worse",
           "waste % of learning minus the better selective arm, per team", f"WASTE_EFFECT = {WASTE_EFFECT:g}",
           "bootstrap interval of the difference vs the smallest effect; in some team",
           "mode=learn and selective runs", learning_worse_than_selective("simplest"),
           cells("simplest", arms=("learn", "heuristic"))),
-    Claim("learning_worse_than_selective_extended", "Sec. IV-C: learning is sometimes worse than the "
+    Claim("learning_worse_than_selective_extended", "Sec. IV-C2: learning is sometimes worse than the "
           "selective-adjust heuristic (extended scenario)", "sometimes worse",
           "busy robots of learning minus the selective arm, per team size", f"BUSY_EFFECT = {BUSY_EFFECT:g}",
           "bootstrap interval of the difference vs the smallest effect; at some team size",

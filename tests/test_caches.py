@@ -76,7 +76,7 @@ def test_rows_cached_by_other_row_reading_code_are_read_again(two_tags, monkeypa
 def test_the_row_code_digest_covers_every_module_that_shapes_a_row():
     root = os.path.dirname(os.path.dirname(load.__file__))
     assert all(os.path.isfile(os.path.join(root, name)) for name in load.ROW_SOURCES)
-    assert {"analysis/load.py", "museum/logs/reader.py"} <= set(load.ROW_SOURCES)
+    assert {"analysis/load.py", "logs/reader.py"} <= set(load.ROW_SOURCES)  # within the museum package
 
 
 def test_a_hand_edited_report_stage_is_made_again_and_the_report_equals_a_cold_one(two_tags, capsys):
