@@ -1,11 +1,8 @@
-"""Where the episode logs under some dirs are, and whether a report would read any of them afresh: the
-standard library only, so that ``analysis.report_start`` can look before the report's heavy imports.
-"""
+"""Where the episode logs under some dirs are (the standard library only)."""
 
 from __future__ import annotations
 
 import os
-import stat
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -40,26 +37,3 @@ def find_logs(dirs: list[Path]) -> tuple[list[Path], list[str]]:
         else:
             problems.append(f"{p}: not an episode log (a directory or a broken link)")
     return [Path(p) for p in sorted(found)], problems
-
-
-def logs_to_read(dirs: Sequence[Path]) -> bool:
-    """Whether some episode log under ``dirs`` is newer than its folder's row cache, or has none: a quick
-    look (file times only, each candidate as found) that can only err towards reading, never towards a
-    wrong row -- the report itself checks each cached row against its log."""
-    cached: dict[str, int] = {}
-    for log in candidates(dirs):
-        try:
-            st = os.stat(log)
-        except OSError:
-            continue  # not a log (a broken link, a missing path): the report says so
-        if not stat.S_ISREG(st.st_mode):
-            continue  # a directory named like a log: likewise
-        folder = os.path.dirname(log)
-        try:
-            if folder not in cached:
-                cached[folder] = os.stat(os.path.join(folder, ROW_CACHE)).st_mtime_ns
-        except OSError:
-            return True  # no row cache
-        if st.st_mtime_ns > cached[folder]:
-            return True
-    return False

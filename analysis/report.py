@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import sys
 
-if __name__ == "__main__":  # run as a program: the workers' server imports beside this process's imports
-    from museum.analysis.report_start import start_workers_early, stop_quietly_while_starting
+if __name__ == "__main__":  # run as a program: the command line, which takes stops before these imports
+    from museum.analysis.report_start import cli
 
-    stop_quietly_while_starting()
-    start_workers_early(sys.argv[1:])
+    cli()
 
+import argparse
 import base64
 import html
 import io
@@ -40,7 +40,6 @@ from museum.analysis.figures import (
 )
 from museum.analysis.load import drop_duplicate_episodes, load_rows
 from museum.analysis.models import models_line
-from museum.analysis.report_start import WORKER_PRELOAD, parser
 from museum.analysis.stage_cache import CACHE_FILE, StageCache, png_digest, read_file, rows_key
 from museum.analysis.stats import (
     difference_interval,
@@ -55,6 +54,40 @@ from museum.config import ACTION_NAMES, WORLD_SECTIONS, dotted_columns, identity
 from museum.provenance import UNKNOWN_CODE
 from museum.stored import same_value, value_text
 from museum.written import OutputSet
+
+WORKER_PRELOAD = ("museum.analysis.load", "museum.analysis.figures", "matplotlib.pyplot")
+"""what the report's worker processes import once, in the forkserver"""
+
+
+def looks_count(text: str) -> int:
+    """``--looks``: a whole number of at least 1."""
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed; give the number of looks, a whole number of at least 1"
+        )
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    """The report's command line."""
+    ap = argparse.ArgumentParser(description="Build the paper's figures and report from stored episode logs.")
+    ap.add_argument("dirs", nargs="+", type=Path, help="run dirs, sweep dirs or a pipeline folder")
+    ap.add_argument("--out", type=Path, required=True, help="folder for the report")
+    ap.add_argument("--readme", type=Path, help="also write the claims table into this file's claims block")
+    ap.add_argument("--timings", action="store_true", help="print the wall time of each stage")
+    ap.add_argument("--baseline", metavar="KEY=VALUE", help="the configuration the per-configuration table "
+                    "compares the others with (default: the first)")  # fmt: skip
+    ap.add_argument("--looks", type=looks_count, default=1, help="decide the claims as one look of a protocol "
+                    "that may look this many times (pipelines.paper --powered): each interval at 1 - 0.05 / LOOKS")  # fmt: skip
+    ap.add_argument("--allow-mixed-code", action="store_true", help="pool a cell's episodes even when "
+                    "different code versions made them (each such cell is listed under Problems)")  # fmt: skip
+    return ap
 
 
 def claims(

@@ -445,48 +445,6 @@ def test_an_episode_shorter_than_the_learning_curve_bins_reads_without_numpy_war
         assert np.isnan(curve[empty]).all() and np.isfinite(curve[~empty]).all()
 
 
-def test_the_report_starts_its_workers_early_only_when_it_will_read_logs(
-    tmp_path, small_cfg, monkeypatch, capsys
-):
-    """``python -m analysis.report`` starts its workers' server before its own imports when some log has
-    no row cached beside it (no cache, or a log newer than it), and not for a cached report, bad arguments,
-    --help, or a folder without logs; it prints nothing of its own."""
-    import os
-
-    import museum.pools
-    from museum.analysis import report_start
-    from museum.analysis.load import load_rows
-    from museum.analysis.log_files import ROW_CACHE
-
-    started = []
-    monkeypatch.setattr(museum.pools, "start_server", lambda preload: started.append(preload))
-    cfg = small_cfg("apf", steps=200)
-    log = tmp_path / "job" / "episodes" / "ep_000.mcap"
-    write_episode(log, cfg, run_episode(cfg, 0, record=True))
-    (tmp_path / "empty").mkdir()
-
-    def starts(*argv) -> bool:
-        started.clear()
-        report_start.start_workers_early([str(a) for a in argv])
-        return started == [report_start.WORKER_PRELOAD]
-
-    assert starts(tmp_path, "--out", tmp_path / "o")  # no row cache yet
-    assert starts("--out", tmp_path / "o", log)  # a log given by itself
-    load_rows([tmp_path])  # writes the cache beside the log
-    assert not starts(tmp_path, "--out", tmp_path / "o")
-    assert not starts(log, "--out", tmp_path / "o")
-    (log.parent / ".ep_001.mcap.tmp.mcap").write_bytes(b"")  # museum's temporary files are not logs
-    assert not starts(tmp_path, "--out", tmp_path / "o")
-    later = os.stat(tmp_path / "job" / "episodes" / ROW_CACHE).st_mtime_ns + 10**9
-    os.utime(log, ns=(later, later))  # the log changed after its row was cached
-    assert starts(tmp_path, "--out", tmp_path / "o")
-    out = ("--out", tmp_path / "o")
-    for argv in [(tmp_path,), (tmp_path, "--out"), (tmp_path, *out, "--help"), (tmp_path / "empty", *out),
-                 (tmp_path / "missing", *out)]:  # fmt: skip
-        assert not starts(*argv), argv
-    assert capsys.readouterr() == ("", "")
-
-
 def test_the_claims_say_which_cells_they_judged_and_what_they_left_out_by_hand():
     from museum.analysis.report import judged_line, paper_frame
 
