@@ -6,12 +6,9 @@ Log time of every message is simulated time (step * dt), so the same seed gives 
 from __future__ import annotations
 
 import json
-from contextlib import contextmanager
 from pathlib import Path
 
-import mcap.writer as mcap_writer_module
 import numpy as np
-import zstandard
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, IndexType, Writer
 from mcap_protobuf.schema import register_schema
@@ -33,29 +30,6 @@ from museum.provenance import provenance
 from museum.states import state_counts
 
 PROFILE = "museum"
-ZSTD_LEVEL = 1
-
-
-class _ZstdAtLevel:
-    """Stands in for the ``zstandard`` module inside ``mcap.writer``, which always compresses chunks
-    at zstd's default level 3. On episode logs level 1 gives the same ratio (2.08) 2.6 times faster
-    (13 ms vs 5 ms per 12-robot episode), and compression was the largest cost of logging."""
-
-    def __init__(self, level: int):
-        self._compressor = zstandard.ZstdCompressor(level=level)
-
-    def compress(self, data: bytes) -> bytes:
-        return self._compressor.compress(data)
-
-
-@contextmanager
-def _zstd_level(level: int):
-    original = mcap_writer_module.zstandard
-    mcap_writer_module.zstandard = _ZstdAtLevel(level)
-    try:
-        yield
-    finally:
-        mcap_writer_module.zstandard = original
 
 
 class _Channels:
@@ -125,7 +99,7 @@ def write_episode(
     path.parent.mkdir(parents=True, exist_ok=True)
     dt_ns = int(round(cfg.scenario.dt * 1e9))
     steps = trace.weight.shape[0]
-    with atomic_open(path) as stream, _zstd_level(ZSTD_LEVEL):
+    with atomic_open(path) as stream:
         # no attachment index: museum writes no attachments, and the upstream writer would point a summary
         # offset at the empty group (pymcap-cli doctor: SUMMARY_OFFSET_WITHOUT_GROUP)
         indexes = IndexType.ALL & ~IndexType.ATTACHMENT
