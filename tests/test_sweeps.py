@@ -458,3 +458,20 @@ def test_a_local_sweep_composes_each_job_once_and_the_same_as_hydra_does(tmp_pat
             text = (alone / ".hydra" / name).read_text().replace(str(tmp_path / "kept0"), "SWEEP")
             assert (kept / ".hydra" / name).read_text().replace(str(tmp_path / "kept2"), "SWEEP") == text
         assert episode_path(kept, 0).read_bytes() == episode_path(alone, 0).read_bytes()
+
+
+def test_the_hydra_internals_compose_once_replaces_are_the_ones_it_was_written_for():
+    """museum.compose_once replaces two of Hydra's methods (one private, in hydra._internal): it saves 11%
+    of the paper protocol (docs/performance.md). Should Hydra rename or reshape them, this fails first and
+    says which, rather than a sweep composing twice or breaking."""
+    import inspect
+
+    import hydra
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra.plugins.sweeper import Sweeper
+
+    assert hydra.__version__.startswith("1.3."), hydra.__version__  # pyproject pins hydra-core to 1.3
+    assert list(inspect.signature(ConfigLoaderImpl.load_sweep_config).parameters) == [
+        "self", "master_config", "sweep_overrides"
+    ]  # fmt: skip
+    assert list(inspect.signature(Sweeper.validate_batch_is_legal).parameters) == ["self", "batch"]
