@@ -39,12 +39,21 @@ _PLAIN = (bool, int, float, str, type(None))
 def _plain(value: object) -> bool:
     if isinstance(value, _PLAIN):
         return True
+    if type(value).__name__ == "ndarray" and type(value).__module__ == "numpy":
+        return True  # a module-level table (museum.ziggurat's, read by museum.pcg64): frozen in too
     return isinstance(value, tuple) and all(_plain(v) for v in value)
 
 
+def _value_text(value: object) -> str:
+    """A value as the digest reads it: an array by its dtype, shape and bytes (its repr elides)."""
+    if type(value).__name__ == "ndarray":
+        return f"array({value.dtype}, {value.shape}, {value.tobytes().hex()})"
+    return repr(value)
+
+
 def frozen_values(namespace: dict) -> dict[str, object]:
-    """The module-level plain values (numbers, strings, tuples of them) a module's compiled functions
-    may read, by name."""
+    """The module-level plain values (numbers, strings, tuples of them, numpy arrays) a module's compiled
+    functions may read, by name."""
     return {k: v for k, v in namespace.items() if not k.startswith("__") and _plain(v)}
 
 
@@ -57,7 +66,7 @@ def digest(namespace: dict) -> str:
     for d in found:
         modules.setdefault(d.py_func.__globals__.get("__name__"), d.py_func.__globals__)
     values = [
-        (name, sorted(frozen_values(g).items()))
+        (name, sorted((k, _value_text(v)) for k, v in frozen_values(g).items()))
         for name, g in sorted(modules.items(), key=lambda item: str(item[0]))
     ]
     h = hashlib.sha256(repr(values).encode())

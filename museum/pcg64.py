@@ -9,7 +9,7 @@ those draws cost about 15 ns of a 120 ns robot-step (docs/performance.md). Here 
 
 The algorithms are numpy's (``numpy/random/src/pcg64/pcg64.h``: the XSL-RR output of a 128-bit LCG,
 stepped before each output; ``distributions.c``: ``next_double``, ``random_standard_normal``), with the
-ziggurat tables numba copied from numpy.
+ziggurat tables of numpy (``museum.ziggurat``).
 """
 
 from __future__ import annotations
@@ -18,10 +18,14 @@ import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
-from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r
 
 from museum.jit_cache import compiled, entry_point, flush_if_changed
 from museum.kernel_data import STREAM_INC_HI, STREAM_INC_LO, STREAM_STATE_HI, STREAM_STATE_LO
+from museum.ziggurat import FI_DOUBLE as fi_double
+from museum.ziggurat import KI_DOUBLE as ki_double
+from museum.ziggurat import WI_DOUBLE as wi_double
+from museum.ziggurat import ZIGGURAT_NOR_INV_R as ziggurat_nor_inv_r
+from museum.ziggurat import ZIGGURAT_NOR_R as ziggurat_nor_r
 
 MULTIPLIER_HI = np.uint64(2549297995355413924)
 MULTIPLIER_LO = np.uint64(4865540595714422341)

@@ -27,6 +27,7 @@ RESULT_SOURCES = (
     "metrics.py",
     "pcg64.py",
     "states.py",
+    "ziggurat.py",
 )
 """the modules of ``museum`` whose code decides an episode's log and metrics (the configuration's
 defaults and checks, the episode's set-up, the compiled model, its random draws, learning states and

@@ -149,3 +149,28 @@ def test_a_value_read_by_a_compiled_function_from_another_module_reaches_the_cac
     assert _run(folder) == "11"
     (folder / "layout.py").write_text(LAYOUT.format(slot=2))
     assert _run(folder) == "12"
+
+
+def test_the_ziggurat_tables_the_draws_read_are_part_of_the_cache_digest(monkeypatch):
+    """museum.pcg64 reads museum.ziggurat's arrays, frozen into its compiled code: a changed table must
+    change the digest, so that the cache is emptied and the draws compiled again."""
+    import numpy as np
+
+    from museum import jit_cache, pcg64
+
+    assert {"ki_double", "wi_double", "fi_double"} <= set(jit_cache.frozen_values(vars(pcg64)))
+    before = jit_cache.digest(vars(pcg64))
+    edited = pcg64.wi_double.copy()
+    edited[7] = np.nextafter(edited[7], 1.0)  # one ulp
+    monkeypatch.setattr(pcg64, "wi_double", edited)
+    assert jit_cache.digest(vars(pcg64)) != before
+
+
+def test_the_vendored_ziggurat_tables_are_numpys():
+    """The tables are numpy's: the first entries and the edge as ziggurat_constants.h prints them."""
+    from museum import ziggurat
+
+    assert ziggurat.KI_DOUBLE.shape == ziggurat.WI_DOUBLE.shape == ziggurat.FI_DOUBLE.shape == (256,)
+    assert int(ziggurat.KI_DOUBLE[0]) == 0x000EF33D8025EF6A and ziggurat.FI_DOUBLE[0] == 1.0
+    assert ziggurat.ZIGGURAT_NOR_R == 3.6541528853610087963519472518
+    assert ziggurat.ZIGGURAT_NOR_INV_R == 0.27366123732975827203338247596
