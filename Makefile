@@ -53,7 +53,7 @@ test-fast: $(STAMP) bytecode
 
 # The fault-injection cases of docs/reliability.md, one line each (also part of `make test`).
 faults: $(STAMP) bytecode
-	$(BIN)/python -m pipelines.faults
+	$(BIN)/python -m tests.faults
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig
-from museum.pipelines.faults import run_module  # noqa: F401 -- the one command-line helper, shared with the fault cases
+from tests.faults import run_module  # noqa: F401 -- the one command-line helper, shared with the fault cases
 
 # the episode kernel (museum.warm: what every episode worker loads) and the env's entry points
 WARM_KERNEL = """

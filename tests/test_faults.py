@@ -1,11 +1,13 @@
-"""The fault-injection cases of ``pipelines.faults`` (docs/reliability.md), one test each.
+"""The fault-injection cases of ``tests.faults`` (docs/reliability.md), one test each.
 
 Real processes, signals and mounts; a case that needs root for a mount is skipped elsewhere."""
 
+from pathlib import Path
+
 import pytest
 
-from museum.pipelines.faults import CASES, run_case
 from tests.conftest import run_module
+from tests.faults import CASES, run_case
 
 
 @pytest.mark.faults
@@ -23,7 +25,7 @@ def test_fault_case(case):
 
 
 def test_the_faults_command_lists_every_case():
-    out = run_module("museum.pipelines.faults", "--list")
+    out = run_module("tests.faults", "--list", cwd=Path(__file__).parents[1])
     assert out.returncode == 0, out.stderr
     assert [line.split()[1].rstrip(":") for line in out.stdout.splitlines()] == [c.name for c in CASES]
 

@@ -14,9 +14,9 @@ from hydra import compose, initialize_config_dir
 from museum.config import CONF_DIR, from_dict, register_configs
 from museum.layout import episode_path
 from museum.logs.reader import read_summary
-from museum.pipelines.faults import wait_for
 from museum.pipelines.paper import preset_jobs
 from tests.conftest import run_module
+from tests.faults import wait_for
 
 
 def test_paper_presets_list_the_papers_jobs():

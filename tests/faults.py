@@ -1,4 +1,5 @@
-"""``python -m pipelines.faults [-k TEXT] [--list]``: museum's promises under faults, one line per case.
+"""``python -m tests.faults [-k TEXT] [--list]`` (from a checkout; `make faults`): museum's promises under faults,
+one line per case.
 
 Every case does to museum what a user, a machine or a signal would -- with real processes, real
 signals and real mounts (a full or read-only disk is a tmpfs or a read-only bind mount; those cases need
