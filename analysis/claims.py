@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from museum.analysis.figures import arm_mode
 from museum.analysis.stats import (
     MIN_EPISODES,
     binomial_test,
@@ -39,6 +40,7 @@ from museum.analysis.stats import (
     welch_t_test,
     z_two_sided,
 )
+from museum.config import HEURISTIC_MODES
 
 AGREES, DIFFERS, UNDECIDED = "agrees", "differs", "undecided"
 
@@ -198,7 +200,7 @@ def cells(scenario: str, team: str | None = None, arms: tuple[str, ...] = ("any"
     heuristic, learn, learn (no coord)."""
 
     def uses(cell_scenario: str, cell_team: str, arm: str) -> bool:
-        kind = "heuristic" if arm.split()[0] in ("all", "selective") else arm
+        kind = "heuristic" if arm_mode(arm) in HEURISTIC_MODES else arm
         return (cell_scenario == scenario and (team is None or cell_team == team)
                 and ("any" in arms or kind in arms))  # fmt: skip
 
@@ -334,7 +336,7 @@ def _team(df: pd.DataFrame, team: str) -> pd.DataFrame:
 
 
 def heuristic_arms(df: pd.DataFrame) -> list[str]:
-    return sorted(a for a in df["arm"].unique() if a.split()[0] in ("all", "selective"))
+    return sorted(a for a in df["arm"].unique() if arm_mode(a) in HEURISTIC_MODES)
 
 
 def _values(df: pd.DataFrame, arm: str, column: str) -> np.ndarray:
@@ -483,7 +485,7 @@ def learning_worse_than_selective(scenario: str):
                   else [(f"{n} robots", _size(s, n)) for n in _team_sizes(s)])  # fmt: skip
         parts = {}
         for name, g in groups:
-            selective = [a for a in g["arm"].unique() if a.split()[0] == "selective"]
+            selective = [a for a in g["arm"].unique() if arm_mode(a) == "selective"]
             if "learn" not in set(g["arm"]) or not selective:
                 continue
             best = min(selective, key=lambda a: _values(g, a, column).mean())

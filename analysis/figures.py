@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from museum.analysis.stats import error_bars, mean_interval
-from museum.config import MODES, PARAMETER_SECTIONS, action_name, section_columns
+from museum.config import HEURISTIC_MODES, MODES, PARAMETER_SECTIONS, action_name, section_columns
 
 TEAMS = ("homogeneous", "heterogeneous")
 
@@ -28,11 +28,16 @@ def _slots(n: int) -> tuple[float, list[float]]:
 
 def arm(row) -> str:
     """Label of a control arm: 'apf', 'all 0.95', 'selective 0.1', 'learn', 'learn (no coord)'."""
-    if row["mode"] in ("all", "selective"):
+    if row["mode"] in HEURISTIC_MODES:
         return f"{row['mode']} {float(row['ratio']):g}"
     if row["mode"] == "learn":
         return "learn" if bool(row["coordination"]) else "learn (no coord)"
     return str(row["mode"])
+
+
+def arm_mode(label: str) -> str:
+    """The control mode of an arm label (``arm``'s first word: 'selective 0.5' -> 'selective')."""
+    return label.split(" ", 1)[0]
 
 
 def arms(frame: pd.DataFrame) -> pd.Series:
@@ -48,7 +53,7 @@ def arms(frame: pd.DataFrame) -> pd.Series:
 
 def arm_order(labels) -> list[str]:
     key = {mode: k for k, mode in enumerate(MODES)}
-    return sorted(set(labels), key=lambda s: (key.get(s.split()[0], 9), s))
+    return sorted(set(labels), key=lambda s: (key.get(arm_mode(s), 9), s))
 
 
 PAGE_WIDTH = 9.0

@@ -354,6 +354,8 @@ MODE_SCHEMAS: dict[str, type] = {
 """the schema of each control mode (a new controller: its schema here)"""
 MODES = tuple(MODE_SCHEMAS)
 """the control modes, in the order of their kernel codes (museum.kernel_data.MODE_CODES)"""
+HEURISTIC_MODES = tuple(m for m, schema in MODE_SCHEMAS.items() if schema is AdjustMode)
+"""the weight-adjusting heuristics of the paper (all, selective): the modes with a ratio"""
 SECTIONS: dict[str, type] = {
     "scenario": ScenarioConfig,
     "team": TeamConfig,

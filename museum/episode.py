@@ -16,9 +16,7 @@ import numpy as np
 from museum import states
 from museum.config import AdjustMode, Config, ConfigError, LearnMode, config_columns, identity, speed_factors
 from museum.kernel_data import (
-    FREEZE_MEAN,
-    FREEZE_SECOND,
-    FREEZE_UPDATED,
+    FREEZE_CODES,
     MODE_CODES,
     MOTION_CODES,
     N_DECISION_FIELDS,
@@ -169,9 +167,7 @@ def kernel_params(cfg: Config) -> KernelParams:
         reselect=int(learn.reselect_steps),
         explore=float(learn.explore),
         freeze_margin=float(learn.freeze_margin),
-        freeze_rule={"mean": FREEZE_MEAN, "updated": FREEZE_UPDATED, "second": FREEZE_SECOND}[
-            learn.freeze_rule
-        ],
+        freeze_rule=FREEZE_CODES[learn.freeze_rule],
         freeze_min_updates=int(learn.freeze_min_updates),
         freeze_tolerance=float(learn.freeze_tolerance),
         gamma_steps=int(learn.gamma_steps),

@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from museum.config import MODES, TARGET_MOTIONS
+from museum.config import FREEZE_RULES, MODES, TARGET_MOTIONS
 from museum.metrics import mask_words
 
 MODE_CODES = {name: code for code, name in enumerate(MODES)}
@@ -22,7 +22,8 @@ MOTION_CODES = {name: code for code, name in enumerate(TARGET_MOTIONS)}
 RANDOM_WALK, EVASIVE, WAYPOINTS, STRAIGHT = (
     MOTION_CODES[m] for m in ("random_walk", "evasive", "waypoints", "straight")
 )
-FREEZE_MEAN, FREEZE_UPDATED, FREEZE_SECOND = 0, 1, 2
+FREEZE_CODES = {name: code for code, name in enumerate(FREEZE_RULES)}
+FREEZE_MEAN, FREEZE_UPDATED, FREEZE_SECOND = (FREEZE_CODES[r] for r in ("mean", "updated", "second"))
 
 # Columns of the decision record (one row per learning decision); the Q row of the new state follows.
 DECISION_FIELDS = (

@@ -1,7 +1,8 @@
 """Per-episode metrics (docs/spec.md "Metrics"), computed from what each robot observed at each step.
 
-The same functions serve the simulator's summary and the analysis stage, which recomputes them from the
-``/world/state`` observation masks stored in the logs.
+The simulator keeps them as running sums in the kernel (``metrics_from_sums`` reads those); the analysis
+recomputes them from the ``/world/state`` observation masks of a log (``episode_metrics``), and
+tests/test_logs.py holds the two equal.
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from museum.config import HEURISTIC_MODES
 from museum.kernel_data import (
     EVASIVE,
     FREEZE_SECOND,
@@ -228,7 +229,7 @@ def make_controller(mode: str, p: KernelParams, n_robots: int, learner: dict | N
     """The reference controller of a mode (``learner``: the Learner's tables and stream, for mode learn)."""
     if mode == "apf":
         return PotentialField()
-    if mode in ("all", "selective"):
+    if mode in HEURISTIC_MODES:
         return AdjustWeight(p, n_robots, selective=mode == "selective")
     if mode == "learn":
         return Learner(p, **(learner or {}))

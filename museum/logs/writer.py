@@ -16,7 +16,7 @@ from mcap_protobuf.schema import register_schema
 from museum.atomic import atomic_open
 from museum.config import Config, identity, identity_hash
 from museum.episode import EpisodeResult, episode_row
-from museum.kernel_data import DECISION_FIELDS, N_DECISION_FIELDS
+from museum.kernel_data import DECISION_COLUMN, N_DECISION_FIELDS
 from museum.logs.schemas import (
     FULL_RATE_TOPICS,
     SUMMARY_SCHEMA,
@@ -267,7 +267,7 @@ def _write_decisions(
     dec_name, rew_name = TOPICS["/robots/decision"], TOPICS["/robots/reward"]
     dec_channel = ch.protobuf("/robots/decision", message_class(dec_name))
     rew_channel = ch.protobuf("/robots/reward", message_class(rew_name))
-    col = {name: k for k, name in enumerate(DECISION_FIELDS)}
+    col = DECISION_COLUMN
     cap_r = cfg.learn.max_robots_state
     steps = decisions[:, col["step"]].astype(np.int64)
     n_actions = decisions.shape[1] - N_DECISION_FIELDS
