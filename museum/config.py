@@ -298,6 +298,10 @@ class RecordConfig:
     message costs about as much as 10 steps of simulation in the Python MCAP writer; an integer in [1, 1e9]"""
     block_steps: int = num(1000, ge=1, le=10**7, integer=True)
     """steps per /world/state message; an integer in [1, 1e7]"""
+    state: bool = True
+    """write the full-rate /world/state (positions, observations, weights and states at every step); false
+    (``record=events``): the summary, events and poses only, a tenth of the bytes or less, and everything the
+    report, the catalog and the claims read; replay then says to rerun the episode (same seed, same bytes)"""
 
 
 @dataclass
@@ -521,10 +525,11 @@ def speed_factors(cfg: Config) -> list[float]:
     return [float(cfg.team.lead_speed_factor)] + [1.0] * (cfg.scenario.n_robots - 1)
 
 
-IDENTITY_EXCLUDES = ("episodes", "workers", "progress", "resume", "record.format", "tracking.name", "tracking.uri",
-                     "tracking.experiment", "tracking.log_episodes")  # fmt: skip
-"""fields that do not change what an episode log holds: how many episodes a job runs, how it runs them,
-whether it also writes a .rrd view, and where it is tracked"""
+IDENTITY_EXCLUDES = ("episodes", "workers", "progress", "resume", "record.format", "record.state", "tracking.name",
+                     "tracking.uri", "tracking.experiment", "tracking.log_episodes")  # fmt: skip
+"""fields that do not change an episode's results: how many episodes a job runs, how it runs them, whether
+its log also has a .rrd view or the full-rate state (a job may hold logs with and without), and where it
+is tracked"""
 
 
 def flatten(tree: dict, prefix: str = "") -> dict[str, Any]:

@@ -282,11 +282,18 @@ def job_overrides(job: Path) -> list[str]:
     return yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text()) or []
 
 
-def extend_job(job: Path, episodes: int) -> int:
+EXTENSION_RECORD = "events"
+"""the record preset of the episodes a job is extended by: they feed the claims, which read the summary and
+events only, so without the full-rate state (a tenth of the bytes); the job's first episodes keep theirs"""
+
+
+def extend_job(job: Path, episodes: int, record: str = EXTENSION_RECORD) -> int:
     """Run job ``job`` again at ``episodes`` episodes, in its own dir: the finished episodes are kept (resume)
-    and the new ones added. Returns the exit status."""
-    # the job's own overrides; a later episodes= wins
-    cmd = [sys.executable, "-m", "museum.run", *job_overrides(job), f"episodes={episodes}",
+    and the new ones added, their logs written with ``record`` (a conf/record preset). Returns the exit
+    status."""
+    # the job's own overrides, but its record choice (the log's form, not its results); a later episodes= wins
+    own = [o for o in job_overrides(job) if not o.lstrip("+~").startswith("record")]
+    cmd = [sys.executable, "-m", "museum.run", *own, f"record={record}", f"episodes={episodes}",
            f"hydra.run.dir={hydra_quote(str(job))}"]  # fmt: skip
     return _run(cmd)
 

@@ -189,3 +189,27 @@ def test_resume_refuses_logs_of_another_configuration_naming_the_field_and_writi
     assert not episode_path(tmp_path, 2).exists()
     after = {p.name: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file() and "lock" not in p.name}
     assert after == before  # nothing run or written
+
+
+def test_a_job_extended_with_record_events_keeps_its_full_rate_logs_and_the_report_pools_all(
+    tmp_path, small_cfg
+):
+    """record.state is not part of an episode's identity: pipelines.paper --powered extends a job's
+    full-rate episodes with event-only ones in the same folder, and the report decides on all of them."""
+    from museum.analysis.report import build_report
+    from museum.job import episode_path, run_job
+    from museum.logs.reader import LogError, read_episode
+
+    cfg = small_cfg("learn", steps=300)
+    cfg.workers = 1
+    run_job(cfg, tmp_path / "job")
+    first = episode_path(tmp_path / "job", 0).read_bytes()
+    cfg.episodes, cfg.record.state = 4, False
+    run_job(cfg, tmp_path / "job")
+    assert episode_path(tmp_path / "job", 0).read_bytes() == first  # kept, not redone
+    read_episode(episode_path(tmp_path / "job", 1))  # full rate
+    with pytest.raises(LogError, match="without the full-rate state"):
+        read_episode(episode_path(tmp_path / "job", 3))
+    assert build_report([tmp_path / "job"], tmp_path / "report") == 4
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert "in cells that mix configurations or code" not in md and "4 episodes from 1 jobs" in md

@@ -510,3 +510,28 @@ def test_every_field_of_every_event_topic_round_trips(tmp_path, small_cfg):
     assert set(log.weights["step"]) >= set(
         changes.tolist()
     )  # every change of the full-rate weight is an event
+
+
+def test_a_log_without_the_full_rate_state_holds_the_same_row_in_an_eighth_of_the_bytes(tmp_path, small_cfg):
+    from museum.analysis.load import row_from_log
+    from museum.logs.reader import read_events
+
+    cfg = small_cfg("learn", steps=20000)  # the paper's episode
+    result = run_episode(cfg, 0, record=True)
+    full, events = tmp_path / "full" / "ep_000.mcap", tmp_path / "events" / "ep_000.mcap"
+    write_episode(full, cfg, result)
+    cfg.record.state = False  # record=events
+    write_episode(events, cfg, result)
+    # a learner's decisions and rewards are most of what is left: 12% of the bytes; an apf episode's, 3%
+    assert events.stat().st_size <= 0.12 * full.stat().st_size, (events.stat().st_size, full.stat().st_size)
+    with open(events, "rb") as f:
+        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
+    assert "/world/state" not in topics and {"/episode/summary", "/robots/decision", "/robots/pose"} <= topics
+    assert read_summary(events) == read_summary(full)  # the same results, the same identity
+    a, b = read_events(full), read_events(events)
+    assert a.summary == b.summary and a.blocks == b.blocks  # every event block, byte for byte
+    assert {k: v for k, v in row_from_log(events).items() if k not in ("path", "job")} == {
+        k: v for k, v in row_from_log(full).items() if k not in ("path", "job")
+    }
+    with pytest.raises(LogError, match=r"without the full-rate state .* record=mcap: .* episode index \(0\)"):
+        read_episode(events)

@@ -112,3 +112,13 @@ def test_save_replaces_a_recording(learn_job, tmp_path):
     proc = run_module("museum.replay", str(episode_path(learn_job, 0)), "--save", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert verify(out).returncode == 0
+
+
+def test_replay_of_a_log_without_the_full_rate_state_says_how_to_get_one(tmp_path, small_cfg):
+    cfg = small_cfg("apf", steps=300)
+    cfg.episodes, cfg.record.state = 1, False
+    run_job(cfg, tmp_path / "job")
+    proc = run_module("museum.replay", tmp_path / "job", "--episode", "0", "--save", tmp_path / "ep.rrd")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "record=mcap" in proc.stderr and "bit for bit" in proc.stderr
+    assert not (tmp_path / "ep.rrd").exists()

@@ -228,6 +228,14 @@ def read_episode(path: str | Path) -> EpisodeLog:
     meta, summary, blocks, event_blocks, topics, pose_messages = _read(path, None)
     events = _decoded(path, event_blocks)
     if not blocks:
+        if "/episode/summary" in topics and "/world/state" not in topics:
+            episode = meta.get("episode", {}).get("index", "?")
+            raise LogError(
+                f"{path}: a log without the full-rate state (written with record.state=false, record=events); "
+                f"its summary, events and poses are there. To see the episode step by step, run it again "
+                f"with record=mcap: the same configuration, seed and episode index ({episode}) reproduce it bit "
+                "for bit."
+            )
         raise LogError(f"{path}: incomplete museum episode log (no state blocks)")
     blocks.sort(key=lambda b: b.first_step)
     n_r, n_t = blocks[0].n_robots, blocks[0].n_targets

@@ -118,7 +118,8 @@ def write_episode(
             },
         )
         queue = _InLogTimeOrder()
-        _write_world(queue, ch, cfg, trace, dt_ns)
+        if cfg.record.state:
+            _write_world(queue, ch, cfg, trace, dt_ns)
         _write_poses(queue, ch, cfg, trace, dt_ns)
         _write_weights(queue, ch, cfg, trace, dt_ns)
         if trace.decisions.shape[0] or cfg.mode.name == "learn":
