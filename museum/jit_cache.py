@@ -109,4 +109,18 @@ def flush_if_changed(namespace: dict) -> bool:
         write_atomic(stamp, want)
     except OSError:
         return False
+    _say_compiling()
     return True
+
+
+_said = False
+
+
+def _say_compiling() -> None:
+    """One line, once per process, before numba compiles what it has no cache for: a first run on a machine
+    (or after an update) is otherwise a minute of silence."""
+    global _said
+    if not _said:
+        _said = True
+        print("museum: compiling the simulator for this machine, once (about a minute on 2 cores; later runs "
+              "load it from numba's cache in about a second)", file=sys.stderr, flush=True)  # fmt: skip

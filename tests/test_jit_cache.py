@@ -174,3 +174,23 @@ def test_the_vendored_ziggurat_tables_are_numpys():
     assert int(ziggurat.KI_DOUBLE[0]) == 0x000EF33D8025EF6A and ziggurat.FI_DOUBLE[0] == 1.0
     assert ziggurat.ZIGGURAT_NOR_R == 3.6541528853610087963519472518
     assert ziggurat.ZIGGURAT_NOR_INV_R == 0.27366123732975827203338247596
+
+
+def test_a_first_compile_says_so_in_one_line_and_a_cached_run_says_nothing(tmp_path, cache_place):
+    folder = tmp_path / "m"
+    folder.mkdir()
+    (folder / "layout.py").write_text(LAYOUT.format(slot=1))
+    (folder / "draws.py").write_text(DRAWS)
+    (folder / "compiled.py").write_text(USES_DRAWS)
+
+    def stderr() -> str:
+        done = subprocess.run([sys.executable, "-c", "import compiled; print(compiled.mode_code())"], cwd=folder,
+                              capture_output=True, text=True, timeout=120)  # fmt: skip
+        assert done.returncode == 0 and done.stdout.strip() == "11", done.stderr
+        return done.stderr
+
+    first = stderr()
+    assert first.count("\n") == 1 and first.startswith(
+        "museum: compiling the simulator for this machine, once"
+    )
+    assert stderr() == ""  # cached: silent
