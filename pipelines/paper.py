@@ -14,8 +14,8 @@ episode is kept.
 (``powered_runs``): it looks at the sweeps' episodes, then twice as many each look, up to ``--cap`` (30,
 60, 120, 240, 480, 800 as shipped); at each look every job that a still undecided claim uses is raised to
 the next look; each look's intervals are at 1 - 0.05 / looks (Bonferroni), and the report is written with
-``--looks`` so that it says so. The claims left undecided at the last look are printed. Logs stay at full
-rate.
+``--looks`` so that it says so. The claims left undecided at the last look are printed. The sweeps' logs
+are full rate; the episodes the looks add are written with ``record=events`` (``EXTENSION_RECORD``).
 """
 
 from __future__ import annotations
@@ -212,7 +212,7 @@ def _run(cmd: list[str]) -> int:
 
 POWER_CAP = 800
 """--powered runs at most this many episodes of a job: its last look (docs/model.md, "How the powered protocol
-was chosen": as shipped, no claim needs it and the protocol ends at 480, with 2.01 GB of full-rate logs)"""
+was chosen": as shipped, no claim needs it and the protocol ends at 480, with 1.08 GB of logs)"""
 
 
 def powered_sizes(out: Path, cap: int) -> tuple[int, ...]:
@@ -411,8 +411,8 @@ def _main(args: argparse.Namespace) -> int:
     status = report([str(args.out / p) for p in PRESETS] + ["--out", str(args.out / "report"), *looks])
     stages["the report"] = time.perf_counter() - began
     size = sum(p.stat().st_size for p in args.out.rglob("*") if p.is_file() and not p.is_symlink())
-    print(f"[paper] done in {time.perf_counter() - start:.1f} s, {size / 1e9:.2f} GB in {args.out} "
-          f"(full-rate logs): {args.out / 'report' / 'report.html'}")  # fmt: skip
+    print(f"[paper] done in {time.perf_counter() - start:.1f} s, {size / 1e9:.2f} GB in {args.out}: "
+          f"{args.out / 'report' / 'report.html'}")  # fmt: skip
     print(f"[paper] {breakdown(args.out, stages)}")
     return status
 
