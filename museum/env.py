@@ -255,7 +255,9 @@ class MuseumParallelEnv(_pettingzoo_base()):
 
     def _observations(self) -> dict:
         if self.observation_type == "paper":
-            return {a: int(s) for a, s in zip(self.agents, self._state.tolist(), strict=True)}
+            # a 0-d array of the Discrete space's own dtype (int64), as PettingZoo's api_test wants
+            dtype = self._observation_space.dtype
+            return {a: np.asarray(s, dtype=dtype) for a, s in zip(self.agents, self._state, strict=True)}
         out = self._local.astype(np.float32)
         return {a: out[i] for i, a in enumerate(self.agents)}
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("pettingzoo")
-from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
+from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig  # noqa: E402
 from museum.env import parallel_env  # noqa: E402
@@ -18,6 +19,8 @@ EXTENDED = ScenarioConfig(name="extended", arena=6.0, n_robots=6, n_targets=3)
 
 @pytest.mark.parametrize("action_type", ["discrete", "velocity"])
 @pytest.mark.parametrize("observation_type", ["paper", "local"])
+# a robot that senses nothing has an all-zero local observation: api_test's hint, not a defect
+@pytest.mark.filterwarnings("ignore:Observation numpy array is all zeros")
 def test_pettingzoo_parallel_api_and_seed_tests(action_type, observation_type):
     def make():
         return parallel_env(
@@ -27,6 +30,12 @@ def test_pettingzoo_parallel_api_and_seed_tests(action_type, observation_type):
 
     parallel_api_test(make(), num_cycles=200)
     parallel_seed_test(make, num_cycles=200)
+    api_test(parallel_to_aec(make()), num_cycles=50)  # the AEC API, through PettingZoo's own conversion
+    env = make()
+    observations, _ = env.reset(seed=1)
+    for agent, obs in observations.items():  # exactly of the space's dtype, not a Python int
+        space = env.observation_space(agent)
+        assert np.asarray(obs).dtype == space.dtype and space.contains(obs), (agent, type(obs))
 
 
 @pytest.mark.parametrize("decision_steps", [1, 7])

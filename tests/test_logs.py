@@ -482,17 +482,9 @@ def test_every_field_of_every_event_topic_round_trips(tmp_path, small_cfg):
     for name in ("explored", "frozen", "froze_prev"):  # flags that differ from each other in this episode
         assert 0 < col[name].sum() < len(rows), name
     assert (col["explored"] != col["frozen"]).any() and (col["frozen"] != col["froze_prev"]).any()
-    for name in (
-        "step",
-        "robot",
-        "prev_state",
-        "state",
-        "action",
-        "weight",
-        "explored",
-        "frozen",
-        "froze_prev",
-    ):
+    logged = DECISION_FIELDS[: DECISION_FIELDS.index("updated_q")]  # the decision topic's own columns
+    assert set(logged) <= set(log.decisions.columns)
+    for name in logged:
         np.testing.assert_array_equal(log.decisions[name].to_numpy(dtype=float), col[name], err_msg=name)
     targets, robots = state_counts(col["state"].astype(np.int64), cfg.learn.max_robots_state)
     np.testing.assert_array_equal(log.decisions["state_targets"].to_numpy(), targets)
