@@ -29,7 +29,7 @@ from museum.metrics import N_SUMS, metrics_from_sums
 
 ACTION_TYPES = ("discrete", "velocity")
 OBSERVATION_TYPES = ("paper", "local")
-RENDER_MODES = ("rgb_array", "rerun")
+RENDER_MODES = ("human", "rgb_array", "rerun")
 
 
 def parallel_env(
@@ -81,6 +81,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.action_type, self.observation_type = action_type, observation_type
         self.decision_steps = decision_steps
         self.render_mode = render_mode
+        self._window = None  # render_mode="human": the figure, once drawn; False: no display, said once
         s = cfg.scenario
         self.n_robots, self.n_targets = s.n_robots, s.n_targets
         self.possible_agents = [f"robot_{i}" for i in range(self.n_robots)]
@@ -268,13 +269,18 @@ class MuseumParallelEnv(_pettingzoo_base()):
     # --- rendering ---------------------------------------------------------------------------------------
 
     def render(self):
-        """rgb_array: a top view (robots blue, targets red, sensing range grey); rerun: logs the step to the
-        current rerun recording (``rerun.init(...)`` / ``spawn`` it first to see it)."""
+        """rgb_array: a top view (robots blue, targets red, sensing range grey); human: the same view in a
+        window, redrawn each call (where there is no display it says so once, and draws nothing); rerun:
+        logs the step to the current rerun recording (``rerun.init(...)`` / ``spawn`` it first to see it)."""
         if self.render_mode is None:
             return None
-        if self.render_mode == "rgb_array":
-            return top_view(self.world.robot_xy, self.world.target_xy, self.cfg.scenario.arena,
-                            self.cfg.scenario.body_diameter, self.p.sense_r)  # fmt: skip
+        if self.render_mode in ("rgb_array", "human"):
+            frame = top_view(self.world.robot_xy, self.world.target_xy, self.cfg.scenario.arena,
+                             self.cfg.scenario.body_diameter, self.p.sense_r)  # fmt: skip
+            if self.render_mode == "rgb_array":
+                return frame
+            self._show(frame)
+            return None
         import rerun as rr
 
         rr.set_time("step", sequence=self.t)
@@ -283,8 +289,52 @@ class MuseumParallelEnv(_pettingzoo_base()):
         rr.log("world/targets", rr.Points2D(self.world.target_xy, radii=r, colors=[220, 60, 50]))
         return None
 
+    def _show(self, frame: np.ndarray) -> None:
+        """Draw ``frame`` in this env's window (render_mode="human")."""
+        if self._window is False:
+            return
+        if self._window is None:
+            reason = no_display()
+            if reason:
+                import warnings
+
+                warnings.warn(f"museum env: render_mode='human' needs a display, and {reason}; nothing is "
+                              "drawn. Use render_mode='rgb_array' for frames, or 'rerun' for the rerun viewer.",
+                              stacklevel=3)  # fmt: skip
+                self._window = False
+                return
+            import matplotlib.pyplot as plt
+
+            plt.ion()
+            fig, ax = plt.subplots(figsize=(5, 5))
+            ax.set_axis_off()
+            self._window = (fig, ax.imshow(frame))
+        fig, image = self._window
+        image.set_data(frame)
+        fig.canvas.draw_idle()
+        fig.canvas.flush_events()
+
     def close(self) -> None:
-        pass
+        if self._window:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window[0])
+        self._window = None
+
+
+def no_display() -> str:
+    """Why a window cannot open here ('' when it can): no display server, or matplotlib without an
+    interactive backend."""
+    import os
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "there is none here (DISPLAY and WAYLAND_DISPLAY are unset)"
+    import matplotlib
+
+    backend = matplotlib.get_backend().lower()
+    if backend in ("agg", "pdf", "ps", "svg", "cairo", "template") or "inline" in backend:
+        return f"matplotlib's backend is {backend!r}, which opens no window"
+    return ""
 
 
 def top_view(

@@ -283,3 +283,33 @@ def test_a_cfg_changed_after_the_env_was_made_is_checked_and_refused():
         env.reset(seed=0)
     env.cfg.steps = 300
     env.reset(seed=0)  # as made: fine again
+
+
+@pytest.mark.parametrize("action_type", ["discrete", "velocity"])
+@pytest.mark.parametrize("observation_type", ["paper", "local"])
+@pytest.mark.filterwarnings("ignore:museum env. render_mode='human' needs a display")
+def test_pettingzoo_render_test_passes_for_every_render_mode(monkeypatch, action_type, observation_type):
+    from pettingzoo.test import render_test
+
+    monkeypatch.delenv("DISPLAY", raising=False)  # headless here: human says so and draws nothing
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+
+    def make(render_mode=None):
+        return parallel_to_aec(parallel_env(Config(mode=LearnMode(), **SMALL), action_type=action_type,
+                                            observation_type=observation_type, render_mode=render_mode))  # fmt: skip
+
+    render_test(make)
+
+
+def test_human_rendering_without_a_display_says_so_once_and_names_the_alternatives(monkeypatch):
+    import warnings
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = parallel_env(Config(mode=LearnMode(), **SMALL), render_mode="human")
+    env.reset(seed=0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert env.render() is None and env.render() is None
+    said = [str(w.message) for w in caught]
+    assert len(said) == 1 and "needs a display" in said[0] and "rgb_array" in said[0] and "rerun" in said[0]
