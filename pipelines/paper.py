@@ -291,8 +291,9 @@ def extend_job(job: Path, episodes: int, record: str = EXTENSION_RECORD) -> int:
     """Run job ``job`` again at ``episodes`` episodes, in its own dir: the finished episodes are kept (resume)
     and the new ones added, their logs written with ``record`` (a conf/record preset). Returns the exit
     status."""
-    # the job's own overrides, but its record choice (the log's form, not its results); a later episodes= wins
-    own = [o for o in job_overrides(job) if not o.lstrip("+~").startswith("record")]
+    # the job's own overrides, but its record preset (the log's form, not its results; a record.FIELD= of
+    # the job's stays, as it may fix the log's layout); a later episodes= wins
+    own = [o for o in job_overrides(job) if o.lstrip("+~").split("=", 1)[0] != "record"]
     cmd = [sys.executable, "-m", "museum.run", *own, f"record={record}", f"episodes={episodes}",
            f"hydra.run.dir={hydra_quote(str(job))}"]  # fmt: skip
     return _run(cmd)

@@ -442,3 +442,19 @@ def test_the_powered_protocol_looks_at_sizes_fixed_in_advance_each_at_the_correc
     frame["job"] = "hom/learn"
     plan, _ = powered_plan(frame, cap=800, sizes=(30, 90, 270, 800))  # any sizes fixed in advance
     assert plan == {"hom/learn": 800}  # raised to the next look of the protocol above its 400 episodes
+
+
+def test_an_extension_writes_event_logs_and_keeps_every_override_that_fixes_the_episodes(
+    tmp_path, monkeypatch
+):
+    import museum.pipelines.paper as paper
+
+    job = tmp_path / "job"
+    (job / ".hydra").mkdir(parents=True)
+    (job / ".hydra" / "overrides.yaml").write_text("- mode=learn\n- record=mcap\n- record.block_steps=100\n")
+    ran = []
+    monkeypatch.setattr(paper, "_run", lambda cmd: ran.append(cmd) or 0)
+    assert paper.extend_job(job, 60) == 0
+    args = ran[0][3:]
+    assert "record=mcap" not in args and "record=events" in args  # the log's form, not its results
+    assert "record.block_steps=100" in args and "mode=learn" in args and "episodes=60" in args

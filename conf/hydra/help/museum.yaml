@@ -28,7 +28,7 @@ template: |
     scenario    simplest (4 m, 1 target, 2 robots; default), extended (6 m, 3 targets, 12 robots),
                 large12, large24, large48, large96 (the extended density at 12-96 robots, n / 4 targets)
     targets     random_walk (default), evasive (flee robots), waypoints (visit exhibits), straight
-    record      mcap (default), mcap_rerun (also a native .rrd), none (no logs)
+    record      mcap (default), mcap_rerun (also a native .rrd), events (no full-rate state), none (no logs)
     model       calibrated (default), literal (the base model of docs/spec.md)
     launcher    local (default), joblib (parallel processes), submitit_local (SLURM's code path here),
                 slurm (submitit), ray (RAY_ADDRESS, a running `ray start`, or a local Ray)
