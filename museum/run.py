@@ -381,6 +381,23 @@ def override_problem(args: list[str]) -> str | None:
     return None
 
 
+def quick_help(argv: list[str]) -> str | None:
+    """``museum-run --help`` alone, printed from conf/hydra/help/museum.yaml without composing a config
+    (Hydra takes 2 s for that; this, a few ms): the text Hydra prints, which a test holds equal. None for
+    anything else (``--help`` with overrides goes to Hydra)."""
+    if argv not in (["--help"], ["-h"]):
+        return None
+    import string
+
+    import yaml
+
+    help_conf = yaml.safe_load((CONF_DIR / "hydra" / "help" / "museum.yaml").read_text())
+    text = help_conf["template"]
+    for part in ("header", "footer"):
+        text = text.replace(f"${{hydra.help.{part}}}", help_conf[part])
+    return string.Template(text).safe_substitute()  # "$$" -> "$", as Hydra's own rendering does
+
+
 def cli() -> None:
     """Entry point (``_cli``). Once the work is done, Ctrl-C and SIGTERM are ignored for the fraction of a
     second the interpreter takes to tear down: its signal handlers are reset to the default by then, and a
@@ -404,6 +421,10 @@ def _cli() -> None:
     from museum.atomic import os_error_text
     from museum.procs import stop_on_sigterm
 
+    quick = quick_help(sys.argv[1:])
+    if quick is not None:
+        print(quick)
+        return
     problem = override_problem(sys.argv[1:])
     if problem is not None:
         print(f"museum.run: {problem}", file=sys.stderr)

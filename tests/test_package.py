@@ -229,3 +229,12 @@ def test_the_wheel_carries_its_licence(wheel_venv):
             "print(any(f.name == 'LICENSE' and 'BSD 3-Clause' in f.read_text() for f in files('museum')))\n")  # fmt: skip
     proc = run(venv, work, "python", "-c", code)
     assert proc.stdout.split() == ["True", "True"], proc.stdout + proc.stderr
+
+
+def test_help_alone_is_printed_without_hydra_and_is_hydras_text():
+    """``museum-run --help`` alone skips Hydra's composition (2 s of a 2.5 s --help): the same text Hydra
+    renders for ``--help`` with an override, byte for byte."""
+    quick = run_module("museum.run", "--help")
+    hydras = run_module("museum.run", "--help", "seed=0")
+    assert quick.returncode == hydras.returncode == 0, quick.stderr + hydras.stderr
+    assert quick.stdout == hydras.stdout and "Config groups" in quick.stdout and "$$" not in quick.stdout
