@@ -17,7 +17,7 @@ by a one-step episode, are not counted), the fastest of ``SCALE_ROUNDS`` rounds 
 
 ``--env`` instead times the PettingZoo environment (``museum.env``) at 12 robots, random discrete actions,
 for ``decision_steps`` 1 and 100, in agent-steps/s (one agent acting once); with ``--mpe-python PY`` it
-also times PettingZoo's MPE2 ``simple_spread_v3`` (N=12, random actions) with interpreter PY (a venv with
+also times PettingZoo's MPE2 ``simple_spread`` (v4 in mpe2 1.2, v3 before) (N=12, random actions) with interpreter PY (a venv with
 mpe2 installed), in the same run, and prints the ratio.
 """
 
@@ -72,8 +72,11 @@ ENV_SECONDS = 3.0
 
 MPE_SNIPPET = """
 import sys, time, numpy as np
-from mpe2 import simple_spread_v3
-env = simple_spread_v3.parallel_env(N={n}, max_cycles=25, continuous_actions=False)
+try:
+    from mpe2 import simple_spread_v4 as simple_spread  # mpe2 1.2
+except ImportError:
+    from mpe2 import simple_spread_v3 as simple_spread  # mpe2 before 1.2
+env = simple_spread.parallel_env(N={n}, max_cycles=25, continuous_actions=False)
 rng = np.random.default_rng(0)
 obs, _ = env.reset(seed=0)
 steps, start = 0, time.perf_counter()
@@ -113,12 +116,16 @@ def time_env(decision_steps: int, seconds: float = ENV_SECONDS) -> tuple[float, 
 
 
 def time_mpe(python: str, seconds: float = ENV_SECONDS) -> float | None:
-    """agent-steps/s of MPE2 simple_spread_v3 (N=ENV_ROBOTS) under another interpreter, or None."""
+    """agent-steps/s of MPE2 simple_spread (N=ENV_ROBOTS) under another interpreter, or None."""
     import subprocess
 
     code = MPE_SNIPPET.format(n=ENV_ROBOTS, seconds=seconds)
     try:
         out = subprocess.run([python, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    except subprocess.CalledProcessError as err:  # the interpreter's own error (an ImportError, say), not "exit 1"
+        last = (err.stderr or "").strip().splitlines()[-1:] or [f"exit {err.returncode}"]
+        print(f"museum.bench: MPE2 could not be timed with {python}: {last[0]}", file=sys.stderr)
+        return None
     except (OSError, subprocess.SubprocessError) as err:
         print(f"museum.bench: MPE2 could not be timed with {python}: {err}", file=sys.stderr)
         return None
@@ -213,7 +220,7 @@ def bench_env(mpe_python: str | None) -> None:
     if mpe_python:
         mpe = time_mpe(mpe_python)
         if mpe is not None:
-            print(f"MPE2 simple_spread_v3 N={ENV_ROBOTS}: {mpe / 1e3:.1f} k agent-steps/s; "
+            print(f"MPE2 simple_spread N={ENV_ROBOTS}: {mpe / 1e3:.1f} k agent-steps/s; "
                   f"museum.env at decision_steps=1 is {first / mpe:.1f}x that")  # fmt: skip
 
 

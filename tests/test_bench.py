@@ -1,5 +1,7 @@
 """museum.bench: the kernel's multiple of the plain-Python step, and --scale's rates, are taken round by round."""
 
+import pytest
+
 import museum.bench as bench
 
 
@@ -43,3 +45,16 @@ def test_scale_keeps_each_sizes_fastest_run_over_rounds_of_every_size(capsys):
     assert calls == list(bench.SCALE_ROBOTS) * 3
     assert rates == {n: 3.0 * n for n in bench.SCALE_ROBOTS}
     assert "round 3 of 3" in capsys.readouterr().err
+
+
+def test_mpe_timing_names_the_interpreters_own_error(capsys):
+    """Without mpe2 (this venv), the line says what failed underneath, not just that it did."""
+    import importlib.util
+    import sys
+
+    from museum.bench import time_mpe
+
+    if importlib.util.find_spec("mpe2") is not None:
+        pytest.skip("mpe2 is installed here")
+    assert time_mpe(sys.executable, 0.1) is None
+    assert "No module named 'mpe2'" in capsys.readouterr().err
