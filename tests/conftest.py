@@ -4,7 +4,7 @@ import sys
 import numpy as np
 import pytest
 
-from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig
+from museum.config import MODE_SCHEMAS, AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig
 from tests.faults import run_module  # noqa: F401 -- the one command-line helper, shared with the fault cases
 
 # the episode kernel (museum.warm: what every episode worker loads) and the env's entry points
@@ -47,7 +47,9 @@ def small_cfg():
             "learn": LearnMode(),
             "learn_nc": LearnMode(coordination=False),
         }
-        return Config(mode=modes[mode], steps=steps, episodes=2, **kw)
+        # a mode without a value of its own here (a new controller): its schema's defaults
+        schema = modes[mode] if mode in modes else MODE_SCHEMAS[mode](name=mode)
+        return Config(mode=schema, steps=steps, episodes=2, **kw)
 
     return make
 

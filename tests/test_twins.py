@@ -10,7 +10,15 @@ import pytest
 
 from museum import kernel as K
 from museum import reference as R
-from museum.config import AdjustMode, ApfMode, Config, LearnConfig, LearnMode, TargetsConfig
+from museum.config import (
+    MODE_SCHEMAS,
+    MODES,
+    AdjustMode,
+    Config,
+    LearnConfig,
+    LearnMode,
+    TargetsConfig,
+)
 from museum.episode import Scene, Streams, kernel_params, new_memory, new_world
 from museum.kernel_data import new_sensing, stream_state
 from museum.states import n_states
@@ -211,12 +219,14 @@ def test_one_step_of_motion_on_random_scenes(motion):
             np.testing.assert_array_equal(fast.target_goal, ref.target_goal)
 
 
-@pytest.mark.parametrize("mode", ["apf", "all", "selective", "learn"])
+@pytest.mark.parametrize("mode", MODES)  # every registered mode (museum.config.MODE_SCHEMAS)
 def test_controllers_on_a_random_sequence_of_sensings(mode):
     """Both twins' controllers, fed the same random sensings step by step, give the same weights (and the
     learner the same Q tables and decisions)."""
     rng = np.random.default_rng(5)
-    schema = {"apf": ApfMode(), "learn": LearnMode()}.get(mode) or AdjustMode(name=mode, ratio=0.7)
+    schema = MODE_SCHEMAS[mode](name=mode)
+    if isinstance(schema, AdjustMode):
+        schema.ratio = 0.7
     cfg = Config(mode=schema, learn=LearnConfig(reselect_steps=7, freeze_min_updates=1))
     p = kernel_params(cfg)
     n_r, n_s = 3, n_states(p.cap_t, p.cap_r)
