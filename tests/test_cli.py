@@ -217,7 +217,8 @@ def test_an_option_whose_extra_is_missing_names_the_extra_in_one_line(monkeypatc
 
     from museum.run import override_problem
 
-    assert override_problem([override, "mode=apf"]) is None  # installed here: no problem
+    installed = importlib.util.find_spec(module.split(".")[0]) and importlib.util.find_spec(module)
+    assert (override_problem([override, "mode=apf"]) is None) == bool(installed)  # installed: no problem
     real = importlib.util.find_spec
     monkeypatch.setattr(
         importlib.util, "find_spec", lambda name, *a: None if name == module else real(name, *a)
