@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from museum.analysis.figures import arm_mode
+from museum.analysis.arms import arm_mode
 from museum.analysis.stats import (
     MIN_EPISODES,
     binomial_test,
@@ -138,6 +138,20 @@ class Result:
     """(arm, team size) of the parts still undecided, None for any; None: every cell the claim uses"""
     decisive: str = ""
     """for a claim of several parts: the first part whose verdict is the claim's, its numbers and test"""
+
+    def headline(self) -> str:
+        """Our numbers and the test, without what the data still allow (the deciding part's, for a claim
+        of several parts)."""
+        return self.decisive or f"{self.ours}; {test_part(self.detail)}"
+
+
+def test_part(detail: str) -> str:
+    """A detail without what the data still allow (``_allows``' words)."""
+    return detail.split(ALLOWS)[0]
+
+
+ALLOWS = "; the data allow"
+"""how every detail's 'what the data still allow' begins (``_allows``)"""
 
 
 Z_POWER80 = 0.8416212335729143
@@ -320,7 +334,7 @@ def combined(parts: dict[str, Result], rule, sizes: dict[str, int] | None = None
     needed = max(parts[k].n_needed for k in undecided) if verdict == UNDECIDED and undecided else math.nan
     open_cells = tuple((None, sizes[k]) for k in undecided) if sizes is not None else None
     first = next(k for k, r in parts.items() if r.verdict == verdict)
-    decisive = f"{first}: {parts[first].ours}; {parts[first].detail.split('; the data allow')[0]}"
+    decisive = f"{first}: {parts[first].ours}; {test_part(parts[first].detail)}"
     return Result(ours, verdict, detail, min(r.n for r in parts.values()), needed, open_cells, decisive)
 
 
@@ -351,10 +365,6 @@ def _learners(df: pd.DataFrame, coordination: bool) -> pd.DataFrame:
     """Learning trials with a learning outcome (two or more robots), with or without coordination."""
     learn = df[(df["mode"] == "learn") & df["weight_diff_level"].notna()]
     return learn[learn["coordination"].astype(bool) == coordination]
-
-
-def _coordinated_learners(df: pd.DataFrame) -> pd.DataFrame:
-    return _learners(df, True)
 
 
 def _team_sizes(e: pd.DataFrame) -> list[int]:
@@ -591,7 +601,7 @@ def various_levels(team: str):
     level of a team's coordinated learners holds at most FIXED_LEVEL of its trials."""
 
     def evaluate(df: pd.DataFrame) -> Result | None:
-        t = _team(_coordinated_learners(_scenario(df, "simplest")), team)
+        t = _team(_learners(_scenario(df, "simplest"), True), team)
         if t.empty:
             return None
         levels = t["weight_diff_level"].astype(int)
@@ -609,7 +619,7 @@ def various_levels(team: str):
 
 
 def weight_gap(df: pd.DataFrame) -> Result | None:
-    lc = _coordinated_learners(_scenario(df, "simplest"))
+    lc = _learners(_scenario(df, "simplest"), True)
     by_team = (
         {t: g["weight_diff"].to_numpy(float) for t, g in lc.groupby("team")} if "weight_diff" in lc else {}
     )
@@ -627,7 +637,7 @@ def weight_gap(df: pd.DataFrame) -> Result | None:
 
 def tracker_share(team: str):
     def evaluate(df: pd.DataFrame) -> Result | None:
-        t = _team(_coordinated_learners(_scenario(df, "simplest")), team)
+        t = _team(_learners(_scenario(df, "simplest"), True), team)
         if t.empty:
             return None
         flags = (t["tracker"] == 0).to_numpy()

@@ -25,10 +25,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from museum.analysis.arms import arm_order, arms
 from museum.analysis.claims import UNDECIDED, evaluate_claims, fmt_n
 from museum.analysis.figures import (
-    arm_order,
-    arms,
     draw_figure,
     fig_freeze_timing,
     fig_learning_curves,
@@ -61,8 +60,6 @@ WORKER_PRELOAD = ("museum.analysis.load", "museum.analysis.figures", "matplotlib
 
 def looks_count(text: str) -> int:
     """``--looks``: a whole number of at least 1."""
-    import argparse
-
     try:
         value = int(text)
     except ValueError:
@@ -473,7 +470,7 @@ def _json_default(value):
     return value.item() if isinstance(value, np.generic) else str(value)
 
 
-def abstract(results: list, looks: int = 1) -> list[str]:
+def abstract(results: list) -> list[str]:
     """The report's opening, computed from the verdicts: how many claims reproduce, differ or are undecided;
     which reproduce; each that differs, with our numbers against the paper's and what the mechanism study
     (``analysis.claims.MECHANISMS``) found for it; each undecided one, with the episodes that would decide it.
@@ -494,8 +491,7 @@ def abstract(results: list, looks: int = 1) -> list[str]:
         lines += ["", "Differ:"]
         reasons: dict[str, list[int]] = {}
         for k, (c, r) in enumerate(by[DIFFERS], 1):
-            ours = r.decisive or f"{r.ours}; {r.detail.split('; the data allow')[0]}"
-            lines.append(f"- ({k}) {c.paper} (paper: {c.paper_value}). Ours: {ours}.")
+            lines.append(f"- ({k}) {c.paper} (paper: {c.paper_value}). Ours: {r.headline()}.")
             reasons.setdefault(MECHANISMS.get(c.id, ""), []).append(k)
         lines += ["", "Why, per the mechanism study (docs/model.md):"]
         lines += [f"- ({', '.join(map(str, ks))}) {why}." for why, ks in reasons.items() if why]
@@ -540,10 +536,10 @@ def _claims_stage(
     if hit:
         return [tuple(v) for v in value["verdicts"]], value["missing"], value["model"], value["abstract"]
     missing: list[str] = []
-    results = evaluate_claims(paper, looks) if not paper.empty else []
-    verdicts = claims(paper, missing, looks, results or None)
+    results = evaluate_claims(paper, looks)
+    verdicts = claims(paper, missing, looks, results)
     model = models_line(paper)
-    summary = abstract(results, looks)
+    summary = abstract(results)
     cache.put("claims", key, {"verdicts": verdicts, "missing": missing, "model": model, "abstract": summary})
     return verdicts, missing, model, summary
 

@@ -76,8 +76,8 @@ def share_interval(flags) -> tuple[float, float, float]:
 
 
 def share_difference_interval(a, b) -> tuple[float, float, float]:
-    """(share(a) - share(b), low, high): Newcombe's 95% hybrid score interval of a difference of two
-    independent shares (from each share's Wilson interval; within [-1, 1]); none below MIN_EPISODES each."""
+    """(share(a) - share(b), low, high): Newcombe's hybrid score interval (at ``level()``) of a difference of
+    two independent shares (from each share's Wilson interval; within [-1, 1]); none below MIN_EPISODES each."""
     a, b = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
     if not (a.size and b.size):
         return math.nan, math.nan, math.nan

@@ -122,7 +122,9 @@ def time_mpe(python: str, seconds: float = ENV_SECONDS) -> float | None:
     code = MPE_SNIPPET.format(n=ENV_ROBOTS, seconds=seconds)
     try:
         out = subprocess.run([python, "-c", code], capture_output=True, text=True, timeout=120, check=True)
-    except subprocess.CalledProcessError as err:  # the interpreter's own error (an ImportError, say), not "exit 1"
+    except (
+        subprocess.CalledProcessError
+    ) as err:  # the interpreter's own error (an ImportError, say), not "exit 1"
         last = (err.stderr or "").strip().splitlines()[-1:] or [f"exit {err.returncode}"]
         print(f"museum.bench: MPE2 could not be timed with {python}: {last[0]}", file=sys.stderr)
         return None

@@ -300,7 +300,7 @@ class RecordConfig:
     """steps per /world/state message; an integer in [1, 1e7]"""
     state: bool = True
     """write the full-rate /world/state (positions, observations, weights and states at every step); false
-    (``record=events``): the summary, events and poses only, a tenth of the bytes or less, and everything the
+    (``record=events``): the summary, events and poses only, 3-12% of the bytes, and everything the
     report, the catalog and the claims read; replay then says to rerun the episode (same seed, same bytes)"""
 
 

@@ -19,6 +19,7 @@ import hashlib
 import sys
 from pathlib import Path
 
+import numpy as np
 from numba import njit
 
 compiled = njit(cache=True, inline="always", _nrt=False, error_model="numpy")
@@ -39,14 +40,14 @@ _PLAIN = (bool, int, float, str, type(None))
 def _plain(value: object) -> bool:
     if isinstance(value, _PLAIN):
         return True
-    if type(value).__name__ == "ndarray" and type(value).__module__ == "numpy":
+    if isinstance(value, np.ndarray):
         return True  # a module-level table (museum.ziggurat's, read by museum.pcg64): frozen in too
     return isinstance(value, tuple) and all(_plain(v) for v in value)
 
 
 def _value_text(value: object) -> str:
     """A value as the digest reads it: an array by its dtype, shape and bytes (its repr elides)."""
-    if type(value).__name__ == "ndarray":
+    if isinstance(value, np.ndarray):
         return f"array({value.dtype}, {value.shape}, {value.tobytes().hex()})"
     return repr(value)
 

@@ -235,14 +235,14 @@ def powered_sizes(out: Path, cap: int) -> tuple[int, ...]:
 def powered_runs(out: Path, cap: int) -> int:
     """The powered protocol, a group-sequential design fixed before it starts: it looks at the sizes
     ``powered_sizes`` gives, each look's intervals at the corrected level (``analysis.claims.look_level``);
-    at each look, every job an undecided claim uses is raised to the look that decides it at 80% power,
-    and the protocol stops when every claim is decided or the last look is taken."""
-    from museum.analysis.claims import powered_plan
+    at each look, every job an undecided claim uses is raised to the next look, and the protocol stops
+    when every claim is decided or the last look is taken."""
+    from museum.analysis.claims import look_level, powered_plan
     from museum.analysis.report import claim_rows
 
     sizes = powered_sizes(out, cap)
     print(f"[paper] --powered: looks at {', '.join(map(str, sizes))} episodes per cell, each interval at "
-          f"{100 * (1 - 0.05 / len(sizes)):.2f}%", flush=True)  # fmt: skip
+          f"{100 * look_level(len(sizes)):.2f}%", flush=True)  # fmt: skip
     for _ in sizes[1:]:
         df, _problems = claim_rows([out / p for p in PRESETS])  # the episodes the report decides on
         if df.empty:
@@ -284,7 +284,7 @@ def job_overrides(job: Path) -> list[str]:
 
 EXTENSION_RECORD = "events"
 """the record preset of the episodes a job is extended by: they feed the claims, which read the summary and
-events only, so without the full-rate state (a tenth of the bytes); the job's first episodes keep theirs"""
+events only, so without the full-rate state (3-12% of the bytes); the job's first episodes keep theirs"""
 
 
 def extend_job(job: Path, episodes: int, record: str = EXTENSION_RECORD) -> int:

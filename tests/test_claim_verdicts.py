@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from museum.analysis.arms import arm
 from museum.analysis.claims import AGREES, CLAIMS, DIFFERS, UNDECIDED, evaluate_claims
-from museum.analysis.figures import arm
 
 MODES = {"apf": ("apf", None, None), "all 0.8": ("all", 0.8, None), "selective 0.1": ("selective", 0.1, None),
          "selective 0.5": ("selective", 0.5, None), "learn": ("learn", None, True),

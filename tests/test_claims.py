@@ -5,8 +5,8 @@ the episode table: a change that breaks the science fails here. Claims it does n
 import pandas as pd
 import pytest
 
+from museum.analysis.arms import arm
 from museum.analysis.claims import evaluate_claims
-from museum.analysis.figures import arm
 from museum.config import AdjustMode, ApfMode, Config, LearnMode, RecordConfig, ScenarioConfig, TeamConfig
 from museum.job import run_job
 
