@@ -130,12 +130,9 @@ def stop_pool() -> None:
         return
     pool = _POOL[1]
     _POOL = None
-    from museum.pools import end_forkserver, end_workers, terminate_workers
+    from museum.pools import stop_now
 
-    terminate_workers(pool)
-    end_workers(pool)  # each abandons its episode and removes its temp file first
-    end_forkserver()  # workers still being started (the server preloading) are never forked
-    pool.shutdown(wait=True, cancel_futures=True)
+    stop_now(pool)  # each worker abandons its episode and removes its temp file first
 
 
 def run_and_record(cfg: Config, k: int, job_dir: str | None, config_yaml: str | None) -> dict:
@@ -623,7 +620,7 @@ class RunningJob:
                 # a worker died (kill -9, the OOM killer): keep what finished, replace the pool, redo the rest
                 from museum.pools import end_workers
 
-                end_workers(self.pool)
+                end_workers()
                 if _POOL is not None and _POOL[1] is self.pool:
                     _POOL = None  # (a job queued after this one may have replaced it already)
                 for future, k in self.futures.items():

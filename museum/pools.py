@@ -139,12 +139,8 @@ class LazyPool:
         if kind is None:
             pool.shutdown(wait=True, cancel_futures=True)
             return
-        # stopped (Ctrl-C, SIGTERM) or failed: the workers' work is of no use now, end them at once, and
-        # the server, which may still be importing (a later pool starts another)
-        pool.shutdown(wait=False, cancel_futures=True)
-        terminate_workers(pool)
-        end_workers(pool, grace=0.2)
-        end_forkserver()
+        # stopped (Ctrl-C, SIGTERM) or failed: the workers' work is of no use now
+        stop_now(pool, grace=0.2)
 
 
 def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None:
@@ -164,16 +160,12 @@ def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None
     threading.Thread(target=start, daemon=True).start()
 
 
-def terminate_workers(pool: ProcessPoolExecutor) -> None:
-    """SIGTERM every worker of ``pool`` (those of a job abandon their episode at the next chunk)."""
-    try:
-        procs = list((getattr(pool, "_processes", None) or {}).values())
-    except RuntimeError:  # the pool's manager thread changed the dict meanwhile
-        procs = []
-    for proc in procs:
+def terminate_workers() -> None:
+    """SIGTERM every worker this process started (those of a job abandon their episode at the next chunk)."""
+    for proc in multiprocessing.active_children():
         try:
             proc.terminate()
-        except (OSError, AttributeError, ValueError):
+        except (OSError, AttributeError, ValueError):  # gone already, or closed
             pass
 
 
@@ -181,26 +173,34 @@ WORKER_GRACE = 2.0
 """seconds a stopping pool's workers get to end on their own before they are killed"""
 
 
-def end_workers(pool: ProcessPoolExecutor, grace: float = WORKER_GRACE) -> None:
-    """Wait for the workers of a pool that is stopping to end -- SIGTERMed by ``museum.job.stop_pool``, or
-    by CPython when the pool broke (one of them was killed) -- and SIGKILL those still alive after
-    ``grace`` seconds. A running episode stops at its next chunk and removes its temp file well inside
-    that; a worker wedged in C code, or blocked on a queue lock its killed peer held, would otherwise be
-    joined for ever (by the pool's manager thread at exit, or by the stop)."""
+def end_workers(grace: float = WORKER_GRACE) -> None:
+    """Wait for the workers of a pool that is stopping to end -- SIGTERMed by ``stop_now``, or by CPython
+    when the pool broke (one of them was killed) -- and SIGKILL those still alive after ``grace`` seconds.
+    A running episode stops at its next chunk and removes its temp file well inside that; a worker wedged
+    in C code, or blocked on a queue lock its killed peer held, would otherwise be joined for ever (by the
+    pool's manager thread at exit, or by the stop). The workers are this process's children
+    (``multiprocessing.active_children``): museum runs one pool at a time."""
     import time
 
-    try:
-        procs = list((getattr(pool, "_processes", None) or {}).values())
-    except RuntimeError:  # the pool's manager thread changed the dict meanwhile
-        procs = []
     deadline = time.monotonic() + grace
-    for proc in procs:
+    for proc in multiprocessing.active_children():
         try:
             proc.join(max(0.0, deadline - time.monotonic()))
             if proc.exitcode is None:
                 proc.kill()
         except (OSError, ValueError, AttributeError):  # gone already, or closed
             pass
+
+
+def stop_now(pool: ProcessPoolExecutor, grace: float = WORKER_GRACE) -> None:
+    """Stop ``pool`` now: its workers are SIGTERMed, given ``grace`` seconds, then killed; workers the
+    server has not forked yet never are (``end_forkserver``); then the pool shuts down, joining its manager
+    thread. That join is what lets the interpreter exit quietly: a manager thread still closing its wakeup
+    pipe races CPython's exit hook, which writes to it (on 3.11 an ``OSError: [Errno 9]`` traceback)."""
+    terminate_workers()
+    end_workers(grace)
+    end_forkserver()
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 def end_forkserver() -> None:

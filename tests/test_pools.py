@@ -88,7 +88,7 @@ def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, smal
 
 
 IDLE_WORKER_KILLED = """
-import os, signal, sys, time
+import multiprocessing, os, signal, sys, time
 from pathlib import Path
 from museum.config import ApfMode, Config
 import museum.job as job
@@ -98,7 +98,7 @@ if __name__ == "__main__":
     cfg = Config(mode=ApfMode(), steps=200, episodes=4, workers=2, progress=False)
     job.run_job(cfg, out / "a")
     time.sleep(0.5)  # both workers idle: one reads the call queue, holding its read lock; the other waits for it
-    pids = sorted(job._POOL[1]._processes)
+    pids = sorted(proc.pid for proc in multiprocessing.active_children())
     reader = [pid for pid in pids if "pipe" in Path(f"/proc/{pid}/wchan").read_text()]
     os.kill(reader[0], signal.SIGKILL)
     time.sleep(0.5)
@@ -182,3 +182,22 @@ def test_a_worker_killed_while_idle_neither_stops_the_next_job_nor_hangs_the_pro
     assert done.returncode == 0, done.stderr
     assert "rows 4" in done.stdout
     assert "a worker process died" in done.stderr  # the kill did break the pool
+
+
+def test_a_stopped_pool_has_ended_its_workers_and_its_manager_thread_when_it_returns():
+    """A stopped pool (Ctrl-C, SIGTERM, a failure inside ``with LazyPool``) ends its workers itself and
+    joins the executor's manager thread before it returns. A manager thread still closing its wakeup pipe
+    when the interpreter exits races CPython's exit hook, which writes to that pipe: on 3.11 an
+    ``OSError: [Errno 9]`` traceback after the report's one stop line."""
+    import multiprocessing
+
+    from museum.pools import LazyPool
+
+    before = set(threading.enumerate())
+    with pytest.raises(KeyboardInterrupt), LazyPool(2) as pool:
+        assert list(pool.get().map(abs, [-1, -2])) == [1, 2]
+        workers = multiprocessing.active_children()
+        assert len(workers) == 2
+        raise KeyboardInterrupt
+    assert [t for t in set(threading.enumerate()) - before if t.is_alive()] == []
+    assert all(w.exitcode is not None for w in workers)
