@@ -40,7 +40,7 @@ from museum.analysis.stats import (
     welch_t_test,
     z_two_sided,
 )
-from museum.config import HEURISTIC_MODES
+from museum.config import HEURISTIC_MODES, OUTSIDE_MODES
 
 AGREES, DIFFERS, UNDECIDED = "agrees", "differs", "undecided"
 
@@ -870,7 +870,9 @@ def look_sizes(first: int, cap: int) -> tuple[int, ...]:
 
 def evaluate_claims(df: pd.DataFrame, looks: int = 1) -> list[tuple[Claim, Result | None]]:
     """Each claim with its result (None: its data are absent), its intervals at ``look_level(looks)``.
-    ``df`` needs an ``arm`` column."""
+    ``df`` needs an ``arm`` column. The claims are the paper's, about its controllers: an outside policy's
+    arm (mode=policy) is reported beside them, and is never a part of them."""
+    df = df[~df["arm"].map(arm_mode).isin(OUTSIDE_MODES)] if not df.empty else df
     out = []
     with confidence(look_level(looks)):
         for claim in CLAIMS:

@@ -21,6 +21,10 @@ from museum.states import n_states as count_states
 
 TARGET_MOTIONS = ("random_walk", "evasive", "waypoints", "straight")
 """target motion models (docs/spec.md "Targets"); the config group ``targets`` has one file each"""
+ACTION_TYPES = ("discrete", "velocity")
+"""what an outside agent chooses (museum.env, mode=policy): an index into learn.weights, or a velocity"""
+OBSERVATION_TYPES = ("paper", "local")
+"""what an outside agent sees: the learner's discrete state, or the offsets of what it senses"""
 ACTION_NAMES = ("small", "mid", "large")
 """names of the learning actions, by index into learn.weights (more weights: a3, a4, ...)"""
 
@@ -232,6 +236,24 @@ class LearnMode:
 
 
 @dataclass
+class PolicyMode:
+    name: str = "policy"
+    """an outside policy on the museum world (``museum.policy``): FACTORY(env) returns a callable from the
+    agents' observations to their actions, stepped through ``museum.env``"""
+    policy: str = "museum.policies:constant"
+    """the factory, ``PKG.MODULE:FACTORY``, importable where the job runs"""
+    checkpoint: str | None = None
+    """a file the factory loads (``FACTORY(env, checkpoint=PATH)``); its bytes are part of the run's
+    identity (``mode.checkpoint_sha256``); null: none"""
+    action_type: str = choice("discrete", ACTION_TYPES)
+    """'discrete': an index into learn.weights; 'velocity': a 2-D velocity in units of top speed"""
+    observation_type: str = choice("paper", OBSERVATION_TYPES)
+    """'paper': the learner's discrete state; 'local': offsets of the sensed targets and robots"""
+    decision_steps: int = num(1, ge=1, le=10**9, integer=True)
+    """simulation steps each action is held for; an integer in [1, 1e9]"""
+
+
+@dataclass
 class LearnConfig:
     """Parameters of the learning controller (used when mode=learn)."""
 
@@ -354,10 +376,16 @@ MODE_SCHEMAS: dict[str, type] = {
     "all": AdjustMode,
     "selective": AdjustMode,
     "learn": LearnMode,
+    "policy": PolicyMode,
 }
 """the schema of each control mode (a new controller: its schema here)"""
 MODES = tuple(MODE_SCHEMAS)
-"""the control modes, in the order of their kernel codes (museum.kernel_data.MODE_CODES)"""
+"""every control mode a config may name"""
+OUTSIDE_MODES = ("policy",)
+"""the modes whose actions come from outside the compiled loop, through ``museum.env`` (``museum.policy``)"""
+KERNEL_MODES = tuple(m for m in MODES if m not in OUTSIDE_MODES)
+"""the modes whose controller the compiled kernel runs, in the order of their kernel codes
+(museum.kernel_data.MODE_CODES)"""
 HEURISTIC_MODES = tuple(m for m, schema in MODE_SCHEMAS.items() if schema is AdjustMode)
 """the weight-adjusting heuristics of the paper (all, selective): the modes with a ratio"""
 SECTIONS: dict[str, type] = {
@@ -511,11 +539,45 @@ def validate(cfg: Config) -> None:
             f"give {n_states} learning states; the logs store a state index in one byte, so "
             f"(max_targets_state + 1) * (max_robots_state + 1) must be at most {MAX_STATES}."
         )
+    if isinstance(m, PolicyMode):
+        _check_policy_fields(m)
     if cfg.record.format != "none" and cfg.steps * s.dt * 1e9 >= 2**63:
         raise ConfigError(
             f"steps={cfg.steps} with scenario.dt={s.dt} is {cfg.steps * s.dt:.3g} s of simulated time, "
             "more than a log's nanosecond timestamps hold (292 years); use fewer steps or record=none."
         )
+
+
+def _check_policy_fields(m: PolicyMode) -> None:
+    """The policy's path has the form PKG.MODULE:FACTORY, and its checkpoint, if any, is a file (whether
+    the factory imports is ``museum.policy.load_factory``'s to say, where the job starts)."""
+    import re
+
+    if not isinstance(m.policy, str) or not re.fullmatch(r"[A-Za-z_][\w.]*:[A-Za-z_][\w.]*", m.policy):
+        raise ConfigError(f"mode.policy={m.policy!r} is not allowed; give the policy's factory as "
+                          "PKG.MODULE:FACTORY, e.g. mode.policy=museum.policies:constant.")  # fmt: skip
+    if m.checkpoint is not None and not Path(m.checkpoint).is_file():
+        raise ConfigError(f"mode.checkpoint={m.checkpoint!r} is not a file; give the path of the file the "
+                          "policy's factory loads, or leave it out (null).")  # fmt: skip
+
+
+@functools.lru_cache(maxsize=64)
+def _file_sha256(path: str, size: int, mtime_ns: int) -> str:
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        for block in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def checkpoint_sha256(path: str) -> str:
+    """The SHA-256 of a policy's checkpoint file (cached while its size and mtime stay)."""
+    import os
+
+    st = os.stat(path)
+    return _file_sha256(os.path.abspath(path), st.st_size, st.st_mtime_ns)
 
 
 def speed_factors(cfg: Config) -> list[float]:
@@ -526,10 +588,10 @@ def speed_factors(cfg: Config) -> list[float]:
 
 
 IDENTITY_EXCLUDES = ("episodes", "workers", "progress", "resume", "record.format", "record.state", "tracking.name",
-                     "tracking.uri", "tracking.experiment", "tracking.log_episodes")  # fmt: skip
+                     "tracking.uri", "tracking.experiment", "tracking.log_episodes", "mode.checkpoint")  # fmt: skip
 """fields that do not change an episode's results: how many episodes a job runs, how it runs them, whether
-its log also has a .rrd view or the full-rate state (a job may hold logs with and without), and where it
-is tracked"""
+its log also has a .rrd view or the full-rate state (a job may hold logs with and without), where it
+is tracked, and where a policy's checkpoint lies (its bytes are in the identity instead)"""
 
 
 def flatten(tree: dict, prefix: str = "") -> dict[str, Any]:
@@ -555,6 +617,9 @@ def identity(cfg: Config) -> dict[str, Any]:
             if rng is not None and not rng.integer and flat.get(key) is not None:  # 4 and 4.0: one value
                 value = flat[key]
                 flat[key] = [float(v) for v in value] if isinstance(value, list) else float(value)
+    if isinstance(cfg.mode, PolicyMode) and cfg.mode.checkpoint is not None:
+        # what the policy is: the bytes of its checkpoint, not where it lies (a retrained file is another run)
+        flat["mode.checkpoint_sha256"] = checkpoint_sha256(cfg.mode.checkpoint)
     return {k: v for k, v in sorted(flat.items()) if k not in IDENTITY_EXCLUDES}
 
 

@@ -24,11 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from museum.config import Config, compose, identity, speed_factors
+from museum.config import ACTION_TYPES, OBSERVATION_TYPES, Config, compose, identity, speed_factors
 from museum.metrics import N_SUMS, metrics_from_sums
 
-ACTION_TYPES = ("discrete", "velocity")
-OBSERVATION_TYPES = ("paper", "local")
 RENDER_MODES = ("human", "rgb_array", "rerun")
 
 
@@ -159,7 +157,8 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.sums = np.zeros(N_SUMS)
         self.rec = record_of(no_trace)  # nothing is recorded
         self._local = np.zeros((self.n_robots if self.observation_type == "local" else 0, self._obs_dim))
-        self._rewards = np.zeros(self.n_robots)
+        self.reward_terms = np.zeros((self.n_robots, 4))
+        """(n_r, 4) each agent's reward terms of its last step: TT, NR, SC, WT (the decision record's order)"""
         self.t = 0
         self.agents = list(self.possible_agents)
         self.sensing = k.observe_grown(self.world, self.sensing, self._state, self.p)
@@ -169,10 +168,35 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self._infos = {a: {} for a in self.agents}
         return self._observations(), self._infos
 
+    @property
+    def seed(self) -> int:
+        """The seed of the current episode (``reset(seed=...)``; the config's before any)."""
+        return self._seed
+
+    @property
+    def episode(self) -> int:
+        """The index of the current episode under ``seed`` (-1 before the first reset)."""
+        return self._episode
+
+    @property
+    def learning_states(self) -> np.ndarray:
+        """Each agent's learning state index now (``museum.states``), whatever the observation type."""
+        return self._state.copy()
+
+    def record_into(self, trace) -> None:
+        """Record every step of the current episode from now on into ``trace`` (a ``museum.episode.Trace``
+        of ``cfg.steps`` rows), as ``museum.run`` records its own episodes; ``reset`` stops it."""
+        from museum.episode import record_of
+
+        if trace.weight.shape != (self.cfg.steps, self.n_robots):
+            raise ValueError(f"museum env: record_into needs a trace of {self.cfg.steps} steps for "
+                             f"{self.n_robots} robots, not {trace.weight.shape}.")  # fmt: skip
+        self.rec = record_of(trace)
+
     def _step_args(self, t_start: int, t_end: int, resumed: bool = False) -> tuple:
         """The arguments of kernel.env_step for steps t_start to t_end - 1."""
         return (self.p, t_start, t_end, self.world, self.sensing, self.memory, self._state, self._prev_state,
-                self.sums, self.rec, self._rewards, self._local, resumed)  # fmt: skip
+                self.sums, self.rec, self.reward_terms, self._local, resumed)  # fmt: skip
 
     def _compiled_step(self):
         """kernel.env_step's compiled entry point for these argument types: numba's dispatcher spends
@@ -222,7 +246,8 @@ class MuseumParallelEnv(_pettingzoo_base()):
         while (t := self._step(*self._step_args(t, end, resumed))) >= 0:  # a sensing list outgrew its room
             self.sensing, resumed = self._kernel.grown(self.sensing), True
         self.t = end
-        rewards = {agent: float(r) for agent, r in zip(self.agents, self._rewards, strict=True)}
+        tt, nr, sc, wt = self.reward_terms.T
+        rewards = {agent: float(r) for agent, r in zip(self.agents, tt + nr + wt + sc, strict=True)}
         done = self.t >= self.cfg.steps
         obs = self._observations()
         info = {"step": self.t, **metrics_from_sums(self.sums, self.t)}
@@ -240,8 +265,9 @@ class MuseumParallelEnv(_pettingzoo_base()):
         if a is None:
             return None
         if self.action_type == "discrete":
-            if isinstance(a, int | np.integer) and not isinstance(a, bool) and 0 <= a < len(self.weights):
-                return int(a)
+            index = weight_index(a, len(self.weights))
+            if index is not None:
+                return index
             raise ValueError(f"museum env: action {a!r} of {agent} is not allowed; a discrete action is an "
                              f"integer in [0, {len(self.weights) - 1}] (an index into learn.weights).")  # fmt: skip
         try:
@@ -320,6 +346,18 @@ class MuseumParallelEnv(_pettingzoo_base()):
 
             plt.close(self._window[0])
         self._window = None
+
+
+def weight_index(a: Any, n_weights: int) -> int | None:
+    """A discrete action as an index into learn.weights: an integer (a Python or numpy one, or an integer
+    array of one element, as policies' libraries return them) in [0, n_weights); None for anything else."""
+    if isinstance(a, bool | np.bool_):
+        return None
+    value = np.asarray(a) if isinstance(a, np.ndarray | np.integer | int) else None
+    if value is None or value.size != 1 or value.dtype.kind not in "iu":
+        return None
+    index = int(value.reshape(-1)[0])
+    return index if 0 <= index < n_weights else None
 
 
 def no_display() -> str:

@@ -14,7 +14,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from museum import states
-from museum.config import AdjustMode, Config, ConfigError, LearnMode, config_columns, identity, speed_factors
+from museum.config import (
+    AdjustMode,
+    Config,
+    ConfigError,
+    LearnMode,
+    PolicyMode,
+    config_columns,
+    identity,
+    speed_factors,
+)
 from museum.kernel_data import (
     FREEZE_CODES,
     MODE_CODES,
@@ -155,7 +164,7 @@ def kernel_params(cfg: Config) -> KernelParams:
         max_turn_rate=float(b.max_turn_rate),
         contact_push=bool(b.contact_push),
         contact_exponent=float(b.contact_exponent),
-        external_velocity=False,
+        external_velocity=isinstance(m, PolicyMode) and m.action_type == "velocity",
         mode=MODE_CODES[m.name],
         ratio=float(adjust.ratio),
         decay_event=adjust.decay == "event",
@@ -354,11 +363,17 @@ def memory_estimate(cfg: Config, record: bool) -> int:
         ).items()
     }
     decisions = nbytes.pop("decisions")
+    if isinstance(cfg.mode, PolicyMode):  # one decision row per robot per decision, built in Python
+        decisions = -(-steps // cfg.mode.decision_steps) * n_r * (N_DECISION_FIELDS + 2) * 8
     return kernel + tables + 2 * sum(nbytes.values()) + decisions  # the writer holds a copy of the trace
 
 
 def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResult:
     """Simulate episode ``episode`` of ``cfg`` (``cfg.steps`` steps); ``record`` keeps the full-rate trace."""
+    if isinstance(cfg.mode, PolicyMode):
+        from museum.policy import run_policy_episode
+
+        return run_policy_episode(cfg, episode, record)
     start = time.perf_counter()
     streams = episode_streams(cfg.seed, episode)
     scene = initial_scene(cfg, streams)

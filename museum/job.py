@@ -23,6 +23,7 @@ from pathlib import Path
 
 from museum.atomic import os_error_text, remove_stale_temp_files
 from museum.config import (
+    OUTSIDE_MODES,
     Config,
     ConfigError,
     LearnMode,
@@ -457,6 +458,10 @@ def start_job(
     worker pool and returns without waiting for them (``RunningJob.finish`` does). A sweep starts the
     next job while this one's episodes run. Raises as ``run_job`` does."""
     validate(cfg)  # a Config changed after it was built is checked again
+    if cfg.mode.name in OUTSIDE_MODES:
+        from museum.policy import check_policy
+
+        check_policy(cfg)  # a factory that does not import: before any episode runs
     started = time.perf_counter()
     recording = job_dir is not None and cfg.record.format != "none"
     check_workers(cfg)

@@ -1112,10 +1112,11 @@ def env_step(
     local: np.ndarray, resumed: bool,
 ) -> int:  # fmt: skip
     """One step of ``museum.env``: the loop over the held steps, then what the agents see and earn --
-    ``rewards`` (n_r,) the reward terms TT + NR + WT summed over the steps plus SC for the change of state
-    from ``state`` before the step (kept in the scratch ``prev_state``) to ``state`` after it, ``local``
-    (n_r, dim or 0) the local view. Returns -1, or the step to resume from (``resumed=True``) once
-    ``grown`` has made room for a sensing list that outgrew it."""
+    ``rewards`` (n_r, 4) the paper's reward terms in the decision record's order (TT, NR, SC, WT): TT, NR
+    and WT summed over the steps, SC for the change of state from ``state`` before the step (kept in the
+    scratch ``prev_state``) to ``state`` after it; ``local`` (n_r, dim or 0) the local view. Returns -1, or
+    the step to resume from (``resumed=True``) once ``grown`` has made room for a sensing list that
+    outgrew it."""
     if not resumed:
         for i in range(state.shape[0]):
             prev_state[i] = state[i]
@@ -1123,9 +1124,11 @@ def env_step(
     if reached < t_end or not observe(world, sensing, state, p):
         return reached
     for i in range(state.shape[0]):
-        sc = state_change_reward(prev_state[i], state[i], p)
         acc = memory.reward_acc[i]
-        rewards[i] = acc[R_TT] + acc[R_NR] + acc[R_WT] + sc
+        rewards[i, 0] = acc[R_TT]
+        rewards[i, 1] = acc[R_NR]
+        rewards[i, 2] = state_change_reward(prev_state[i], state[i], p)
+        rewards[i, 3] = acc[R_WT]
         acc[:] = 0.0
     if local.shape[0] > 0:
         local_observation(world, sensing, p, local)

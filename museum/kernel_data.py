@@ -11,13 +11,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from museum.config import FREEZE_RULES, MODES, TARGET_MOTIONS
+from museum.config import FREEZE_RULES, KERNEL_MODES, OUTSIDE_MODES, TARGET_MOTIONS
 from museum.metrics import mask_words
 
-MODE_CODES = {name: code for code, name in enumerate(MODES)}
+EXTERNAL = len(KERNEL_MODES)
+"""mode code of the weight or velocity set from outside the loop (museum.env; mode=policy)"""
+MODE_CODES = {
+    **{name: code for code, name in enumerate(KERNEL_MODES)},
+    **dict.fromkeys(OUTSIDE_MODES, EXTERNAL),
+}
 APF, ALL, SELECTIVE, LEARN = (MODE_CODES[m] for m in ("apf", "all", "selective", "learn"))
-EXTERNAL = len(MODES)
-"""mode code of the weight set from outside the loop (museum.env), not a user mode"""
 MOTION_CODES = {name: code for code, name in enumerate(TARGET_MOTIONS)}
 RANDOM_WALK, EVASIVE, WAYPOINTS, STRAIGHT = (
     MOTION_CODES[m] for m in ("random_walk", "evasive", "waypoints", "straight")

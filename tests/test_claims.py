@@ -73,3 +73,14 @@ def test_extended_all_targets_tracked_and_apf_keeps_most_robots_busy(extended):
     assert tracked.min() >= 2.6
     assert busy["apf"] > busy.drop("apf").max() + 1
     assert abs(busy["learn"] - busy[["all 0.8", "selective 0.5"]].mean()) <= 0.8
+
+
+def test_an_outside_policys_arm_is_never_part_of_the_papers_claims(extended):
+    """The claims are about the paper's controllers: an arm of mode=policy beside them -- here one that
+    tracks nothing, which would make 'every mode tracks' and 'quite similar in the modes' differ -- leaves
+    every verdict as it was."""
+    idle = extended[extended["arm"] == "apf"].assign(
+        mode="policy", policy="museum.policies:idle", arm="policy:idle", tracked_targets=0.0, busy_robots=0.0
+    )
+    verdicts = [(c.id, r and r.verdict) for c, r in evaluate_claims(extended)]
+    assert [(c.id, r and r.verdict) for c, r in evaluate_claims(pd.concat([extended, idle]))] == verdicts

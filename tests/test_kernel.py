@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from museum.config import MODES, LearnConfig, TargetsConfig
+from museum.config import KERNEL_MODES, LearnConfig, TargetsConfig
 from museum.episode import Trace, run_episode
 from museum.kernel_data import EVASIVE, LEARN
 from museum.metrics import episode_metrics
@@ -41,7 +41,7 @@ def config_of(small_cfg, mode, extended=False, motion="random_walk", steps=SHORT
     return cfg
 
 
-@pytest.mark.parametrize("mode", [*MODES, "learn_nc", "learn_variants"])  # every registered mode
+@pytest.mark.parametrize("mode", [*KERNEL_MODES, "learn_nc", "learn_variants"])  # every compiled controller
 @pytest.mark.parametrize("extended", [False, True])
 def test_kernel_equals_reference_over_a_short_episode(small_cfg, mode, extended):
     cfg = config_of(small_cfg, mode, extended)
@@ -72,7 +72,7 @@ def test_every_target_model_equals_its_reference(small_cfg, motion, mode):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("mode", KERNEL_MODES)
 def test_long_episodes_agree_statistically(small_cfg, mode):
     """Over long episodes the twins may part by rounding (libm); their metrics must still agree: the
     mean of each metric over 6 seeds within 3 standard errors of the difference plus 1 point."""

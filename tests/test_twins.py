@@ -11,8 +11,8 @@ import pytest
 from museum import kernel as K
 from museum import reference as R
 from museum.config import (
+    KERNEL_MODES,
     MODE_SCHEMAS,
-    MODES,
     AdjustMode,
     Config,
     LearnConfig,
@@ -219,7 +219,7 @@ def test_one_step_of_motion_on_random_scenes(motion):
             np.testing.assert_array_equal(fast.target_goal, ref.target_goal)
 
 
-@pytest.mark.parametrize("mode", MODES)  # every registered mode (museum.config.MODE_SCHEMAS)
+@pytest.mark.parametrize("mode", KERNEL_MODES)  # every compiled controller (museum.config.MODE_SCHEMAS)
 def test_controllers_on_a_random_sequence_of_sensings(mode):
     """Both twins' controllers, fed the same random sensings step by step, give the same weights (and the
     learner the same Q tables and decisions)."""

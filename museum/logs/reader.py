@@ -193,6 +193,11 @@ def _event_columns(name: str, blocks: list[bytes]) -> dict[str, np.ndarray]:
     cols = decode_blocks(name, blocks)
     if cols is None:
         cols = protobuf_columns(name, blocks)
+    if "velocity" in cols:  # a velocity policy's actions, (events, 2); no column for every other mode
+        if cols["velocity"].size:
+            cols["velocity"] = cols["velocity"].reshape(len(cols["step"]), 2)
+        else:
+            del cols["velocity"]
     if np.all(cols["step"][1:] >= cols["step"][:-1]):  # as the writer writes them
         return cols
     order = np.argsort(cols["step"], kind="stable")

@@ -57,6 +57,9 @@ MESSAGES: dict[str, tuple[tuple[str, str], ...]] = {
         ("explored", "repeated bool"),  # the noise changed the choice away from the greedy action
         ("frozen", "repeated bool"),  # the state is frozen (greedy from now on)
         ("froze_prev", "repeated bool"),  # this update froze prev_state
+        # (events, 2) row-major: an outside velocity policy's action (mode=policy, action_type=velocity), in
+        # units of the robot's top speed; empty for every other mode
+        ("velocity", "repeated double"),
     ),
     "museum.Rewards": (
         *_BLOCK,

@@ -271,7 +271,9 @@ def _write_decisions(
     col = DECISION_COLUMN
     cap_r = cfg.learn.max_robots_state
     steps = decisions[:, col["step"]].astype(np.int64)
-    n_actions = decisions.shape[1] - N_DECISION_FIELDS
+    # the columns after the fields: the Q row of the learner's new state, or a velocity policy's action
+    velocity = cfg.mode.name == "policy" and cfg.mode.action_type == "velocity"
+    n_actions = 0 if velocity else decisions.shape[1] - N_DECISION_FIELDS
     for first, last, lo, hi in _event_blocks(steps, cfg.steps, cfg.record.block_steps):
         rows = decisions[lo:hi]
         ints = {
@@ -283,7 +285,8 @@ def _write_decisions(
         _write_columns(
             writer, dec_channel, dec_name, first, last, dt_ns,
             n_actions=n_actions, **ints, state_targets=state_targets, state_robots=state_robots,
-            weight=rows[:, col["weight"]], q=rows[:, N_DECISION_FIELDS:].ravel(), **flags,
+            weight=rows[:, col["weight"]], **{"velocity" if velocity else "q": rows[:, N_DECISION_FIELDS:].ravel()},
+            **flags,
         )  # fmt: skip
         upd = rows[rows[:, col["prev_state"]] >= 0]
         if len(upd):
