@@ -240,3 +240,12 @@ def test_a_policy_sweeps_with_the_built_in_modes_and_stands_beside_them_in_the_r
     with_policy = evaluate_claims(df)
     without = evaluate_claims(df[df["arm"] != "policy:constant"])
     assert [(c.paper, r) for c, r in with_policy] == [(c.paper, r) for c, r in without]
+
+
+def test_the_readmes_example_policy_runs_as_written(tmp_path, monkeypatch):
+    readme = (ROOT / "README.md").read_text()
+    code = readme.split("**Outside policies are a mode**", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "readme_policies.py").write_text(code)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    result = run_policy_episode(policy_cfg("readme_policies:largest_weight"), 0, record=True)
+    assert set(result.trace.weight.ravel().tolist()) == {3.0}  # the largest of learn.weights, every step
