@@ -396,15 +396,15 @@ def check_disk(cfg: Config, job_dir: Path, episodes: int) -> None:
 class Progress:
     """A tqdm bar on a terminal; plain log lines (about every 10%) otherwise."""
 
-    def __init__(self, total: int, label: str, enabled: bool = True):
-        self.total, self.label, self.done = total, label, 0
+    def __init__(self, total: int, label: str, enabled: bool = True, unit: str = "episodes"):
+        self.total, self.label, self.done, self.unit = total, label, 0, unit
         self.start = time.perf_counter()
         self.bar = None
         self.next_line = 0.1
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc=label, unit="ep", leave=False)
+            self.bar = tqdm(total=total, desc=label, unit="ep" if unit == "episodes" else unit, leave=False)
 
     def update(self, n: int = 1) -> None:
         self.done += n
@@ -413,7 +413,10 @@ class Progress:
         elif self.total and self.done / self.total >= self.next_line:
             rate = self.done / max(time.perf_counter() - self.start, 1e-9)
             eta = (self.total - self.done) / rate if rate else 0.0
-            log.info(f"{self.label}: {self.done}/{self.total} episodes, {rate:.1f} ep/s, ETA {eta:.0f} s")
+            per = "ep" if self.unit == "episodes" else self.unit
+            log.info(
+                f"{self.label}: {self.done}/{self.total} {self.unit}, {rate:.1f} {per}/s, ETA {eta:.0f} s"
+            )
             while self.next_line <= self.done / self.total:
                 self.next_line += 0.1
 
