@@ -14,9 +14,13 @@ STAMP := $(VENV)/.installed
 # --compile-bytecode, as pip does by default: where PYTHONDONTWRITEBYTECODE is set (as on this machine), a
 # venv without .pyc files compiles every module it imports from source in every process -- numba's alone
 # took 2.1 s of a 2.5 s kernel import, against 0.7 s with them (docs/performance.md).
+# TORCH (e.g. TORCH=torch==2.13.0) is installed by pip first, for the marl extra: pip takes a CPU build from
+# its find-links where the machine has one (this kind of machine: torch 2.13.0's), and uv then keeps it;
+# uv alone would take PyPI's default build, with CUDA, several GB. CI: EXTRAS=...,marl TORCH=torch==2.13.0.
+TORCH ?=
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	($(BIN)/pip install --quiet "uv>=0.5,<1" && \
+	($(BIN)/pip install --quiet "uv>=0.5,<1" $(if $(TORCH),"$(TORCH)") && \
 	  $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -e ".[$(EXTRAS)]") \
 	  || $(BIN)/pip install --quiet -e ".[$(EXTRAS)]"
 	touch $(STAMP)

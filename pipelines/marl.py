@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 PRESETS: dict[str, dict] = {
@@ -35,7 +36,8 @@ PRESETS: dict[str, dict] = {
 }
 """what each preset trains: its action type, the steps each action is held for, and how long"""
 PPO_SETTINGS = {"n_steps": 1024, "batch_size": 256, "learning_rate": 3e-4, "gamma": 0.99, "ent_coef": 0.0}
-"""stable-baselines3 PPO's settings here (the rest are its defaults); n_steps per robot"""
+"""stable-baselines3 PPO's settings here (the rest are its defaults); n_steps per robot: a training runs
+whole rollouts of n_steps x robots agent-steps, to the first multiple at or above its agent-steps"""
 TRAIN_SEED_OFFSET = 1_000_003
 """training episodes come from seed + this: the evaluation's episodes (seed, 0..) are never trained on"""
 CHECKPOINT = "checkpoints/step_{:012d}.zip"
@@ -133,17 +135,20 @@ def run(args: argparse.Namespace) -> int:
     spec = training_spec(args)
     cfg = compose([*args.overrides, "record=none", "progress=false"])
     record = out / "train.json"
-    if record.exists():
-        before = json.loads(record.read_text())
-        if before.get("spec") != spec:
-            changed = sorted(k for k in spec if before.get("spec", {}).get(k) != spec[k])
+    if record.exists():  # the same training, maybe to more agent-steps, resumes; another is refused
+        before = json.loads(record.read_text()).get("spec", {})
+        changed = sorted(k for k in spec if k != "agent_steps" and before.get(k) != spec[k])
+        if changed:
             return _fail(f"{out} holds a training of another configuration (differing in {', '.join(changed)}); "
                          "give another --out, or the same options to resume it.")  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
-    write_atomic(record, json.dumps({"spec": spec, "agent_steps_done": 0}, indent=1).encode())
+    write_atomic(record, json.dumps({"spec": spec}, indent=1).encode())
+    started = time.perf_counter()
     model = train(cfg, spec, out, args.checkpoint_every, args.progress)
     final = out / "policy.zip"
     _save_atomic(model, final)
+    done = {"spec": spec, "agent_steps_done": model.num_timesteps, "seconds": time.perf_counter() - started}
+    write_atomic(record, json.dumps(done, indent=1).encode())
     print(f"pipelines.marl: trained {spec['preset']} PPO for {model.num_timesteps} agent-steps: {final}")
     if args.episodes:
         evaluate(args, spec, final)
@@ -178,6 +183,9 @@ def train(cfg, spec: dict, out: Path, checkpoint_every: int, progress: bool):
         print(f"pipelines.marl: resuming from {start} ({model.num_timesteps} agent-steps)", file=sys.stderr)
     else:
         model = PPO("MlpPolicy", vec, device="cpu", verbose=0, seed=None, **PPO_SETTINGS)
+    from stable_baselines3.common.logger import Logger
+
+    model.set_logger(Logger(None, []))  # nothing to log: the default makes an empty folder in /tmp each run
     remaining = spec["agent_steps"] - model.num_timesteps
     if remaining > 0:
         callback = training_recorder(
