@@ -209,14 +209,7 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
             out.append(("Who froze state (1,1) first, and on what (with coordination)", first))
     s = df[df["scenario"] == "simplest"]
     rows = []
-    keys = [k for k in PAIR_KEYS if k in s]
-    # one integer per world (equal on every pair key, missing values equal too): a MultiIndex of the
-    # 30-odd keys cost half a second per report
-    pair = s.groupby(keys, dropna=False, sort=True).ngroup() if keys and not s.empty else s.index.to_series()
-
-    def by_pair(frame: pd.DataFrame) -> pd.Series:
-        indexed = pd.Series(frame["waste_pct"].to_numpy(), index=pair[frame.index].to_numpy())
-        return indexed[~indexed.index.duplicated()]
+    by_pair = _pairing(s)
 
     for team, t in s.groupby("team"):
         base = by_pair(t[t["arm"] == "learn"])
@@ -240,7 +233,63 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
             )
     if rows:
         out.append(("Paired waste differences, learn vs each arm, same episodes (seeds)", pd.DataFrame(rows)))
+    outside = outside_policy_table(df)
+    if not outside.empty:
+        out.append(("Outside policies against the paper's arms, paired on the same episodes (seeds)", outside))
     return out
+
+
+def _pairing(frame: pd.DataFrame) -> Callable[..., pd.Series]:
+    """``by_pair(rows, column)``: the column of those of ``frame``'s rows, indexed by their world (equal on
+    every pair key: the same scene and target motions), one value per world."""
+    keys = [k for k in PAIR_KEYS if k in frame]
+    # one integer per world (equal on every pair key, missing values equal too): a MultiIndex of the
+    # 30-odd keys cost half a second per report
+    pair = (frame.groupby(keys, dropna=False, sort=True).ngroup() if keys and not frame.empty
+            else frame.index.to_series())  # fmt: skip
+
+    def by_pair(rows: pd.DataFrame, column: str = "waste_pct") -> pd.Series:
+        indexed = pd.Series(rows[column].to_numpy(), index=pair[rows.index].to_numpy())
+        return indexed[~indexed.index.duplicated()]
+
+    return by_pair
+
+
+PAIRED_MEASURES = (("waste_pct", "waste (points)", 1), ("track_pct", "track (points)", 1),
+                   ("busy_robots", "busy robots", 2))  # fmt: skip
+
+
+def outside_policy_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Each outside policy's arm (mode=policy) against each of the paper's arms of its cell: the paired
+    differences (policy minus arm) of waste, tracking and busy robots on the episodes both ran, each with
+    its 95% interval and paired t-test."""
+    from museum.analysis.arms import arm_mode
+    from museum.config import OUTSIDE_MODES
+
+    rows = []
+    for (scen, team, n), cell in df.groupby(["scenario", "team", "n_robots"]):
+        labels = arm_order(cell["arm"])
+        policies = [a for a in labels if arm_mode(a) in OUTSIDE_MODES]
+        if not policies:
+            continue
+        by_pair = _pairing(cell)
+        for policy in policies:
+            mine = cell[cell["arm"] == policy]
+            for other in (a for a in labels if arm_mode(a) not in OUTSIDE_MODES):
+                theirs = cell[cell["arm"] == other]
+                row = {"scenario": scen, "team": team, "robots": n, "policy": policy, "minus": other}
+                for column, name, digits in PAIRED_MEASURES:
+                    a, b = by_pair(mine, column), by_pair(theirs, column)
+                    common = a.index.intersection(b.index)
+                    if len(common) < 2:
+                        break
+                    d = a[common] - b[common]
+                    p = paired_t_test(a[common], b[common]) if d.std() > 0 else float("nan")
+                    row["pairs"] = len(common)
+                    row[name] = f"{fmt_interval(*mean_interval(d), len(common), digits)}, p = {p:.2g}"
+                else:
+                    rows.append(row)
+    return pd.DataFrame(rows)
 
 
 class ReportError(ValueError):

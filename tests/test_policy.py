@@ -228,6 +228,11 @@ def test_a_policy_sweeps_with_the_built_in_modes_and_stands_beside_them_in_the_r
     report = run_module("museum.analysis.report", sweep, "--out", tmp_path / "report", cwd=tmp_path)
     assert report.returncode == 0, report.stderr
     text = (tmp_path / "report" / "report.md").read_text()
+    outside = text.split("## Outside policies against the paper's arms", 1)[1].split("\n## ", 1)[0]
+    beside_apf = [line for line in outside.splitlines() if "| policy:constant | apf " in line]
+    # apf's own episodes, exactly: no difference in any measure
+    assert len(beside_apf) == 1 and beside_apf[0].count("0.0 (n=3, too few for an interval), p = nan") == 2
+    assert "| 0.00 (n=3, too few for an interval), p = nan" in beside_apf[0]
     per_arm = text.split("## Per arm", 1)[1].split("\n## ", 1)[0]
     assert [line.split("|")[4].strip() for line in per_arm.splitlines() if line.startswith("| simplest")] == [
         "apf", "learn", "policy:constant"]  # fmt: skip
@@ -249,3 +254,27 @@ def test_the_readmes_example_policy_runs_as_written(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     result = run_policy_episode(policy_cfg("readme_policies:largest_weight"), 0, record=True)
     assert set(result.trace.weight.ravel().tolist()) == {3.0}  # the largest of learn.weights, every step
+
+
+def test_the_report_pairs_each_outside_policy_with_each_paper_arm_on_the_same_episodes():
+    import pandas as pd
+
+    from museum.analysis.report import outside_policy_table
+
+    def rows(arm, mode, waste, track, busy):
+        return [{"scenario": "simplest", "team": "homogeneous", "n_robots": 2, "arm": arm, "mode": mode,
+                 "seed": 0, "steps": 100, "episode": k, "waste_pct": w, "track_pct": t, "busy_robots": b}
+                for k, (w, t, b) in enumerate(zip(waste, track, busy, strict=True))]  # fmt: skip
+
+    df = pd.DataFrame(rows("apf", "apf", [90, 80, 70], [99, 98, 97], [2, 2, 2])
+                      + rows("policy:p", "policy", [10, 20, 40], [89, 88, 88], [1, 1.5, 1])
+                      + rows("learn", "learn", [30, 20], [99, 99], [1.5, 1.5]))  # fmt: skip
+    table = outside_policy_table(df)
+    assert table[["policy", "minus", "pairs"]].values.tolist() == [
+        ["policy:p", "apf", 3],
+        ["policy:p", "learn", 2],
+    ]
+    apf = table.iloc[0]
+    assert apf["waste (points)"].startswith("-56.7 ")  # (-80 - 60 - 30) / 3, paired by episode
+    assert apf["track (points)"].startswith("-9.7 ") and apf["busy robots"].startswith("-0.83 ")
+    assert table.iloc[1]["waste (points)"].startswith("-10.0 (n=2")  # only the episodes both ran
