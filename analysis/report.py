@@ -235,7 +235,9 @@ def tables(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
         out.append(("Paired waste differences, learn vs each arm, same episodes (seeds)", pd.DataFrame(rows)))
     outside = outside_policy_table(df)
     if not outside.empty:
-        out.append(("Outside policies against the paper's arms, paired on the same episodes (seeds)", outside))
+        out.append(
+            ("Outside policies against the paper's arms, paired on the same episodes (seeds)", outside)
+        )
     return out
 
 
