@@ -74,12 +74,24 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError as err:
         return _fail(f"the deep-MARL baseline needs the marl extra ({err}); install it with "
                      "pip install -e \".[marl]\" (or pip install \"museum[marl]\").")  # fmt: skip
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from museum.atomic import os_error_text
     from museum.config import ConfigError
+    from museum.job import JobError
 
     try:
         return run(args)
-    except ConfigError as err:
-        return _fail(str(err))
+    except (ConfigError, HydraException, OmegaConfBaseException) as err:  # an override or its value
+        return _fail(str(err).strip().splitlines()[0])
+    except JobError as err:  # the evaluation's: a policy that failed, a job dir that cannot take it
+        print(f"pipelines.marl: {err}", file=sys.stderr)
+        return 1
+    except OSError as err:  # a full or read-only disk
+        print(f"pipelines.marl: {os_error_text(err)}; the checkpoints written are kept, and the same command "
+              "resumes from it.", file=sys.stderr)  # fmt: skip
+        return 1
     except KeyboardInterrupt:
         print("pipelines.marl: stopped; the last checkpoint is kept, and the same command resumes from it.",
               file=sys.stderr)  # fmt: skip
@@ -128,9 +140,7 @@ def run(args: argparse.Namespace) -> int:
     from museum.atomic import write_atomic
     from museum.config import compose
 
-    torch.set_num_threads(
-        1
-    )  # small networks: one thread is fastest, and the evaluation's workers share cores
+    torch.set_num_threads(1)  # small networks: one thread is fastest; the evaluation's workers share cores
     out: Path = args.out
     spec = training_spec(args)
     cfg = compose([*args.overrides, "record=none", "progress=false"])
@@ -255,11 +265,16 @@ def ppo_policy(env, checkpoint: str):
     """mode=policy's factory of a policy trained here: the network of ``checkpoint``, deterministic (its
     mean action), one batch for all the robots."""
     import numpy as np
-    import torch
-    from stable_baselines3 import PPO
+
+    try:
+        import torch
+        from stable_baselines3 import PPO
+    except ImportError as err:
+        raise ImportError(f"a policy of pipelines.marl needs the marl extra ({err}); install it with "
+                          "pip install -e \".[marl]\" (or pip install \"museum[marl]\")") from None  # fmt: skip
+    from museum.config import checkpoint_sha256
 
     torch.set_num_threads(1)
-    from museum.config import checkpoint_sha256
 
     key = checkpoint_sha256(checkpoint)
     if key not in _MODELS:

@@ -82,3 +82,19 @@ def test_bad_options_and_a_missing_extra_are_one_line(tmp_path):
     assert done.returncode == 2 and 'pip install -e ".[marl]"' in done.stderr, done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
     assert not Path(tmp_path / "x").exists()
+
+
+def test_a_bad_override_and_an_unwritable_folder_are_one_line(tmp_path):
+    bad = run_module("museum.pipelines.marl", "--out", tmp_path / "x", "scenario.n_robots=0", cwd=tmp_path)
+    assert bad.returncode == 2 and "scenario.n_robots=0" in bad.stderr and "Traceback" not in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+    from tests.faults import read_only
+
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    with read_only(locked) as mounted:
+        if not mounted:
+            pytest.skip("cannot bind-mount read-only here (needs root)")
+        done = run_module("museum.pipelines.marl", "--out", locked / "ppo", *TINY, cwd=tmp_path)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "read-only" in done.stderr.lower(), done.stderr
