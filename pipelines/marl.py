@@ -17,9 +17,10 @@ Training episodes are those of seed ``seed + TRAIN_SEED_OFFSET``, never the eval
   rerun of the same command resumes from the last (from its weights and optimizer state: not bit for bit
   the run that was not stopped), and a rerun of another configuration into the same DIR is refused;
 - ``curve.csv``: waste, tracking and busy robots of every training episode, by agent-steps;
-- ``policy.zip``: the final policy; ``eval/``: the evaluation's job dir (``--episodes`` episodes of
-  ``mode=policy mode.policy=museum.pipelines.marl:ppo_policy mode.checkpoint=DIR/policy.zip``), which
-  ``python -m analysis.report`` reads beside the built-in modes' runs.
+- ``policy.zip``: the final policy; ``eval/<digest>/``: the evaluation's job dir (``--episodes`` episodes of
+  ``mode=policy mode.policy=museum.pipelines.marl:ppo_policy mode.checkpoint=DIR/policy.zip``, named by
+  the policy's digest, as its report arm ``policy:ppo_policy@<digest>`` is), which ``python -m
+  analysis.report`` reads beside the built-in modes' runs.
 """
 
 from __future__ import annotations
@@ -245,17 +246,22 @@ def training_recorder(out: Path, total: int, every: int, progress: bool, done: i
     return TrainingRecorder()
 
 
-def evaluate(args: argparse.Namespace, spec: dict, policy: Path) -> None:
-    """``--episodes`` episodes of the trained policy through mode=policy, into ``out/eval``."""
-    from museum.config import compose
+def evaluate(args: argparse.Namespace, spec: dict, policy: Path) -> Path:
+    """``--episodes`` episodes of the trained policy through mode=policy, into ``out/eval/<digest>``: the
+    first 8 hex digits of the policy's SHA-256, as its arm in the report says (a longer training is another
+    policy, evaluated beside the first). Returns that job dir."""
+    from museum.config import checkpoint_sha256, compose
     from museum.job import format_table, run_job
 
+    policy = policy.resolve()  # the job's config names it wherever the job is resumed from
     cfg = compose([*args.overrides, "mode=policy", "mode.policy=museum.pipelines.marl:ppo_policy",
                    f"mode.checkpoint={policy}", f"mode.action_type={spec['action_type']}",
                    "mode.observation_type=local", f"mode.decision_steps={spec['decision_steps']}",
                    f"episodes={args.episodes}", f"progress={str(args.progress).lower()}"])  # fmt: skip
-    rows = run_job(cfg, args.out / "eval")
-    print(f"\n{args.out / 'eval'}\n{format_table(rows)}")
+    job_dir = args.out / "eval" / checkpoint_sha256(str(policy))[:8]
+    rows = run_job(cfg, job_dir)
+    print(f"\n{job_dir}\n{format_table(rows)}")
+    return job_dir
 
 
 _MODELS: dict = {}

@@ -38,11 +38,16 @@ def test_a_tiny_training_checkpoints_and_its_policy_runs_through_the_pipeline(tm
     assert [int(line.split(",")[0]) for line in curve[1:]] == list(
         range(per_episode, ROLLOUT + 1, per_episode)
     )
-    summary = json.loads((out / "eval" / "job.json").read_text())
+    from museum.config import checkpoint_sha256
+
+    digest = checkpoint_sha256(str(out / "policy.zip"))
+    job_dir = out / "eval" / digest[:8]
+    summary = json.loads((job_dir / "job.json").read_text())
     assert summary["status"] == "complete", summary
-    log = read_episode(out / "eval" / "episodes" / "ep_001.mcap")
+    log = read_episode(job_dir / "episodes" / "ep_001.mcap")
     row = log.summary["row"]
     assert row["policy"] == "museum.pipelines.marl:ppo_policy" and row["action_type"] == preset
+    assert row["checkpoint_sha256"] == digest
     assert len(log.decisions) == per_episode
     assert ("velocity" in log.decisions) == (preset == "velocity")
 
