@@ -16,9 +16,9 @@ def arm(row) -> str:
     if row["mode"] == "learn":
         return "learn" if bool(row["coordination"]) else "learn (no coord)"
     if row["mode"] == "policy":
-        factory = str(row["policy"]).rpartition(":")[2]
-        digest = row.get("checkpoint_sha256")
-        velocity = " (velocity)" if row.get("action_type") == "velocity" else ""
+        factory = str(row["policy_factory"]).rpartition(":")[2]
+        digest = row.get("policy_checkpoint_sha256")
+        velocity = " (velocity)" if row.get("policy_action_type") == "velocity" else ""
         return f"policy:{factory}" + (f"@{digest[:8]}" if isinstance(digest, str) else "") + velocity
     return str(row["mode"])
 
@@ -29,7 +29,14 @@ def arm_mode(label: str) -> str:
     return label.split(" ", 1)[0].split(":", 1)[0]
 
 
-ARM_COLUMNS = ("mode", "ratio", "coordination", "policy", "checkpoint_sha256", "action_type")
+ARM_COLUMNS = (
+    "mode",
+    "ratio",
+    "coordination",
+    "policy_factory",
+    "policy_checkpoint_sha256",
+    "policy_action_type",
+)
 """the row columns an arm label is made of (a frame may lack the policy's, when it has no policy rows)"""
 
 

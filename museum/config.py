@@ -238,13 +238,21 @@ class LearnMode:
 @dataclass
 class PolicyMode:
     name: str = "policy"
-    """an outside policy on the museum world (``museum.policy``): FACTORY(env) returns a callable from the
-    agents' observations to their actions, stepped through ``museum.env``"""
-    policy: str = "museum.policies:constant"
-    """the factory, ``PKG.MODULE:FACTORY``, importable where the job runs"""
+    """an outside policy on the museum world (``museum.policy``), stepped through ``museum.env``; which one,
+    and how it acts, is the top-level ``policy`` section (so a sweep over modes can set it)"""
+
+
+@dataclass
+class PolicyConfig:
+    """The outside policy of mode=policy (``museum.policy``); no other mode reads it, nor has it in its
+    identity."""
+
+    factory: str = "museum.policies:constant"
+    """``PKG.MODULE:FACTORY``, importable where the job runs: FACTORY(env) returns the policy, a callable
+    from the agents' observations to their actions"""
     checkpoint: str | None = None
     """a file the factory loads (``FACTORY(env, checkpoint=PATH)``); its bytes are part of the run's
-    identity (``mode.checkpoint_sha256``); null: none"""
+    identity (``policy.checkpoint_sha256``), its path is not; null: none"""
     action_type: str = choice("discrete", ACTION_TYPES)
     """'discrete': an index into learn.weights; 'velocity': a 2-D velocity in units of top speed"""
     observation_type: str = choice("paper", OBSERVATION_TYPES)
@@ -348,6 +356,8 @@ class Config:
     mode: Any = MISSING
     """control mode: one of the schemas ApfMode, AdjustMode, LearnMode (config group ``mode``)"""
     learn: LearnConfig = field(default_factory=LearnConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    """the outside policy of mode=policy (``museum.policy``)"""
     record: RecordConfig = field(default_factory=RecordConfig)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     episodes: int = num(30, ge=1, le=10**6, integer=True)
@@ -394,6 +404,7 @@ SECTIONS: dict[str, type] = {
     "targets": TargetsConfig,
     "behaviour": BehaviourConfig,
     "learn": LearnConfig,
+    "policy": PolicyConfig,
     "record": RecordConfig,
     "tracking": TrackingConfig,
 }
@@ -540,7 +551,7 @@ def validate(cfg: Config) -> None:
             f"(max_targets_state + 1) * (max_robots_state + 1) must be at most {MAX_STATES}."
         )
     if isinstance(m, PolicyMode):
-        _check_policy_fields(m)
+        _check_policy_fields(cfg.policy)
     if cfg.record.format != "none" and cfg.steps * s.dt * 1e9 >= 2**63:
         raise ConfigError(
             f"steps={cfg.steps} with scenario.dt={s.dt} is {cfg.steps * s.dt:.3g} s of simulated time, "
@@ -548,17 +559,18 @@ def validate(cfg: Config) -> None:
         )
 
 
-def _check_policy_fields(m: PolicyMode) -> None:
-    """The policy's path has the form PKG.MODULE:FACTORY, and its checkpoint, if any, is a file (whether
+def _check_policy_fields(policy: PolicyConfig) -> None:
+    """The policy's factory has the form PKG.MODULE:FACTORY, and its checkpoint, if any, is a file (whether
     the factory imports is ``museum.policy.load_factory``'s to say, where the job starts)."""
     import re
 
-    if not isinstance(m.policy, str) or not re.fullmatch(r"[A-Za-z_][\w.]*:[A-Za-z_][\w.]*", m.policy):
-        raise ConfigError(f"mode.policy={m.policy!r} is not allowed; give the policy's factory as "
-                          "PKG.MODULE:FACTORY, e.g. mode.policy=museum.policies:constant.")  # fmt: skip
-    if m.checkpoint is not None and not Path(m.checkpoint).is_file():
-        raise ConfigError(f"mode.checkpoint={m.checkpoint!r} is not a file; give the path of the file the "
-                          "policy's factory loads, or leave it out (null).")  # fmt: skip
+    factory = policy.factory
+    if not isinstance(factory, str) or not re.fullmatch(r"[A-Za-z_][\w.]*:[A-Za-z_][\w.]*", factory):
+        raise ConfigError(f"policy.factory={factory!r} is not allowed; give the policy's factory as "
+                          "PKG.MODULE:FACTORY, e.g. policy.factory=museum.policies:constant.")  # fmt: skip
+    if policy.checkpoint is not None and not Path(policy.checkpoint).is_file():
+        raise ConfigError(f"policy.checkpoint={policy.checkpoint!r} is not a file; give the path of the file "
+                          "the policy's factory loads, or leave it out (null).")  # fmt: skip
 
 
 @functools.lru_cache(maxsize=64)
@@ -588,7 +600,7 @@ def speed_factors(cfg: Config) -> list[float]:
 
 
 IDENTITY_EXCLUDES = ("episodes", "workers", "progress", "resume", "record.format", "record.state", "tracking.name",
-                     "tracking.uri", "tracking.experiment", "tracking.log_episodes", "mode.checkpoint")  # fmt: skip
+                     "tracking.uri", "tracking.experiment", "tracking.log_episodes", "policy.checkpoint")  # fmt: skip
 """fields that do not change an episode's results: how many episodes a job runs, how it runs them, whether
 its log also has a .rrd view or the full-rate state (a job may hold logs with and without), where it
 is tracked, and where a policy's checkpoint lies (its bytes are in the identity instead)"""
@@ -617,9 +629,13 @@ def identity(cfg: Config) -> dict[str, Any]:
             if rng is not None and not rng.integer and flat.get(key) is not None:  # 4 and 4.0: one value
                 value = flat[key]
                 flat[key] = [float(v) for v in value] if isinstance(value, list) else float(value)
-    if isinstance(cfg.mode, PolicyMode) and cfg.mode.checkpoint is not None:
+    if not isinstance(
+        cfg.mode, PolicyMode
+    ):  # no other mode reads it: its episodes are the same whatever it says
+        flat = {k: v for k, v in flat.items() if not k.startswith("policy.")}
+    elif cfg.policy.checkpoint is not None:
         # what the policy is: the bytes of its checkpoint, not where it lies (a retrained file is another run)
-        flat["mode.checkpoint_sha256"] = checkpoint_sha256(cfg.mode.checkpoint)
+        flat["policy.checkpoint_sha256"] = checkpoint_sha256(cfg.policy.checkpoint)
     return {k: v for k, v in sorted(flat.items()) if k not in IDENTITY_EXCLUDES}
 
 
@@ -638,6 +654,8 @@ def column_name(key: str) -> str:
         return section
     if section == "targets":
         return f"target_{field_name}"
+    if section == "policy":
+        return f"policy_{field_name}"
     return field_name
 
 

@@ -164,7 +164,7 @@ def kernel_params(cfg: Config) -> KernelParams:
         max_turn_rate=float(b.max_turn_rate),
         contact_push=bool(b.contact_push),
         contact_exponent=float(b.contact_exponent),
-        external_velocity=isinstance(m, PolicyMode) and m.action_type == "velocity",
+        external_velocity=isinstance(m, PolicyMode) and cfg.policy.action_type == "velocity",
         mode=MODE_CODES[m.name],
         ratio=float(adjust.ratio),
         decay_event=adjust.decay == "event",
@@ -364,7 +364,7 @@ def memory_estimate(cfg: Config, record: bool) -> int:
     }
     decisions = nbytes.pop("decisions")
     if isinstance(cfg.mode, PolicyMode):  # one decision row per robot per decision, built in Python
-        decisions = -(-steps // cfg.mode.decision_steps) * n_r * (N_DECISION_FIELDS + 2) * 8
+        decisions = -(-steps // cfg.policy.decision_steps) * n_r * (N_DECISION_FIELDS + 2) * 8
     return kernel + tables + 2 * sum(nbytes.values()) + decisions  # the writer holds a copy of the trace
 
 

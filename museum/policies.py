@@ -1,7 +1,7 @@
 """Two small outside policies, examples of ``museum.policy``'s contract (``mode=policy``).
 
-python -m museum.run mode=policy mode.policy=museum.policies:constant
-python -m museum.run mode=policy mode.policy=museum.policies:random mode.action_type=velocity
+python -m museum.run mode=policy policy.factory=museum.policies:constant
+python -m museum.run mode=policy policy.factory=museum.policies:random policy.action_type=velocity
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ def constant(env):
     """Every robot always takes the weight of ``learn.weights`` nearest 1 (the potential field's own): with
     the default weights the pure potential field, chosen from outside (discrete actions)."""
     if env.action_type != "discrete":
-        raise ValueError("museum.policies:constant chooses a weight; run it with mode.action_type=discrete")
+        raise ValueError("museum.policies:constant chooses a weight; run it with policy.action_type=discrete")
     action = int(np.argmin(np.abs(np.asarray(env.weights) - 1.0)))
 
     def policy(observations: dict) -> dict:

@@ -1,14 +1,14 @@
-"""Outside policies as a control mode: ``python -m museum.run mode=policy mode.policy=PKG.MODULE:FACTORY``.
+"""Outside policies as a control mode: ``python -m museum.run mode=policy policy.factory=PKG.MODULE:FACTORY``.
 
-The contract. ``FACTORY(env)`` -- ``FACTORY(env, checkpoint=PATH)`` when ``mode.checkpoint`` is set -- is
+The contract. ``FACTORY(env)`` -- ``FACTORY(env, checkpoint=PATH)`` when ``policy.checkpoint`` is set -- is
 called once per episode, after the episode's reset, with a ``museum.env`` ParallelEnv of the job's config
-(its ``mode.action_type``, ``mode.observation_type`` and ``mode.decision_steps``; ``env.seed`` and
+(its ``policy.action_type``, ``policy.observation_type`` and ``policy.decision_steps``; ``env.seed`` and
 ``env.episode`` name the episode, ``env.action_space(agent)`` and ``env.observation_space(agent)`` say what
 goes in and out). It returns the policy: a callable from the agents' observations (a dict by agent, as the
 env gives them) to their actions (a dict with every agent, each action inside its space -- the env takes
 nothing else here). A policy keeps whatever state it likes between calls; a new one is made each episode.
 
-    # mode.policy=mypkg.policies:largest_weight
+    # policy.factory=mypkg.policies:largest_weight
     def largest_weight(env):
         largest = len(env.cfg.learn.weights) - 1      # discrete actions index learn.weights
 
@@ -54,13 +54,13 @@ def load_factory(path: str) -> Callable[..., Policy]:
     try:
         obj: Any = importlib.import_module(module_name)
     except Exception as err:  # a missing module, or one that fails while importing
-        raise ConfigError(f"mode.policy={path!r}: module {module_name!r} does not import "
+        raise ConfigError(f"policy.factory={path!r}: module {module_name!r} does not import "
                           f"({type(err).__name__}: {err}); give PKG.MODULE:FACTORY of a module importable "
                           "where the job runs (on sys.path, or pip-installed).") from None  # fmt: skip
     for part in attr.split("."):
         obj = getattr(obj, part, None)
     if not callable(obj):
-        raise ConfigError(f"mode.policy={path!r}: module {module_name!r} has no callable {attr!r}; "
+        raise ConfigError(f"policy.factory={path!r}: module {module_name!r} has no callable {attr!r}; "
                           "give PKG.MODULE:FACTORY, FACTORY(env) returning the policy.")  # fmt: skip
     return obj
 
@@ -69,21 +69,21 @@ def policy_env(cfg: Config):
     """The ``museum.env`` ParallelEnv an outside policy of ``cfg`` (mode=policy) acts in."""
     from museum.env import MuseumParallelEnv
 
-    m = cfg.mode
-    return MuseumParallelEnv(cfg, m.action_type, m.observation_type, m.decision_steps, None)
+    p = cfg.policy
+    return MuseumParallelEnv(cfg, p.action_type, p.observation_type, p.decision_steps, None)
 
 
 def make_policy(cfg: Config, env) -> Policy:
     """The policy of ``cfg.mode`` for the episode ``env`` has just been reset to."""
-    m = cfg.mode
-    factory = load_factory(m.policy)
+    m = cfg.policy
+    factory = load_factory(m.factory)
     try:
         policy = factory(env, checkpoint=m.checkpoint) if m.checkpoint is not None else factory(env)
     except Exception as err:
-        raise PolicyError(f"mode.policy={m.policy}: the factory raised for episode {env.episode} "
+        raise PolicyError(f"policy.factory={m.factory}: the factory raised for episode {env.episode} "
                           f"({type(err).__name__}: {err}).") from None  # fmt: skip
     if not callable(policy):
-        raise PolicyError(f"mode.policy={m.policy}: the factory returned {policy!r}, not a callable from the "
+        raise PolicyError(f"policy.factory={m.factory}: the factory returned {policy!r}, not a callable from the "
                           "agents' observations to their actions.")  # fmt: skip
     return policy
 
@@ -124,7 +124,7 @@ def checked_actions(env, actions: Any, where: str) -> dict[str, Any]:
 
 def run_policy_episode(cfg: Config, episode: int, record: bool = False):
     """Episode ``episode`` of ``cfg`` (mode=policy) as an ``EpisodeResult``, as ``run_episode`` gives the
-    built-in modes': the policy acts every ``mode.decision_steps`` steps; each action is a decision row
+    built-in modes': the policy acts every ``policy.decision_steps`` steps; each action is a decision row
     (``museum.kernel_data.DECISION_FIELDS``; a velocity policy's (vx, vy) in two more columns) carrying the
     reward terms of the interval that ended there."""
     from museum.env import weight_index
@@ -133,7 +133,7 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
     from museum.metrics import metrics_from_sums
 
     start = time.perf_counter()
-    m = cfg.mode
+    m = cfg.policy
     env = policy_env(cfg)
     observations, _ = env.reset(seed=cfg.seed, options={"episode": episode})
     n_r, n_t = env.n_robots, env.n_targets
@@ -148,7 +148,7 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
     terms = np.zeros((n_r, 4))  # TT, NR, SC, WT of the interval that ends at this decision
     while env.agents:
         t = env.t
-        where = f"mode.policy={m.policy}, episode {episode}, step {t}"
+        where = f"policy.factory={m.factory}, episode {episode}, step {t}"
         try:
             actions = policy(observations)
         except Exception as err:
@@ -195,4 +195,4 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
 
 def check_policy(cfg: Config) -> None:
     """Before a job of mode=policy runs: its factory imports (ConfigError naming it otherwise)."""
-    load_factory(cfg.mode.policy)
+    load_factory(cfg.policy.factory)

@@ -18,7 +18,7 @@ Training episodes are those of seed ``seed + TRAIN_SEED_OFFSET``, never the eval
   the run that was not stopped), and a rerun of another configuration into the same DIR is refused;
 - ``curve.csv``: waste, tracking and busy robots of every training episode, by agent-steps;
 - ``policy.zip``: the final policy; ``eval/<digest>/``: the evaluation's job dir (``--episodes`` episodes of
-  ``mode=policy mode.policy=museum.pipelines.marl:ppo_policy mode.checkpoint=DIR/policy.zip``, named by
+  ``mode=policy policy.factory=museum.pipelines.marl:ppo_policy policy.checkpoint=DIR/policy.zip``, named by
   the policy's digest, as its report arm ``policy:ppo_policy@<digest>`` is), which ``python -m
   analysis.report`` reads beside the built-in modes' runs.
 """
@@ -254,9 +254,9 @@ def evaluate(args: argparse.Namespace, spec: dict, policy: Path) -> Path:
     from museum.job import format_table, run_job
 
     policy = policy.resolve()  # the job's config names it wherever the job is resumed from
-    cfg = compose([*args.overrides, "mode=policy", "mode.policy=museum.pipelines.marl:ppo_policy",
-                   f"mode.checkpoint={policy}", f"mode.action_type={spec['action_type']}",
-                   "mode.observation_type=local", f"mode.decision_steps={spec['decision_steps']}",
+    cfg = compose([*args.overrides, "mode=policy", "policy.factory=museum.pipelines.marl:ppo_policy",
+                   f"policy.checkpoint={policy}", f"policy.action_type={spec['action_type']}",
+                   "policy.observation_type=local", f"policy.decision_steps={spec['decision_steps']}",
                    f"episodes={args.episodes}", f"progress={str(args.progress).lower()}"])  # fmt: skip
     job_dir = args.out / "eval" / checkpoint_sha256(str(policy))[:8]
     rows = run_job(cfg, job_dir)

@@ -80,7 +80,11 @@ def test_an_outside_policys_arm_is_never_part_of_the_papers_claims(extended):
     tracks nothing, which would make 'every mode tracks' and 'quite similar in the modes' differ -- leaves
     every verdict as it was."""
     idle = extended[extended["arm"] == "apf"].assign(
-        mode="policy", policy="museum.policies:idle", arm="policy:idle", tracked_targets=0.0, busy_robots=0.0
+        mode="policy",
+        policy_factory="museum.policies:idle",
+        arm="policy:idle",
+        tracked_targets=0.0,
+        busy_robots=0.0,
     )
     verdicts = [(c.id, r and r.verdict) for c, r in evaluate_claims(extended)]
     assert [(c.id, r and r.verdict) for c, r in evaluate_claims(pd.concat([extended, idle]))] == verdicts

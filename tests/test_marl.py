@@ -46,8 +46,8 @@ def test_a_tiny_training_checkpoints_and_its_policy_runs_through_the_pipeline(tm
     assert summary["status"] == "complete", summary
     log = read_episode(job_dir / "episodes" / "ep_001.mcap")
     row = log.summary["row"]
-    assert row["policy"] == "museum.pipelines.marl:ppo_policy" and row["action_type"] == preset
-    assert row["checkpoint_sha256"] == digest
+    assert row["policy_factory"] == "museum.pipelines.marl:ppo_policy" and row["policy_action_type"] == preset
+    assert row["policy_checkpoint_sha256"] == digest
     assert len(log.decisions) == per_episode
     assert ("velocity" in log.decisions) == (preset == "velocity")
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from museum.config import Config, ConfigError, PolicyMode, identity
+from museum.config import Config, ConfigError, PolicyConfig, PolicyMode, identity
 from museum.episode import run_episode
 from museum.kernel_data import DECISION_COLUMN, N_DECISION_FIELDS
 from museum.policy import PolicyError, run_policy_episode
@@ -48,9 +48,10 @@ def failing_at_episode_2(env):
     return policy
 
 
-def policy_cfg(policy="museum.policies:constant", **mode) -> Config:
+def policy_cfg(factory="museum.policies:constant", **policy) -> Config:
     """``small_cfg`` of an outside policy: 600 steps of the simplest scenario, in this process."""
-    return Config(mode=PolicyMode(policy=policy, **mode), steps=600, episodes=2, workers=1, progress=False)
+    return Config(mode=PolicyMode(), policy=PolicyConfig(factory=factory, **policy), steps=600, episodes=2,
+                  workers=1, progress=False)  # fmt: skip
 
 
 def test_a_policy_of_weight_1_is_the_potential_field_bit_for_bit(small_cfg):
@@ -184,7 +185,7 @@ def test_a_checkpoint_is_known_by_its_bytes_not_its_place(small_cfg, tmp_path):
     other.write_bytes(b"weights 2")
     ids = [identity(policy_cfg(checkpoint=str(p))) for p in (one, same, other)]
     assert ids[0] == ids[1] != ids[2]
-    assert "mode.checkpoint" not in ids[0] and len(ids[0]["mode.checkpoint_sha256"]) == 64
+    assert "policy.checkpoint" not in ids[0] and len(ids[0]["policy.checkpoint_sha256"]) == 64
     with pytest.raises(ConfigError, match="is not a file"):
         policy_cfg(checkpoint=str(tmp_path / "missing.zip"))
 
@@ -192,11 +193,17 @@ def test_a_checkpoint_is_known_by_its_bytes_not_its_place(small_cfg, tmp_path):
 def test_arm_labels_of_outside_policies():
     from museum.analysis.arms import arm, arm_mode
 
-    row = {"mode": "policy", "policy": "pkg.agents:ppo", "checkpoint_sha256": "0123456789abcdef"}
-    assert arm({**row, "action_type": "discrete"}) == "policy:ppo@01234567"
-    assert arm({**row, "action_type": "velocity"}) == "policy:ppo@01234567 (velocity)"
+    row = {
+        "mode": "policy",
+        "policy_factory": "pkg.agents:ppo",
+        "policy_checkpoint_sha256": "0123456789abcdef",
+    }
+    assert arm({**row, "policy_action_type": "discrete"}) == "policy:ppo@01234567"
+    assert arm({**row, "policy_action_type": "velocity"}) == "policy:ppo@01234567 (velocity)"
     assert (
-        arm({"mode": "policy", "policy": "museum.policies:constant", "action_type": "discrete"})
+        arm(
+            {"mode": "policy", "policy_factory": "museum.policies:constant", "policy_action_type": "discrete"}
+        )
         == "policy:constant"
     )
     assert arm_mode("policy:ppo@01234567 (velocity)") == "policy" and arm_mode("selective 0.5") == "selective"
@@ -204,7 +211,7 @@ def test_arm_labels_of_outside_policies():
 
 def test_a_failing_policy_stops_with_one_paragraph_and_keeps_the_episodes_before(tmp_path):
     out = tmp_path / "run"
-    done = run_module("museum.run", "mode=policy", "mode.policy=tests.test_policy:failing_at_episode_2",
+    done = run_module("museum.run", "mode=policy", "policy.factory=tests.test_policy:failing_at_episode_2",
                       "episodes=4", "steps=300", "workers=1", "progress=false", f"hydra.run.dir={out}",
                       cwd=tmp_path, env={"PYTHONPATH": str(ROOT)})  # fmt: skip
     assert done.returncode == 1, done.stderr
@@ -212,7 +219,7 @@ def test_a_failing_policy_stops_with_one_paragraph_and_keeps_the_episodes_before
     assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
     assert "episode 2, step 0: the policy raised RuntimeError: the network is not loaded" in lines[0]
     assert sorted(p.name for p in (out / "episodes").glob("*.mcap")) == ["ep_000.mcap", "ep_001.mcap"]
-    missing = run_module("museum.run", "mode=policy", "mode.policy=nowhere.agents:ppo", "steps=300",
+    missing = run_module("museum.run", "mode=policy", "policy.factory=nowhere.agents:ppo", "steps=300",
                          f"hydra.run.dir={tmp_path / 'other'}", cwd=tmp_path)  # fmt: skip
     assert missing.returncode == 2 and "module 'nowhere.agents' does not import" in missing.stderr
     assert len(missing.stderr.strip().splitlines()) == 1, missing.stderr
@@ -222,7 +229,8 @@ def test_a_policy_sweeps_with_the_built_in_modes_and_stands_beside_them_in_the_r
     """``-m mode=apf,learn,policy``: the policy's arm is in the report's per-arm table and Fig. 3, and the
     paper's claims are decided on the paper's arms alone (the same verdicts without the policy's rows)."""
     sweep = tmp_path / "sweep"
-    done = run_module("museum.run", "-m", "mode=apf,learn,policy", "episodes=3", "steps=1000",
+    done = run_module("museum.run", "-m", "mode=apf,learn,policy", "policy.factory=museum.policies:constant",
+                      "episodes=3", "steps=1000",
                       "progress=false", f"hydra.sweep.dir={sweep}", cwd=tmp_path)  # fmt: skip
     assert done.returncode == 0, done.stderr
     report = run_module("museum.analysis.report", sweep, "--out", tmp_path / "report", cwd=tmp_path)
@@ -278,3 +286,15 @@ def test_the_report_pairs_each_outside_policy_with_each_paper_arm_on_the_same_ep
     assert apf["waste (points)"].startswith("-56.7 ")  # (-80 - 60 - 30) / 3, paired by episode
     assert apf["track (points)"].startswith("-9.7 ") and apf["busy robots"].startswith("-0.83 ")
     assert table.iloc[1]["waste (points)"].startswith("-10.0 (n=2")  # only the episodes both ran
+
+
+def test_the_policy_section_is_no_part_of_another_modes_identity():
+    """A sweep over modes sets the policy for all its jobs; the others' episodes do not depend on it, so an
+    apf job of such a sweep is the same configuration as a plain apf job (its logs resume, pool, compare)."""
+    from museum.config import ApfMode, LearnMode
+
+    for mode in (ApfMode(), LearnMode()):
+        plain, swept = Config(mode=mode), Config(mode=mode, policy=PolicyConfig(factory="mypkg.agents:ppo"))
+        assert identity(plain) == identity(swept)
+        assert not [k for k in identity(plain) if k.startswith("policy")]
+    assert identity(policy_cfg("a.b:c"))["policy.factory"] == "a.b:c"

@@ -1,6 +1,7 @@
-# An outside policy (museum.policy): mode.policy=PKG.MODULE:FACTORY, where FACTORY(env) returns a callable
-# from the agents' observations to their actions; [mode.checkpoint=PATH] [mode.action_type=discrete|velocity]
-# [mode.observation_type=paper|local] [mode.decision_steps=N].
+# An outside policy (museum.policy). Which one, and how it acts, is the top-level `policy` section, so a
+# sweep over modes can set it: policy.factory=PKG.MODULE:FACTORY, where FACTORY(env) returns a callable
+# from the agents' observations to their actions; [policy.checkpoint=PATH]
+# [policy.action_type=discrete|velocity] [policy.observation_type=paper|local] [policy.decision_steps=N].
 defaults:
   - /schema/mode/policy@_here_
   - _self_
