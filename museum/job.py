@@ -626,9 +626,9 @@ class RunningJob:
                 return
             except BrokenProcessPool:
                 # a worker died (kill -9, the OOM killer): keep what finished, replace the pool, redo the rest
-                from museum.pools import end_workers
+                from museum.pools import end_workers, pool_workers
 
-                end_workers()
+                end_workers(pool_workers(self.pool))
                 if _POOL is not None and _POOL[1] is self.pool:
                     _POOL = None  # (a job queued after this one may have replaced it already)
                 for future, k in self.futures.items():

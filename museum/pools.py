@@ -160,9 +160,19 @@ def start_workers_in_background(pool: ProcessPoolExecutor, workers: int) -> None
     threading.Thread(target=start, daemon=True).start()
 
 
-def terminate_workers() -> None:
-    """SIGTERM every worker this process started (those of a job abandon their episode at the next chunk)."""
-    for proc in multiprocessing.active_children():
+def pool_workers(pool: ProcessPoolExecutor) -> list:
+    """The worker processes of ``pool`` (the executor keeps them in its private ``_processes``, which
+    ``shutdown`` empties: ask before it; tests/test_pools.py fails when a Python changes this). Only the
+    pool's own: other children of the process -- a library user's, another pool's -- are none of its."""
+    try:
+        return list((getattr(pool, "_processes", None) or {}).values())
+    except RuntimeError:  # the pool's manager thread changed the dict meanwhile
+        return []
+
+
+def terminate_workers(workers: Sequence) -> None:
+    """SIGTERM each of ``workers`` (those of a job abandon their episode at the next chunk)."""
+    for proc in workers:
         try:
             proc.terminate()
         except (OSError, AttributeError, ValueError):  # gone already, or closed
@@ -173,17 +183,16 @@ WORKER_GRACE = 2.0
 """seconds a stopping pool's workers get to end on their own before they are killed"""
 
 
-def end_workers(grace: float = WORKER_GRACE) -> None:
-    """Wait for the workers of a pool that is stopping to end -- SIGTERMed by ``stop_now``, or by CPython
+def end_workers(workers: Sequence, grace: float = WORKER_GRACE) -> None:
+    """Wait for ``workers`` of a pool that is stopping to end -- SIGTERMed by ``stop_now``, or by CPython
     when the pool broke (one of them was killed) -- and SIGKILL those still alive after ``grace`` seconds.
     A running episode stops at its next chunk and removes its temp file well inside that; a worker wedged
     in C code, or blocked on a queue lock its killed peer held, would otherwise be joined for ever (by the
-    pool's manager thread at exit, or by the stop). The workers are this process's children
-    (``multiprocessing.active_children``): museum runs one pool at a time."""
+    pool's manager thread at exit, or by the stop)."""
     import time
 
     deadline = time.monotonic() + grace
-    for proc in multiprocessing.active_children():
+    for proc in workers:
         try:
             proc.join(max(0.0, deadline - time.monotonic()))
             if proc.exitcode is None:
@@ -197,8 +206,9 @@ def stop_now(pool: ProcessPoolExecutor, grace: float = WORKER_GRACE) -> None:
     server has not forked yet never are (``end_forkserver``); then the pool shuts down, joining its manager
     thread. That join is what lets the interpreter exit quietly: a manager thread still closing its wakeup
     pipe races CPython's exit hook, which writes to it (on 3.11 an ``OSError: [Errno 9]`` traceback)."""
-    terminate_workers()
-    end_workers(grace)
+    workers = pool_workers(pool)
+    terminate_workers(workers)
+    end_workers(workers, grace)
     end_forkserver()
     pool.shutdown(wait=True, cancel_futures=True)
 

@@ -88,9 +88,10 @@ def test_a_job_queued_on_a_pool_whose_worker_died_still_completes(tmp_path, smal
 
 
 IDLE_WORKER_KILLED = """
-import multiprocessing, os, signal, sys, time
+import os, signal, sys, time
 from pathlib import Path
 from museum.config import ApfMode, Config
+from museum.pools import pool_workers
 import museum.job as job
 
 if __name__ == "__main__":
@@ -98,7 +99,7 @@ if __name__ == "__main__":
     cfg = Config(mode=ApfMode(), steps=200, episodes=4, workers=2, progress=False)
     job.run_job(cfg, out / "a")
     time.sleep(0.5)  # both workers idle: one reads the call queue, holding its read lock; the other waits for it
-    pids = sorted(proc.pid for proc in multiprocessing.active_children())
+    pids = sorted(proc.pid for proc in pool_workers(job._POOL[1]))
     reader = [pid for pid in pids if "pipe" in Path(f"/proc/{pid}/wchan").read_text()]
     os.kill(reader[0], signal.SIGKILL)
     time.sleep(0.5)
@@ -191,13 +192,30 @@ def test_a_stopped_pool_has_ended_its_workers_and_its_manager_thread_when_it_ret
     ``OSError: [Errno 9]`` traceback after the report's one stop line."""
     import multiprocessing
 
-    from museum.pools import LazyPool
+    from museum.pools import LazyPool, pool_workers
 
     before = set(threading.enumerate())
-    with pytest.raises(KeyboardInterrupt), LazyPool(2) as pool:
-        assert list(pool.get().map(abs, [-1, -2])) == [1, 2]
-        workers = multiprocessing.active_children()
-        assert len(workers) == 2
-        raise KeyboardInterrupt
+    bystander = multiprocessing.get_context("spawn").Process(target=time_sleep, args=(30,))
+    bystander.start()  # a child of this process that is no worker of the pool: a stop leaves it alone
+    try:
+        with pytest.raises(KeyboardInterrupt), LazyPool(2) as pool:
+            assert list(pool.get().map(abs, [-1, -2])) == [1, 2]
+            workers = pool_workers(pool.get())
+            # the executor's private table of its workers, which the stop reads: a Python that changes it
+            # fails here, loudly, instead of leaving a stop that kills nothing
+            assert len(workers) == 2 and all(
+                isinstance(w, multiprocessing.process.BaseProcess) for w in workers
+            )
+            raise KeyboardInterrupt
+        assert bystander.is_alive()
+    finally:
+        bystander.kill()
+        bystander.join()
     assert [t for t in set(threading.enumerate()) - before if t.is_alive()] == []
     assert all(w.exitcode is not None for w in workers)
+
+
+def time_sleep(seconds: float) -> None:
+    import time
+
+    time.sleep(seconds)

@@ -143,13 +143,15 @@ def test_ray_launcher_on_an_existing_cluster(tmp_path):
         s.bind(("127.0.0.1", 0))
         a.bind(("", 0))
         port, agent_port = s.getsockname()[1], a.getsockname()[1]
-    env = {**os.environ, "RAY_ADDRESS": f"127.0.0.1:{port}"}
+    # a loopback cluster of this test's alone: without token authentication, which Ray 2.61 turns on for
+    # local clusters by default (and then wants a token made and given to every node and client)
+    env = {**os.environ, "RAY_ADDRESS": f"127.0.0.1:{port}", "RAY_AUTH_MODE": "disabled"}
     temp_dir = tempfile.mkdtemp(prefix="museum-ray-")  # short: Ray's socket paths must fit 107 characters
     # its agent off Ray's fixed default port (52365), which the local-Ray test's agent takes
     head = subprocess.Popen([ray, "start", "--head", "--block", f"--port={port}", "--num-cpus=2",
                              "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp_dir}",
                              f"--dashboard-agent-listen-port={agent_port}"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)  # fmt: skip
 
     def listening() -> bool:
         with socket.socket() as s:
