@@ -142,6 +142,7 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
         env.record_into(trace)
     policy = make_policy(cfg, env)
     velocity = m.action_type == "velocity"
+    width = N_DECISION_FIELDS + (2 if velocity else 0)  # a velocity policy's (vx, vy) after the fields
     col = DECISION_COLUMN
     rows: list[np.ndarray] = []
     prev_state = np.full(n_r, -1, dtype=np.int64)
@@ -155,7 +156,7 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
             raise PolicyError(f"{where}: the policy raised {type(err).__name__}: {err}") from None
         actions = checked_actions(env, actions, where)
         state = env.learning_states
-        block = np.zeros((n_r, N_DECISION_FIELDS + (2 if velocity else 0)))
+        block = np.zeros((n_r, width))
         block[:, col["step"]] = t
         block[:, col["robot"]] = np.arange(n_r)
         block[:, col["prev_state"]] = prev_state
@@ -176,7 +177,7 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
         observations, *_ = env.step(actions)
         terms = env.reward_terms.copy()
         prev_state = state
-    decisions = np.concatenate(rows) if rows else np.zeros((0, N_DECISION_FIELDS + (2 if velocity else 0)))
+    decisions = np.concatenate(rows) if rows else np.zeros((0, width))
     trace.decisions = decisions if record else decisions[:0]
     memory = env.memory
     return EpisodeResult(

@@ -1,9 +1,11 @@
 """Caches that know their inputs: a cached row stands only for the same log content and row-reading code,
 a report stage only for the same rows and code; anything else is made again, with one line saying so."""
 
+import itertools
 import json
 import os
 import shutil
+import string
 
 import pytest
 
@@ -19,7 +21,11 @@ def two_tags(tmp_path):
     are of one size and other content (a tag changes the summary's bytes, not always the file's size)."""
     run_job(Config(mode=ApfMode(), steps=200, episodes=2, workers=1, tag="aa"), tmp_path / "aa")
     size = episode_path(tmp_path / "aa", 1).stat().st_size
-    for tag in ("bb", "cc", "dd", "ee", "ff", "gg", "hh", "ii", "jj", "kk"):
+    # every two-letter tag but "aa" in turn (a few ms each): which one matches depends on the compressor's
+    # output, so on the interpreter and library versions (one in ten to one in a hundred here)
+    for tag in ("".join(pair) for pair in itertools.product(string.ascii_lowercase, repeat=2)):
+        if tag == "aa":
+            continue
         run_job(Config(mode=ApfMode(), steps=200, episodes=2, workers=1, tag=tag), tmp_path / tag)
         if episode_path(tmp_path / tag, 1).stat().st_size == size:
             if tag != "bb":
@@ -27,7 +33,7 @@ def two_tags(tmp_path):
             break
         shutil.rmtree(tmp_path / tag)
     else:
-        pytest.fail("no tag of ten gave a log of the same size")
+        pytest.fail("no two-letter tag gave a log of the same size")
     a, b = episode_path(tmp_path / "aa", 1), episode_path(tmp_path / "bb", 1)
     assert a.stat().st_size == b.stat().st_size and a.read_bytes() != b.read_bytes()
     return tmp_path
