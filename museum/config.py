@@ -629,9 +629,8 @@ def identity(cfg: Config) -> dict[str, Any]:
             if rng is not None and not rng.integer and flat.get(key) is not None:  # 4 and 4.0: one value
                 value = flat[key]
                 flat[key] = [float(v) for v in value] if isinstance(value, list) else float(value)
-    if not isinstance(
-        cfg.mode, PolicyMode
-    ):  # no other mode reads it: its episodes are the same whatever it says
+    if not isinstance(cfg.mode, PolicyMode):
+        # no other mode reads the policy section: its episodes are the same whatever the section says
         flat = {k: v for k, v in flat.items() if not k.startswith("policy.")}
     elif cfg.policy.checkpoint is not None:
         # what the policy is: the bytes of its checkpoint, not where it lies (a retrained file is another run)

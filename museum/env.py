@@ -270,11 +270,8 @@ class MuseumParallelEnv(_pettingzoo_base()):
                 return index
             raise ValueError(f"museum env: action {a!r} of {agent} is not allowed; a discrete action is an "
                              f"integer in [0, {len(self.weights) - 1}] (an index into learn.weights).")  # fmt: skip
-        try:
-            v = np.asarray(a, dtype=np.float64)
-        except (TypeError, ValueError):
-            v = np.empty(0)
-        if v.shape != (2,) or not np.isfinite(v).all():
+        v = velocity_values(a)
+        if v is None:
             raise ValueError(f"museum env: action {a!r} of {agent} is not allowed; a velocity action is 2 "
                              "finite numbers in [-1, 1] (units of the robot's top speed).")  # fmt: skip
         v = np.clip(v, -1.0, 1.0)
@@ -358,6 +355,16 @@ def weight_index(a: Any, n_weights: int) -> int | None:
         return None
     index = int(value.reshape(-1)[0])
     return index if 0 <= index < n_weights else None
+
+
+def velocity_values(a: Any) -> np.ndarray | None:
+    """A velocity action as 2 finite float64 numbers (any sequence or array of them); None for anything
+    else. Its bounds are the caller's: the env caps them, ``mode=policy`` refuses what lies outside."""
+    try:
+        v = np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    return v if v.shape == (2,) and np.isfinite(v).all() else None
 
 
 def no_display() -> str:

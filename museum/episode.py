@@ -29,6 +29,7 @@ from museum.kernel_data import (
     MODE_CODES,
     MOTION_CODES,
     N_DECISION_FIELDS,
+    VELOCITY_COLUMNS,
     KernelParams,
     Memory,
     Record,
@@ -364,7 +365,7 @@ def memory_estimate(cfg: Config, record: bool) -> int:
     }
     decisions = nbytes.pop("decisions")
     if isinstance(cfg.mode, PolicyMode):  # one decision row per robot per decision, built in Python
-        decisions = -(-steps // cfg.policy.decision_steps) * n_r * (N_DECISION_FIELDS + 2) * 8
+        decisions = -(-steps // cfg.policy.decision_steps) * n_r * (N_DECISION_FIELDS + VELOCITY_COLUMNS) * 8
     return kernel + tables + 2 * sum(nbytes.values()) + decisions  # the writer holds a copy of the trace
 
 

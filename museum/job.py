@@ -398,13 +398,14 @@ class Progress:
 
     def __init__(self, total: int, label: str, enabled: bool = True, unit: str = "episodes"):
         self.total, self.label, self.done, self.unit = total, label, 0, unit
+        self.per = "ep" if unit == "episodes" else unit  # the rate's unit
         self.start = time.perf_counter()
         self.bar = None
         self.next_line = 0.1
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc=label, unit="ep" if unit == "episodes" else unit, leave=False)
+            self.bar = tqdm(total=total, desc=label, unit=self.per, leave=False)
 
     def update(self, n: int = 1) -> None:
         self.done += n
@@ -413,9 +414,8 @@ class Progress:
         elif self.total and self.done / self.total >= self.next_line:
             rate = self.done / max(time.perf_counter() - self.start, 1e-9)
             eta = (self.total - self.done) / rate if rate else 0.0
-            per = "ep" if self.unit == "episodes" else self.unit
             log.info(
-                f"{self.label}: {self.done}/{self.total} {self.unit}, {rate:.1f} {per}/s, ETA {eta:.0f} s"
+                f"{self.label}: {self.done}/{self.total} {self.unit}, {rate:.1f} {self.per}/s, ETA {eta:.0f} s"
             )
             while self.next_line <= self.done / self.total:
                 self.next_line += 0.1

@@ -48,6 +48,8 @@ DECISION_FIELDS = (
 )
 N_DECISION_FIELDS = len(DECISION_FIELDS)
 DECISION_COLUMN = {name: k for k, name in enumerate(DECISION_FIELDS)}
+VELOCITY_COLUMNS = 2
+"""columns after the fields in an outside velocity policy's decision record: its action (vx, vy)"""
 """column of each decision field (``decisions[:, DECISION_COLUMN["reward"]]``)"""
 # the same columns as constants the compiled loop can use (tests/test_kernel.py holds them to the names)
 (D_STEP, D_ROBOT, D_PREV_STATE, D_STATE, D_ACTION, D_WEIGHT, D_EXPLORED, D_FROZEN, D_FROZE_PREV, D_UPDATED_Q,

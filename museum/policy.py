@@ -100,7 +100,7 @@ def checked_actions(env, actions: Any, where: str) -> dict[str, Any]:
         problem = f"no action for {missing[0]}" if missing else f"an action for {unknown[0]!r}, not an agent"
         raise PolicyError(f"{where}: the policy returned {problem}; it acts for every agent, "
                           f"{', '.join(env.agents)}, and no other.")  # fmt: skip
-    from museum.env import weight_index
+    from museum.env import velocity_values, weight_index
 
     n_weights = len(env.weights)
     for agent in env.agents:
@@ -110,11 +110,8 @@ def checked_actions(env, actions: Any, where: str) -> dict[str, Any]:
                 continue
             allowed = f"an integer in [0, {n_weights - 1}] (an index into learn.weights)"
         else:
-            try:
-                value = np.asarray(a, dtype=np.float64)
-            except (TypeError, ValueError):
-                value = np.empty(0)
-            if value.shape == (2,) and np.isfinite(value).all() and (np.abs(value) <= 1.0).all():
+            value = velocity_values(a)
+            if value is not None and (np.abs(value) <= 1.0).all():
                 continue
             allowed = "2 finite numbers in [-1, 1] (a velocity in units of the robot's top speed)"
         raise PolicyError(f"{where}: the action of {agent} is {a!r}, which is outside its space; a "
@@ -129,7 +126,7 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
     reward terms of the interval that ended there."""
     from museum.env import weight_index
     from museum.episode import EpisodeResult, new_trace
-    from museum.kernel_data import DECISION_COLUMN, N_DECISION_FIELDS
+    from museum.kernel_data import DECISION_COLUMN, N_DECISION_FIELDS, VELOCITY_COLUMNS
     from museum.metrics import metrics_from_sums
 
     start = time.perf_counter()
@@ -142,11 +139,12 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
         env.record_into(trace)
     policy = make_policy(cfg, env)
     velocity = m.action_type == "velocity"
-    width = N_DECISION_FIELDS + (2 if velocity else 0)  # a velocity policy's (vx, vy) after the fields
+    width = N_DECISION_FIELDS + (VELOCITY_COLUMNS if velocity else 0)
     col = DECISION_COLUMN
     rows: list[np.ndarray] = []
     prev_state = np.full(n_r, -1, dtype=np.int64)
     terms = np.zeros((n_r, 4))  # TT, NR, SC, WT of the interval that ends at this decision
+    total = np.zeros(n_r)  # the env's reward for that interval
     while env.agents:
         t = env.t
         where = f"policy.factory={m.factory}, episode {episode}, step {t}"
@@ -172,10 +170,11 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
         tt, nr, sc, wt = terms.T
         block[:, col["reward_tt"]], block[:, col["reward_nr"]] = tt, nr
         block[:, col["reward_sc"]], block[:, col["reward_wt"]] = sc, wt
-        block[:, col["reward"]] = tt + nr + wt + sc  # the env's reward, in its order
+        block[:, col["reward"]] = total
         rows.append(block)
-        observations, *_ = env.step(actions)
+        observations, rewards, *_ = env.step(actions)
         terms = env.reward_terms.copy()
+        total = np.array([rewards[agent] for agent in actions])
         prev_state = state
     decisions = np.concatenate(rows) if rows else np.zeros((0, width))
     trace.decisions = decisions if record else decisions[:0]

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from museum.kernel_data import VELOCITY_COLUMNS
 from museum.logs.schemas import (
     EVENT_TOPICS,
     LIGHT_TOPICS,
@@ -195,7 +196,7 @@ def _event_columns(name: str, blocks: list[bytes]) -> dict[str, np.ndarray]:
         cols = protobuf_columns(name, blocks)
     if "velocity" in cols:  # a velocity policy's actions, (events, 2); no column for every other mode
         if cols["velocity"].size:
-            cols["velocity"] = cols["velocity"].reshape(len(cols["step"]), 2)
+            cols["velocity"] = cols["velocity"].reshape(len(cols["step"]), VELOCITY_COLUMNS)
         else:
             del cols["velocity"]
     if np.all(cols["step"][1:] >= cols["step"][:-1]):  # as the writer writes them
