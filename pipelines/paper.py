@@ -57,33 +57,53 @@ def preset_jobs(
 
 
 def check_overrides(overrides: list[str]) -> int:
-    """Compose and validate every job of both presets; returns the planned episodes. Raises PipelineError."""
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
+    """Compose and validate every job of both presets; returns the planned episodes. Raises PipelineError.
 
-    from museum.config import CONF_DIR, ConfigError, from_dict
+    On more than one core the second preset is checked in a process of its own while this one checks the
+    first: composing is Hydra's Python (about 0.15 s a job, 30 jobs), and the user waits for it."""
+    from museum.pools import cpu_count
     from museum.run import override_problem
 
     problem = override_problem(overrides)  # a group given a non-name, an option whose extra is missing
     if problem is not None:
         raise PipelineError(problem)
-    total = 0
-    for preset in PRESETS:
-        try:
-            jobs, cfg = preset_jobs(f"paper_{preset}", overrides)
-            with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-                for job in jobs:
-                    composed = compose("config", overrides=[f"experiment=paper_{preset}", *overrides, *job])
-                    from_dict(OmegaConf.to_container(composed, resolve=True))
-        except ConfigError as err:
-            raise PipelineError(f"{err} (paper_{preset}, job {' '.join(job)})") from err
-        except Exception as err:  # Hydra's and OmegaConf's own errors name the override
-            from museum.run import hydra_error_text
+    if cpu_count() < 2:
+        results = [check_preset(preset, overrides) for preset in PRESETS]
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
 
-            text = " ".join(hydra_error_text(err, sep=": ").split()).split(" Config search path")[0]
-            raise PipelineError(f"invalid override in {' '.join(overrides) or '(none)'}: {text}") from err
-        total += len(jobs) * int(cfg.episodes)
-    return total
+        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as beside:
+            later = [beside.submit(check_preset, preset, list(overrides)) for preset in PRESETS[1:]]
+            results = [check_preset(PRESETS[0], overrides), *(f.result() for f in later)]
+    for _, problem in results:  # the first preset's problem first, as checking them in turn would find
+        if problem is not None:
+            raise PipelineError(problem)
+    return sum(total for total, _ in results)
+
+
+def check_preset(preset: str, overrides: list[str]) -> tuple[int, str | None]:
+    """Compose and validate every job of one preset: its planned episodes, or the problem's one line."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from museum.config import CONF_DIR, ConfigError, from_dict
+
+    job: tuple[str, ...] = ()
+    try:
+        jobs, cfg = preset_jobs(f"paper_{preset}", overrides)
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+            for job in jobs:
+                composed = compose("config", overrides=[f"experiment=paper_{preset}", *overrides, *job])
+                from_dict(OmegaConf.to_container(composed, resolve=True))
+    except ConfigError as err:
+        return 0, f"{err} (paper_{preset}, job {' '.join(job)})"
+    except Exception as err:  # Hydra's and OmegaConf's own errors name the override
+        from museum.run import hydra_error_text
+
+        text = " ".join(hydra_error_text(err, sep=": ").split()).split(" Config search path")[0]
+        return 0, f"invalid override in {' '.join(overrides) or '(none)'}: {text}"
+    return len(jobs) * int(cfg.episodes), None
 
 
 def planned_episodes() -> int:

@@ -240,3 +240,16 @@ def test_the_paper_pipeline_names_a_missing_extra_before_anything_runs(monkeypat
     )
     with pytest.raises(PipelineError, match=r"launcher=ray needs the optional dependency 'ray'"):
         check_overrides(["launcher=ray"])
+
+
+def test_the_paper_pipeline_checks_each_preset_and_names_the_job_a_bad_override_breaks():
+    """The presets are checked side by side: a value only the extended preset's jobs refuse (an arena too
+    small for its 6 robots, not for the simplest scenario's 2) is found too, and named with its job; a value
+    both refuse is named by the first preset's job, as checking them in turn would."""
+    from museum.pipelines.paper import PipelineError, check_overrides
+
+    with pytest.raises(PipelineError, match=r"scenario.arena=0.5 is too small .*\(paper_extended, job "):
+        check_overrides(["scenario.arena=0.5"])
+    with pytest.raises(PipelineError, match=r"learn.alpha=1.5 is out of range.*\(paper_simplest, job "):
+        check_overrides(["learn.alpha=1.5"])
+    assert check_overrides(["episodes=2"]) == 2 * (14 + 16)
