@@ -24,7 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 RUN = "museum.run"
-TINY = ("episodes=1", "steps=50")  # a paper pipeline of 30 one-episode jobs, ~10 s
+# a paper pipeline of 6 one-episode APF jobs (both presets' other axes), ~6 s; the cases that use it are
+# about the pipeline's folder, which the modes do not change
+TINY = ("episodes=1", "steps=50", "hydra.sweeper.params.mode=apf")
 
 
 @dataclass
