@@ -90,7 +90,9 @@ def test_the_wheel_runs_every_entry_point_from_anywhere(wheel_venv):
     assert str(venv) in where.stdout and str(ROOT) not in where.stdout, where.stdout + where.stderr
     proc = run(venv, work, "museum-run", "episodes=1", "steps=200", "hydra.run.dir=run", "progress=false")
     assert proc.returncode == 0, proc.stderr
-    paper = run(venv, work, "museum-paper", "--out", "paper", "episodes=1", "steps=50")
+    # both presets, their APF jobs only: the entry point is what this tests
+    paper = run(venv, work, "museum-paper", "--out", "paper", "episodes=1", "steps=50",
+                "hydra.sweeper.params.mode=apf")  # fmt: skip
     assert paper.returncode == 0, paper.stderr[-2000:]
     assert (work / "paper" / "report" / "report.html").is_file()
     report = run(venv, work, "museum-report", "run", "--out", "report")
