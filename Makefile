@@ -46,14 +46,18 @@ sweep: $(STAMP) bytecode
 # quiet machine (`timed`: a stop within 1 s; a loaded machine would be measured, not museum). Each worker
 # takes the next test as it frees up (--maxschedchunk 1), and the slow tests come first (tests/conftest.py),
 # so no worker is left alone with a minute-long test at the end.
+#
+# PYTHONDONTWRITEBYTECODE is cleared for pytest, which keeps each test file's assertion-rewritten code in
+# tests/__pycache__ only where Python writes bytecode: without it, every pytest process (each worker, then
+# the timed run) rewrites and compiles all 30 test files again, 2 s of its 4 s collection.
 test: $(STAMP) bytecode
-	$(BIN)/python -m pytest -n auto --maxschedchunk 1 -m "not timed"
-	$(BIN)/python -m pytest -m timed
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -n auto --maxschedchunk 1 -m "not timed"
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -m timed
 
 # The suite without the slow tests (fault cases, wheel build, Ray), for the other interpreters in CI:
 # make test-fast PYTHON=python3.13 VENV=.venv-3.13 EXTRAS=test; PYTEST_ARGS adds pytest options.
 test-fast: $(STAMP) bytecode
-	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
 # The fault-injection cases of docs/reliability.md, one line each (also part of `make test`).
 faults: $(STAMP) bytecode

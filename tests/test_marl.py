@@ -1,6 +1,7 @@
 """The deep-MARL baseline (pipelines.marl, the marl extra): a tiny training of each preset, its checkpoints,
 resume and refusal, and its evaluation through mode=policy into logs the report reads."""
 
+import importlib.util
 import json
 import signal
 import subprocess
@@ -12,8 +13,11 @@ import pytest
 
 from tests.conftest import run_module
 
-pytest.importorskip("stable_baselines3", reason="the marl extra: pip install -e '.[marl]' (CI installs it)")
-pytest.importorskip("supersuit", reason="the marl extra: pip install -e '.[marl]' (CI installs it)")
+# found, not imported: importing torch takes 2 s, paid by every pytest process that collects this file
+pytestmark = pytest.mark.skipif(
+    any(importlib.util.find_spec(name) is None for name in ("stable_baselines3", "supersuit")),
+    reason="the marl extra: pip install -e '.[marl]' (CI installs it)",
+)
 
 ROLLOUT = 2 * 1024
 """agent-steps of one PPO rollout here: n_steps (PPO_SETTINGS) for each of the two robots; a training runs

@@ -2,6 +2,7 @@
 a temporary sqlite store: each job a run with its params, metrics and status, nested under its sweep's run;
 a re-export adds nothing; a stopped job reads KILLED; a tracker that cannot be used is one paragraph first."""
 
+import importlib.util
 import json
 import signal
 import subprocess
@@ -11,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("mlflow")
+# found, not imported: importing mlflow takes 1.7 s, paid by every pytest process that collects this file
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("mlflow") is None, reason="the mlflow extra")
 
 from tests.conftest import run_module  # noqa: E402
 
