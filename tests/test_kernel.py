@@ -5,14 +5,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from museum.config import KERNEL_MODES, LearnConfig, TargetsConfig
+from museum.config import KERNEL_MODES, TARGET_MOTIONS, LearnConfig, TargetsConfig
 from museum.episode import Trace, run_episode
 from museum.kernel_data import EVASIVE, LEARN
 from museum.metrics import episode_metrics
 from museum.reference import episode_twin, run_reference
 from tests.conftest import EXTENDED
 
-MOTIONS = ("random_walk", "evasive", "waypoints", "straight")
 SHORT = 300
 """steps of the exact whole-episode comparison: short enough that floating-point noise in libm (a 1e-16
 difference in one cos) cannot grow into a different observation; long runs are compared statistically"""
@@ -58,7 +57,7 @@ def test_kernel_equals_reference_over_a_short_episode(small_cfg, mode, extended)
     assert fast.metrics == pytest.approx(episode_metrics(observed, cfg.scenario.n_targets))
 
 
-@pytest.mark.parametrize("motion", MOTIONS)
+@pytest.mark.parametrize("motion", TARGET_MOTIONS)
 @pytest.mark.parametrize("mode", ["apf", "selective", "learn"])
 def test_every_target_model_equals_its_reference(small_cfg, motion, mode):
     cfg = config_of(small_cfg, mode, extended=True, motion=motion)
@@ -104,16 +103,18 @@ def test_same_seed_same_episode(small_cfg):
     assert not np.array_equal(a.trace.target_xy, c.trace.target_xy)
 
 
-@pytest.mark.parametrize("motion", ["random_walk", "waypoints", "straight"])
+# evasive targets react to the robots, which differ by mode (their stream is pinned below)
+@pytest.mark.parametrize("motion", [m for m in TARGET_MOTIONS if m != "evasive"])
 def test_every_mode_sees_the_same_targets(small_cfg, motion):
     traces = [
         run_episode(config_of(small_cfg, m, motion=motion, steps=3000), 2, record=True).trace
-        for m in ("apf", "all", "selective", "learn")
+        for m in KERNEL_MODES
     ]
     for t in traces[1:]:
         np.testing.assert_array_equal(t.target_xy, traces[0].target_xy)
         np.testing.assert_array_equal(t.robot_xy[0], traces[0].robot_xy[0])  # same start
-    assert not np.array_equal(traces[0].robot_xy, traces[3].robot_xy)  # but the robots differ
+    apf, learn = traces[KERNEL_MODES.index("apf")], traces[KERNEL_MODES.index("learn")]
+    assert not np.array_equal(apf.robot_xy, learn.robot_xy)  # but the robots differ
 
 
 def test_evasive_targets_share_the_random_walks_stream(small_cfg):

@@ -11,7 +11,7 @@ import time
 import pytest
 from hydra import compose, initialize_config_dir
 
-from museum.config import CONF_DIR, from_dict, register_configs
+from museum.config import CONF_DIR, TARGET_MOTIONS, from_dict, register_configs
 from museum.layout import episode_path
 from museum.logs.reader import read_summary
 from museum.pipelines.paper import preset_jobs
@@ -231,13 +231,13 @@ def test_calibrate_summary_line_by_hand():
 
 
 def test_a_sweep_over_target_motion_models_and_modes(tmp_path):
-    proc = multirun(tmp_path, "targets=random_walk,evasive,waypoints,straight", "mode=apf,learn", "episodes=1",
+    proc = multirun(tmp_path, f"targets={','.join(TARGET_MOTIONS)}", "mode=apf,learn", "episodes=1",
                     "steps=300", "workers=1")  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
     logs = sorted((tmp_path / "sweep").glob("*/episodes/ep_000.mcap"))
-    assert len(logs) == 8
+    assert len(logs) == 2 * len(TARGET_MOTIONS)
     motions = {read_summary(p)["row"]["target_motion"] for p in logs}
-    assert motions == {"random_walk", "evasive", "waypoints", "straight"}
+    assert motions == set(TARGET_MOTIONS)
 
 
 def test_extended_large_sweeps_the_density_scenario_and_the_report_draws_it(tmp_path):

@@ -13,6 +13,7 @@ from museum import reference as R
 from museum.config import (
     KERNEL_MODES,
     MODE_SCHEMAS,
+    TARGET_MOTIONS,
     AdjustMode,
     Config,
     LearnConfig,
@@ -194,7 +195,7 @@ def test_sense_and_force_through_a_grid_of_cells(motion):
             assert K.evasion(j, fast, sensing, p) == ref.evasion(j)
 
 
-@pytest.mark.parametrize("motion", ["random_walk", "evasive", "waypoints", "straight"])
+@pytest.mark.parametrize("motion", TARGET_MOTIONS)
 def test_one_step_of_motion_on_random_scenes(motion):
     for seed in range(10):
         rng = np.random.default_rng(seed)
