@@ -48,9 +48,9 @@ DECISION_FIELDS = (
 )
 N_DECISION_FIELDS = len(DECISION_FIELDS)
 DECISION_COLUMN = {name: k for k, name in enumerate(DECISION_FIELDS)}
+"""column of each decision field (``decisions[:, DECISION_COLUMN["reward"]]``)"""
 VELOCITY_COLUMNS = 2
 """columns after the fields in an outside velocity policy's decision record: its action (vx, vy)"""
-"""column of each decision field (``decisions[:, DECISION_COLUMN["reward"]]``)"""
 # the same columns as constants the compiled loop can use (tests/test_kernel.py holds them to the names)
 (D_STEP, D_ROBOT, D_PREV_STATE, D_STATE, D_ACTION, D_WEIGHT, D_EXPLORED, D_FROZEN, D_FROZE_PREV, D_UPDATED_Q,
  D_REWARD_TT, D_REWARD_NR, D_REWARD_SC, D_REWARD_WT, D_REWARD) = range(N_DECISION_FIELDS)  # fmt: skip

@@ -9,6 +9,8 @@ import json
 import math
 from pathlib import Path
 
+from museum.metrics import METRIC_NAMES
+
 
 def read_json(path: Path) -> dict:
     """A JSON object from a file; {} when it is absent, unreadable or not an object."""
@@ -65,8 +67,9 @@ def number(text) -> float | None:
     return value if math.isfinite(value) else None
 
 
-JOB_METRICS = ("track_pct", "waste_pct", "busy_robots", "tracked_targets", "weight_diff_level")
-"""the metrics a job is summarised by, as its episode rows name them (the run catalog, MLflow)"""
+JOB_METRICS = (*METRIC_NAMES, "weight_diff_level")
+"""the metrics a job is summarised by, as its episode rows name them (the run catalog, MLflow): every
+episode metric, and the learned weight difference"""
 
 
 def value_text(value) -> str:
