@@ -31,7 +31,7 @@ def test_a_row_runs_and_the_table_holds_every_row_run(tmp_path):
     """One row is run (a row is the paper's two sweeps: a second one would double the test's minute for the
     same code); a copy of its folder stands in for the baseline, so the table has two rows, in ROWS order,
     the second against the first's verdicts (the same logs: nothing changed). The row's sweeps run three arms
-(APF and both learners), enough for a job the row raises and one it leaves."""
+    (APF and both learners), enough for a job the row raises and one it leaves."""
     import shutil
 
     r = run_module("museum.pipelines.mechanisms", "--out", tmp_path, "--rows", "M4", "--learn-episodes", "4",
