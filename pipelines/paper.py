@@ -70,12 +70,14 @@ def check_overrides(overrides: list[str]) -> int:
     if cpu_count() < 2:
         results = [check_preset(preset, overrides) for preset in PRESETS]
     else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+        from museum.pools import process_pool, stop_now
 
-        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as beside:
+        beside = process_pool(1, preload=("hydra.compose", "museum.config"))
+        try:
             later = [beside.submit(check_preset, preset, list(overrides)) for preset in PRESETS[1:]]
             results = [check_preset(PRESETS[0], overrides), *(f.result() for f in later)]
+        finally:
+            stop_now(beside)  # and its forkserver: the report's workers start their own, with their preload
     for _, problem in results:  # the first preset's problem first, as checking them in turn would find
         if problem is not None:
             raise PipelineError(problem)
