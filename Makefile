@@ -7,7 +7,7 @@ EXTRAS ?= test,slurm,ray,mlflow
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup bytecode paper sweep test test-fast faults lint bench clean
+.PHONY: setup warm bytecode paper sweep test test-fast faults lint bench clean
 
 # The install goes through uv, which resolves and fetches in parallel (26 s against pip's 120 s for this
 # venv here); pip does it where uv cannot be installed. The launcher extras too: their tests run in CI.
@@ -31,7 +31,12 @@ $(STAMP): pyproject.toml
 bytecode: $(STAMP)
 	-$(BIN)/python -m compileall -q museum analysis pipelines
 
-setup: $(STAMP)
+# The simulator compiled into numba's cache (about a minute on 2 cores, once per machine), so the first
+# run after the set-up starts at once; a line says so while it compiles.
+warm: $(STAMP) bytecode
+	$(BIN)/museum-run --warm
+
+setup: $(STAMP) bytecode warm
 
 # The main job: both paper presets (30 x 20000 steps per cell, MCAP logs), then the report.
 paper: $(STAMP) bytecode

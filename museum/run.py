@@ -398,6 +398,29 @@ def quick_help(argv: list[str]) -> str | None:
     return string.Template(text).safe_substitute()  # "$$" -> "$", as Hydra's own rendering does
 
 
+WARM = "--warm"
+"""``museum-run --warm``: compile the simulator into numba's cache now (the README's set-up runs it)"""
+
+
+def warm() -> str:
+    """Compile the simulator for this machine into numba's cache, or load it from there: the kernel every
+    episode worker runs (``museum.warm``) and the environment's entry points. The compile takes about a
+    minute on 2 cores, once per machine (museum says so in one line while it runs); this makes that wait
+    part of the set-up instead of the first run. Returns the line to print."""
+    import time
+
+    start = time.perf_counter()
+    import museum.warm  # noqa: F401  (importing it runs one step of the kernel)
+    from museum.config import Config, LearnMode
+    from museum.env import parallel_env
+
+    parallel_env(Config(mode=LearnMode(), steps=2), observation_type="local").reset(seed=0)
+    return (
+        f"museum-run --warm: the simulator is in numba's cache ({time.perf_counter() - start:.1f} s); "
+        "every run loads it from there in about a second"
+    )
+
+
 def cli() -> None:
     """Entry point (``_cli``). Once the work is done, Ctrl-C and SIGTERM are ignored for the fraction of a
     second the interpreter takes to tear down: its signal handlers are reset to the default by then, and a
@@ -424,6 +447,9 @@ def _cli() -> None:
     quick = quick_help(sys.argv[1:])
     if quick is not None:
         print(quick)
+        return
+    if sys.argv[1:] == [WARM]:
+        print(warm(), flush=True)
         return
     problem = override_problem(sys.argv[1:])
     if problem is not None:

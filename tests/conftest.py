@@ -7,13 +7,6 @@ import pytest
 from museum.config import MODE_SCHEMAS, AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig
 from tests.faults import run_module  # noqa: F401 -- the one command-line helper, shared with the fault cases
 
-# the episode kernel (museum.warm: what every episode worker loads) and the env's entry points
-WARM_KERNEL = """
-import museum.warm
-from museum.config import Config, LearnMode
-from museum.env import parallel_env
-parallel_env(Config(mode=LearnMode(), steps=2), observation_type="local").reset(seed=0)
-"""
 
 
 def pytest_sessionstart(session):
@@ -25,7 +18,7 @@ def pytest_sessionstart(session):
         return
     print("\nconftest: compiling the kernel, or loading it from numba's cache, before the workers start",
           flush=True)  # fmt: skip
-    subprocess.run([sys.executable, "-c", WARM_KERNEL], check=True)
+    subprocess.run([sys.executable, "-m", "museum.run", "--warm"], check=True)
 
 
 def pytest_collection_modifyitems(config, items):

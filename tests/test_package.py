@@ -240,3 +240,20 @@ def test_help_alone_is_printed_without_hydra_and_is_hydras_text():
     hydras = run_module("museum.run", "--help", "seed=0")
     assert quick.returncode == hydras.returncode == 0, quick.stderr + hydras.stderr
     assert quick.stdout == hydras.stdout and "Config groups" in quick.stdout and "$$" not in quick.stdout
+
+
+def test_warm_loads_the_simulator_and_the_envs_entry_points_and_runs_nothing(tmp_path):
+    """``museum-run --warm`` (the set-up's last step) loads the kernel and the env's entry points, from the
+    cache this suite's start left, says so in one line, and neither composes a config nor writes a run."""
+    code = (
+        "import sys; sys.argv = ['museum-run', '--warm']; from museum.run import cli; cli(); "
+        "from hydra.core.global_hydra import GlobalHydra; "
+        "print(sorted(m for m in ('museum.warm', 'museum.env') if m in sys.modules), "
+        "GlobalHydra.instance().is_initialized())"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    line, loaded = proc.stdout.splitlines()
+    assert line.startswith("museum-run --warm: the simulator is in numba's cache (")
+    assert loaded == "['museum.env', 'museum.warm'] False"  # and Hydra never set up to compose
+    assert not any(tmp_path.iterdir())  # no outputs/ run dir

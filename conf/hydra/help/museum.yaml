@@ -13,6 +13,7 @@ footer: |
     museum-run -m experiment=paper_simplest launcher=joblib
     museum-run --cfg job                                       # print the composed config
   Shell completion: eval "$$(museum-run -sc install=bash)"
+  Once after installing: museum-run --warm (compiles the simulator for this machine, about a minute)
   Hydra's own options: museum-run --hydra-help
 template: |
   ${hydra.help.header}
