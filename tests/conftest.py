@@ -8,7 +8,6 @@ from museum.config import MODE_SCHEMAS, AdjustMode, ApfMode, Config, LearnMode, 
 from tests.faults import run_module  # noqa: F401 -- the one command-line helper, shared with the fault cases
 
 
-
 def pytest_sessionstart(session):
     """On several workers (``make test``), compile the kernel into numba's cache (or load it) once, before
     they start. Otherwise the first tests of each worker compile it at the same time, each process for
