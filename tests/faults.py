@@ -764,10 +764,26 @@ CLI_BAD = ("scenario.robot_speed=nan", "team.lead_speed_factor=nan", "team.speed
            "learn.weights=[nan,1,3]", "learn.max_robots_state=300", "learn.max_robots_state=100000")  # fmt: skip
 
 
+CLI_BAD_RUN = ("scenario.robot_speed=nan", "team.speed_factors=[1,nan]", "learn.max_robots_state=100000")
+"""of CLI_BAD, one of each kind (a scalar, a list, a range) through the command line itself; every value
+of CLI_BAD is composed as the command line composes it (``museum.config.compose``: Hydra's parse of the
+override, then the same validation), which takes no process of its own"""
+
+
 @case(10, "15 non-finite or out-of-range values on the command line: exit 2, one line naming the field")
 def command_line_refuses_bad_numbers(tmp: Path):
+    from museum.config import ConfigError, compose
+
     bad = []
     for override in CLI_BAD:
+        field = override.split("=")[0]
+        try:
+            compose(["episodes=1", "steps=10", override])
+            bad.append(f"{override}: accepted")
+        except ConfigError as err:
+            if field not in str(err) or "\n" in str(err):
+                bad.append(f"{override}: {err}")
+    for override in CLI_BAD_RUN:
         proc = run_module(RUN, *run_cmd(str(tmp / "D"), "episodes=1", "steps=10", override), cwd=tmp)
         field = override.split("=")[0]
         if (
@@ -776,7 +792,7 @@ def command_line_refuses_bad_numbers(tmp: Path):
             or field not in proc.stderr
             or (tmp / "D" / "episodes").exists()
         ):
-            bad.append(f"{override}: {summary_of(proc)}")
+            bad.append(f"{override} (command line): {summary_of(proc)}")
     return not bad, f"{len(CLI_BAD) - len(bad)} of {len(CLI_BAD)} refused cleanly {bad[:2]}"
 
 
