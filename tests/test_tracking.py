@@ -13,7 +13,10 @@ from pathlib import Path
 import pytest
 
 # found, not imported: importing mlflow takes 1.7 s, paid by every pytest process that collects this file
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("mlflow") is None, reason="the mlflow extra")
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("mlflow") is None,
+    reason="the mlflow extra: pip install -e '.[mlflow]' (CI installs it)",
+)
 
 from tests.conftest import run_module  # noqa: E402
 
