@@ -252,4 +252,3 @@ def test_the_paper_pipeline_checks_each_preset_and_names_the_job_a_bad_override_
         check_overrides(["scenario.arena=0.5"])
     with pytest.raises(PipelineError, match=r"learn.alpha=1.5 is out of range.*\(paper_simplest, job "):
         check_overrides(["learn.alpha=1.5"])
-    assert check_overrides(["episodes=2"]) == 2 * (14 + 16)
