@@ -9,8 +9,6 @@ import json
 import math
 from pathlib import Path
 
-from museum.metrics import METRIC_NAMES
-
 
 def read_json(path: Path) -> dict:
     """A JSON object from a file; {} when it is absent, unreadable or not an object."""
@@ -67,9 +65,10 @@ def number(text) -> float | None:
     return value if math.isfinite(value) else None
 
 
-JOB_METRICS = (*METRIC_NAMES, "weight_diff_level")
+JOB_METRICS = ("track_pct", "waste_pct", "tracked_targets", "busy_robots", "weight_diff_level")
 """the metrics a job is summarised by, as its episode rows name them (the run catalog, MLflow): every
-episode metric, and the learned weight difference"""
+episode metric (``museum.metrics.METRIC_NAMES``, which imports numpy: the catalog starts without it;
+tests/test_registry.py holds the two equal) and the learned weight difference"""
 
 
 def value_text(value) -> str:

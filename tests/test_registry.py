@@ -59,6 +59,13 @@ def test_every_metric_comes_from_the_kernels_sums_and_from_the_logged_masks():
     assert tuple(metrics_from_sums(np.zeros(N_SUMS), 2)) == METRIC_NAMES
 
 
+def test_every_metric_summarises_a_job_in_the_catalog_and_mlflow():
+    from museum.metrics import METRIC_NAMES
+    from museum.stored import JOB_METRICS
+
+    assert JOB_METRICS == (*METRIC_NAMES, "weight_diff_level")
+
+
 def test_every_log_topic_is_full_rate_or_read_by_the_analysis():
     from museum.logs.schemas import FULL_RATE_TOPICS, LIGHT_TOPICS, TOPICS
 
