@@ -584,6 +584,12 @@ def _file_sha256(path: str, size: int, mtime_ns: int) -> str:
     return digest.hexdigest()
 
 
+def velocity_policy(cfg: Config) -> bool:
+    """Whether ``cfg`` runs an outside policy that acts with velocities (mode=policy,
+    policy.action_type=velocity), whose decision rows carry its (vx, vy) instead of a Q row."""
+    return isinstance(cfg.mode, PolicyMode) and cfg.policy.action_type == "velocity"
+
+
 def checkpoint_sha256(path: str) -> str:
     """The SHA-256 of a policy's checkpoint file (cached while its size and mtime stay)."""
     import os

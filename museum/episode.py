@@ -23,6 +23,7 @@ from museum.config import (
     config_columns,
     identity,
     speed_factors,
+    velocity_policy,
 )
 from museum.kernel_data import (
     FREEZE_CODES,
@@ -165,7 +166,7 @@ def kernel_params(cfg: Config) -> KernelParams:
         max_turn_rate=float(b.max_turn_rate),
         contact_push=bool(b.contact_push),
         contact_exponent=float(b.contact_exponent),
-        external_velocity=isinstance(m, PolicyMode) and cfg.policy.action_type == "velocity",
+        external_velocity=velocity_policy(cfg),
         mode=MODE_CODES[m.name],
         ratio=float(adjust.ratio),
         decay_event=adjust.decay == "event",

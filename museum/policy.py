@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from museum.config import Config, ConfigError
+from museum.config import Config, ConfigError, velocity_policy
 from museum.job import JobError
 
 Policy = Callable[[dict[str, Any]], dict[str, Any]]
@@ -138,7 +138,7 @@ def run_policy_episode(cfg: Config, episode: int, record: bool = False):
     if record:
         env.record_into(trace)
     policy = make_policy(cfg, env)
-    velocity = m.action_type == "velocity"
+    velocity = velocity_policy(cfg)
     width = N_DECISION_FIELDS + (VELOCITY_COLUMNS if velocity else 0)
     col = DECISION_COLUMN
     rows: list[np.ndarray] = []

@@ -14,7 +14,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 from mcap_protobuf.schema import register_schema
 
 from museum.atomic import atomic_open
-from museum.config import Config, identity, identity_hash
+from museum.config import Config, identity, identity_hash, velocity_policy
 from museum.episode import EpisodeResult, episode_row
 from museum.kernel_data import DECISION_COLUMN, N_DECISION_FIELDS
 from museum.logs.schemas import (
@@ -272,7 +272,7 @@ def _write_decisions(
     cap_r = cfg.learn.max_robots_state
     steps = decisions[:, col["step"]].astype(np.int64)
     # the columns after the fields: the Q row of the learner's new state, or a velocity policy's action
-    velocity = cfg.mode.name == "policy" and cfg.policy.action_type == "velocity"
+    velocity = velocity_policy(cfg)
     n_actions = 0 if velocity else decisions.shape[1] - N_DECISION_FIELDS
     for first, last, lo, hi in _event_blocks(steps, cfg.steps, cfg.record.block_steps):
         rows = decisions[lo:hi]
