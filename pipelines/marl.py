@@ -39,6 +39,8 @@ PRESETS: dict[str, dict] = {
 PPO_SETTINGS = {"n_steps": 1024, "batch_size": 256, "learning_rate": 3e-4, "gamma": 0.99, "ent_coef": 0.0}
 """stable-baselines3 PPO's settings here (the rest are its defaults); n_steps per robot: a training runs
 whole rollouts of n_steps x robots agent-steps, to the first multiple at or above its agent-steps"""
+INSTALL_MARL = 'install it with pip install -e ".[marl]" (or pip install "museum[marl]")'
+"""how to get the marl extra, in every message that needs it"""
 TRAIN_SEED_OFFSET = 1_000_003
 """training episodes come from seed + this: the evaluation's episodes (seed, 0..) are never trained on"""
 CHECKPOINT = "checkpoints/step_{:012d}.zip"
@@ -73,8 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         import stable_baselines3  # noqa: F401
         import supersuit  # noqa: F401
     except ImportError as err:
-        return _fail(f"the deep-MARL baseline needs the marl extra ({err}); install it with "
-                     "pip install -e \".[marl]\" (or pip install \"museum[marl]\").")  # fmt: skip
+        return _fail(f"the deep-MARL baseline needs the marl extra ({err}); {INSTALL_MARL}.")
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
@@ -276,8 +277,9 @@ def ppo_policy(env, checkpoint: str):
         import torch
         from stable_baselines3 import PPO
     except ImportError as err:
-        raise ImportError(f"a policy of pipelines.marl needs the marl extra ({err}); install it with "
-                          "pip install -e \".[marl]\" (or pip install \"museum[marl]\")") from None  # fmt: skip
+        raise ImportError(
+            f"a policy of pipelines.marl needs the marl extra ({err}); {INSTALL_MARL}"
+        ) from None
     from museum.config import checkpoint_sha256
 
     torch.set_num_threads(1)
