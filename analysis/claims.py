@@ -48,7 +48,7 @@ PAPER_TRIALS = 30
 """trials per arm behind the paper's Fig. 2 and its tracker shares ("30 trials" in Sec. IV)"""
 
 # The smallest effects of interest. Each is the paper's number, the paper's words, or -- where the paper
-# gives neither -- a stated convention; ``THRESHOLD_SOURCES`` says which, and tests/test_claim_verdicts.py
+# gives neither -- a stated convention; ``THRESHOLD_SOURCES`` says which, and tests/analysis/test_claim_verdicts.py
 # pins every value to it.
 TRACK_ALL = 96.0
 """'the track target duration is around 98%': each arm's mean track % at least 98 - 2"""

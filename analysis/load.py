@@ -22,8 +22,8 @@ import pandas as pd
 from museum.analysis.log_files import ROW_CACHE as CACHE
 from museum.analysis.log_files import find_logs
 from museum.config import ACTION_NAMES, PARAMETER_SECTIONS, section_columns
-from museum.metrics import METRIC_NAMES
-from museum.written import write_recorded
+from museum.files.written import write_recorded
+from museum.model.metrics import METRIC_NAMES
 
 ROW_TOPICS = ("/episode/summary", "/robots/weight", "/robots/decision")
 """the channels a row is read from; not the rewards, which share the decisions' chunks but no column of a
@@ -56,7 +56,7 @@ def row_from_log(path: Path) -> dict:
 def _row_from_log(path: Path) -> dict:
     from museum.config import IDENTITY_EXCLUDES, config_columns, flatten, identity_hash
     from museum.logs.reader import LogError, read_events
-    from museum.provenance import UNKNOWN_CODE, episode_key
+    from museum.model.provenance import UNKNOWN_CODE, episode_key
 
     log = read_events(path, ROW_TOPICS)
     row = dict(log.summary["row"])
@@ -124,7 +124,7 @@ def learning_curves(
     out: dict = {}
     weight = weights_per_step(events["/robots/weight"], steps, n_r)
     edges = np.linspace(0, steps, CURVE_BINS + 1).astype(int)
-    from museum.states import state_index
+    from museum.model.states import state_index
 
     s11 = state_index(1, 1, 1, max_robots_state)  # every cap is >= 1, so the target cap does not matter
     dec = events.get("/robots/decision")
@@ -176,8 +176,8 @@ def _read_cache(path: Path) -> dict:
 ROW_SOURCES = (
     "analysis/load.py",
     "config.py",
-    "metrics.py",
-    "states.py",
+    "model/metrics.py",
+    "model/states.py",
     "logs/reader.py",
     "logs/schemas.py",
     "logs/wire.py",
@@ -282,7 +282,7 @@ def load_rows(
     notes: list[str] | None = None,
 ) -> tuple[pd.DataFrame, list[str]]:
     """All readable episodes as a DataFrame, and the problems (one line per unreadable file). Logs not in
-    the row cache are read in ``pool`` (a ``museum.pools.LazyPool``) when given, else in a pool of
+    the row cache are read in ``pool`` (a ``museum.jobs.pools.LazyPool``) when given, else in a pool of
     ``workers`` processes (0: one per CPU) made here; ``while_starting`` runs while its workers start.
     ``notes`` receives one line when cached rows failed their check (their logs are read again)."""
     from museum.logs.reader import log_fingerprint
@@ -319,12 +319,12 @@ def load_rows(
             f"{sum(stale.values())} cached row(s) no longer matched their log or the analysis code "
             f"({where}); read those logs again"
         )
-    from museum.pools import cpu_count
+    from museum.jobs.pools import cpu_count
 
     n = workers or cpu_count()
     if todo:
         if n > 1 and len(todo) > 8:
-            from museum.pools import process_pool
+            from museum.jobs.pools import process_pool
 
             ask_to_read_ahead(todo)
             if pool is not None:

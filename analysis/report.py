@@ -48,11 +48,11 @@ from museum.analysis.stats import (
     share_interval,
     welch_t_test,
 )
-from museum.atomic import write_atomic
 from museum.config import ACTION_NAMES, WORLD_SECTIONS, dotted_columns, identity_diff, section_columns
-from museum.provenance import UNKNOWN_CODE
-from museum.stored import same_value, value_text
-from museum.written import OutputSet
+from museum.files.atomic import write_atomic
+from museum.files.stored import same_value, value_text
+from museum.files.written import OutputSet
+from museum.model.provenance import UNKNOWN_CODE
 
 WORKER_PRELOAD = ("museum.analysis.load", "museum.analysis.figures", "matplotlib.pyplot")
 """what the report's worker processes import once, in the forkserver"""
@@ -632,7 +632,7 @@ def build_report(
     """Write every output into ``out``; returns the number of episodes used (0: nothing readable).
     ``stages`` receives the wall time of each stage; ``allow_mixed_code`` pools the episodes of a cell that
     other code versions made (each such cell is still listed under Problems)."""
-    from museum.pools import LazyPool, cpu_count
+    from museum.jobs.pools import LazyPool, cpu_count
 
     # the forkserver imports what reading and drawing need once, while this process imports what the
     # claims need (``_prepare_claims``): on 2 cores the two overlap
@@ -644,7 +644,7 @@ def prepare(dirs: list[Path]) -> None:
     """Do now what a report over ``dirs`` can do before its last logs exist: import and compose what the
     claims need, read the rows of the logs there already are into their cache (on this core), and start
     the workers' forkserver. ``pipelines.paper`` calls it while its second sweep runs."""
-    from museum.pools import start_server
+    from museum.jobs.pools import start_server
 
     _prepare_claims()
     load_rows(dirs, workers=1)
@@ -849,7 +849,7 @@ def update_readme(readme: Path, table: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """The report's command line; Ctrl-C or SIGTERM ends it within a second, its workers with it, the
     folder's earlier report untouched (exit 130)."""
-    from museum.procs import stop_on_sigterm
+    from museum.files.procs import stop_on_sigterm
 
     stop_on_sigterm()
     try:
@@ -880,7 +880,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"analysis.report: --out {args.out} is one of the report's inputs; give a folder of its own "
               "for the report (e.g. --out <dir>/report).", file=sys.stderr)  # fmt: skip
         return 2
-    from museum.folder_lock import FolderBusy, FolderLock
+    from museum.files.folder_lock import FolderBusy, FolderLock
 
     stages = Stages()
     try:
@@ -893,7 +893,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"analysis.report: {err}", file=sys.stderr)
         return 2
     except OSError as err:
-        from museum.atomic import os_error_text
+        from museum.files.atomic import os_error_text
 
         print(f"analysis.report: {os_error_text(err)}; give a writable --out folder; the report there "
               "before, if any, is left as it was.", file=sys.stderr)  # fmt: skip

@@ -15,7 +15,7 @@ One row per job dir (a folder with ``episodes/`` or Hydra's ``.hydra/``), from w
 on a terminal, CSV otherwise). ``museum-runs diff A B`` compares two jobs (folders) or two selections
 (``KEY=VALUE[;KEY=VALUE]``): the config fields that differ, and each metric's difference with its 95%
 interval and test, paired on the episodes both ran (the same seed and index: the same scene), Welch's
-otherwise. ``museum-runs export --mlflow URI [DIR ...]`` sends stored jobs to MLflow (``museum.tracking``),
+otherwise. ``museum-runs export --mlflow URI [DIR ...]`` sends stored jobs to MLflow (``museum.jobs.tracking``),
 each once. Standard library only for listing, so that it starts at once; ``diff`` uses numpy and scipy.
 """
 
@@ -31,7 +31,7 @@ import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from museum.stored import (
+from museum.files.stored import (
     JOB_METRICS,
     flat_config,
     job_config,
@@ -74,7 +74,7 @@ def job_dirs(dirs: Iterable[Path]) -> list[Path]:
 
 
 def _locked(job: Path | str) -> bool:
-    """A writer holds the job dir's lock right now (``museum.folder_lock``)."""
+    """A writer holds the job dir's lock right now (``museum.files.folder_lock``)."""
     import fcntl
 
     try:
@@ -213,7 +213,7 @@ def catalog(dirs: Iterable[Path]) -> list[dict]:
                        "jobs": {p: [stamp, row, job["_values"]] for (p, stamp, row, _, _), job in
                                 zip(read, jobs[len(jobs) - len(read):], strict=True)}}  # fmt: skip
             try:
-                from museum.written import write_recorded
+                from museum.files.written import write_recorded
 
                 write_recorded(cache_path, json.dumps(content))
             except OSError:
@@ -493,9 +493,9 @@ def export_parser() -> argparse.ArgumentParser:
 
 
 def export(dirs: list[Path], uri: str, experiment: str) -> str:
-    """Send every stored job under ``dirs`` to MLflow (``museum.tracking``): one run per job, nested under
+    """Send every stored job under ``dirs`` to MLflow (``museum.jobs.tracking``): one run per job, nested under
     its sweep's run; a job sent before is updated, never sent twice."""
-    from museum.tracking import Tracker, TrackingError
+    from museum.jobs.tracking import Tracker, TrackingError
 
     try:
         tracker = Tracker(uri, experiment)
@@ -565,7 +565,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def cli() -> None:
     """Console-script entry point (``museum-runs``)."""
-    from museum.procs import stop_on_sigterm
+    from museum.files.procs import stop_on_sigterm
 
     stop_on_sigterm()
     sys.exit(main())

@@ -156,7 +156,7 @@ def error_bars(stats: list[tuple[float, float, float]]) -> np.ndarray:
 
 # The report's tests. scipy.stats takes 0.8-1.4 s to import here, more than the claims it serves; these
 # are its computations on scipy.special's distribution functions (0.3 s), held to scipy.stats' own
-# p-values by tests/test_stats.py.
+# p-values by tests/analysis/test_stats.py.
 
 
 def _t_p(t: float, df: float) -> float:

@@ -17,7 +17,7 @@ defaults:
 hydra:
   callbacks:
     sweep_report:
-      _target_: museum.callbacks.SweepReport
+      _target_: museum.jobs.callbacks.SweepReport
   run:
     dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}${museum_suffix:${hydra.job.override_dirname}}
   sweep:

@@ -1,9 +1,9 @@
 """``python -m museum.bench``: robot-steps per second of each mode, and the cost of logging.
 
-Runs whole jobs through ``museum.job.run_job`` (the worker pool a sweep uses), so the numbers are what
+Runs whole jobs through ``museum.jobs.job.run_job`` (the worker pool a sweep uses), so the numbers are what
 a researcher gets. Usage: ``python -m museum.bench [--episodes N] [--steps S] [--workers W] [--no-logging]``.
 
-After the table, the same model's plain-Python potential-field step (``museum.python_step``: apf at
+After the table, the same model's plain-Python potential-field step (``museum.model.python_step``: apf at
 12 robots / 3 targets, one core) is timed in the same run, and the kernel's learn and apf 12/3 rates are
 printed as multiples of it. ``RATIO_ROUNDS`` rounds each time the two kernel jobs and then the plain step;
 the multiple is the kernel's fastest round over the plain step's fastest (as ``timeit`` and ``--scale``
@@ -40,7 +40,7 @@ from museum.config import (
     ScenarioConfig,
     density_scenario,
 )
-from museum.job import run_job, shutdown_pool
+from museum.jobs.job import run_job, shutdown_pool
 
 SIZES = {
     "2/1": ScenarioConfig(),
@@ -141,9 +141,9 @@ RATIO_ROUNDS = 5
 
 
 def time_python_step(scenario: ScenarioConfig, seconds: float = PYTHON_SECONDS) -> float:
-    """Robot-steps/s of the plain-Python potential-field step (``museum.python_step``, apf, one core): the
+    """Robot-steps/s of the plain-Python potential-field step (``museum.model.python_step``, apf, one core): the
     same model's step in plain Python, for the kernel's rate to be read against."""
-    from museum.python_step import plain_episode, python_steps
+    from museum.model.python_step import plain_episode, python_steps
 
     p, world, wander, targets = plain_episode(Config(mode=ApfMode(), scenario=scenario), 0)
     steps, chunk = 0, 200
@@ -171,7 +171,7 @@ def scale_steps(n: int) -> int:
 def scale_rate(n: int) -> float:
     """Robot-steps/s of one learn episode of n robots at the extended density, one core, no logs; the
     episode's placement and allocation (timed by a one-step episode) not counted."""
-    from museum.episode import run_episode
+    from museum.model.episode import run_episode
 
     scenario = density_scenario(n)
     steps = scale_steps(n)
@@ -196,7 +196,7 @@ def scale_rates(rate_of: Callable[[int], float] = scale_rate, rounds: int = SCAL
 
 def bench_scale() -> None:
     """The --scale table: robot-steps/s and ns per robot-step of learn mode, one core, no logs."""
-    from museum.episode import run_episode
+    from museum.model.episode import run_episode
 
     run_episode(Config(mode=LearnMode(), steps=10), 0)  # compile or load the kernel outside the timings
     rates = scale_rates()
@@ -295,7 +295,7 @@ def multiples_line(base: dict) -> str:
         own = [r[k] / r[0] for r in rounds]
         return f"{statistics.median(own):.0f}x ({min(own):.0f}-{max(own):.0f})"
 
-    return (f"plain-Python potential-field step (museum.python_step, apf 12/3, one core): {python / 1e3:.1f} k "
+    return (f"plain-Python potential-field step (museum.model.python_step, apf 12/3, one core): {python / 1e3:.1f} k "
             f"robot-steps/s, the fastest of {RATIO_ROUNDS} rounds; the kernel's learn 12/3 at its fastest is "
             f"{learn / python:.0f}x that, its apf 12/3 {apf / python:.0f}x; round by round (the kernel's two "
             f"jobs, then the plain step), the median and range: learn {per_round(1)}, apf {per_round(2)}")  # fmt: skip

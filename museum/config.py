@@ -17,7 +17,7 @@ from typing import Any
 
 from omegaconf import MISSING
 
-from museum.states import n_states as count_states
+from museum.model.states import n_states as count_states
 
 TARGET_MOTIONS = ("random_walk", "evasive", "waypoints", "straight")
 """target motion models (docs/spec.md "Targets"); the config group ``targets`` has one file each"""
@@ -238,13 +238,13 @@ class LearnMode:
 @dataclass
 class PolicyMode:
     name: str = "policy"
-    """an outside policy on the museum world (``museum.policy``), stepped through ``museum.env``; which one,
+    """an outside policy on the museum world (``museum.jobs.policy``), stepped through ``museum.env``; which one,
     and how it acts, is the top-level ``policy`` section (so a sweep over modes can set it)"""
 
 
 @dataclass
 class PolicyConfig:
-    """The outside policy of mode=policy (``museum.policy``); no other mode reads it, nor has it in its
+    """The outside policy of mode=policy (``museum.jobs.policy``); no other mode reads it, nor has it in its
     identity."""
 
     factory: str = "museum.policies:constant"
@@ -337,7 +337,7 @@ class RecordConfig:
 @dataclass
 class TrackingConfig:
     name: str = choice("none", ("none", "mlflow"))
-    """'none', or 'mlflow': every job an MLflow run, nested under one parent run per sweep (museum.tracking;
+    """'none', or 'mlflow': every job an MLflow run, nested under one parent run per sweep (museum.jobs.tracking;
     the extra ``pip install -e ".[mlflow]"``)"""
     uri: str = ""
     """the tracking URI; '' = an embedded store, sqlite:///<cwd>/outputs/mlflow.db (no server to start)"""
@@ -357,7 +357,7 @@ class Config:
     """control mode: one of the schemas ApfMode, AdjustMode, LearnMode (config group ``mode``)"""
     learn: LearnConfig = field(default_factory=LearnConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
-    """the outside policy of mode=policy (``museum.policy``)"""
+    """the outside policy of mode=policy (``museum.jobs.policy``)"""
     record: RecordConfig = field(default_factory=RecordConfig)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     episodes: int = num(30, ge=1, le=10**6, integer=True)
@@ -392,10 +392,10 @@ MODE_SCHEMAS: dict[str, type] = {
 MODES = tuple(MODE_SCHEMAS)
 """every control mode a config may name"""
 OUTSIDE_MODES = ("policy",)
-"""the modes whose actions come from outside the compiled loop, through ``museum.env`` (``museum.policy``)"""
+"""the modes whose actions come from outside the compiled loop, through ``museum.env`` (``museum.jobs.policy``)"""
 KERNEL_MODES = tuple(m for m in MODES if m not in OUTSIDE_MODES)
 """the modes whose controller the compiled kernel runs, in the order of their kernel codes
-(museum.kernel_data.MODE_CODES)"""
+(museum.model.kernel_data.MODE_CODES)"""
 HEURISTIC_MODES = tuple(m for m, schema in MODE_SCHEMAS.items() if schema is AdjustMode)
 """the weight-adjusting heuristics of the paper (all, selective): the modes with a ratio"""
 SECTIONS: dict[str, type] = {
@@ -561,7 +561,7 @@ def validate(cfg: Config) -> None:
 
 def _check_policy_fields(policy: PolicyConfig) -> None:
     """The policy's factory has the form PKG.MODULE:FACTORY, and its checkpoint, if any, is a file (whether
-    the factory imports is ``museum.policy.load_factory``'s to say, where the job starts)."""
+    the factory imports is ``museum.jobs.policy.load_factory``'s to say, where the job starts)."""
     import re
 
     factory = policy.factory

@@ -9,7 +9,7 @@ Agents ``robot_0 .. robot_{n-1}``. Actions: ``discrete`` -- an index into ``lear
 choice of attraction weight, held for ``decision_steps`` simulation steps while the behaviour network
 steers; ``velocity`` -- a 2-D velocity in units of the robot's top speed (Box [-1, 1]^2, its norm capped
 at 1), as in MPE. Observations: ``paper`` -- the learner's discrete state (targets, robots) as one index
-(``museum.states``); ``local`` -- (dx, dy) of every target and every other robot, zero where not sensed,
+(``museum.model.states``); ``local`` -- (dx, dy) of every target and every other robot, zero where not sensed,
 then the robot's own velocity. Rewards: the paper's reward terms, TT + NR + WT summed over the held steps,
 plus SC for the change of state. ``infos`` carry the episode's metrics so far. An episode is
 ``cfg.steps`` simulation steps (then truncated); ``reset(seed=s, options={"episode": k})`` starts episode k
@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from museum.config import ACTION_TYPES, OBSERVATION_TYPES, Config, compose, identity, speed_factors
-from museum.metrics import N_SUMS, metrics_from_sums
+from museum.model.metrics import N_SUMS, metrics_from_sums
 
 RENDER_MODES = ("human", "rgb_array", "rerun")
 
@@ -63,8 +63,8 @@ class MuseumParallelEnv(_pettingzoo_base()):
     ):
         from gymnasium import spaces
 
-        from museum import kernel, kernel_data, states
-        from museum.episode import kernel_params
+        from museum.model import kernel, kernel_data, states
+        from museum.model.episode import kernel_params
 
         for name, value, allowed in (
             ("action_type", action_type, ACTION_TYPES),
@@ -118,7 +118,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
     # --- episode -----------------------------------------------------------------------------------------
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        from museum.episode import (
+        from museum.model.episode import (
             episode_streams,
             initial_scene,
             new_memory,
@@ -127,7 +127,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
             onset_targets,
             record_of,
         )
-        from museum.kernel_data import new_sensing
+        from museum.model.kernel_data import new_sensing
 
         self._check_cfg()
         if options is not None and not isinstance(options, dict):
@@ -180,13 +180,13 @@ class MuseumParallelEnv(_pettingzoo_base()):
 
     @property
     def learning_states(self) -> np.ndarray:
-        """Each agent's learning state index now (``museum.states``), whatever the observation type."""
+        """Each agent's learning state index now (``museum.model.states``), whatever the observation type."""
         return self._state.copy()
 
     def record_into(self, trace) -> None:
-        """Record every step of the current episode from now on into ``trace`` (a ``museum.episode.Trace``
+        """Record every step of the current episode from now on into ``trace`` (a ``museum.model.episode.Trace``
         of ``cfg.steps`` rows), as ``museum.run`` records its own episodes; ``reset`` stops it."""
-        from museum.episode import record_of
+        from museum.model.episode import record_of
 
         if trace.weight.shape != (self.cfg.steps, self.n_robots):
             raise ValueError(f"museum env: record_into needs a trace of {self.cfg.steps} steps for "

@@ -1,4 +1,4 @@
-"""Two small outside policies, examples of ``museum.policy``'s contract (``mode=policy``).
+"""Two small outside policies, examples of ``museum.jobs.policy``'s contract (``mode=policy``).
 
 python -m museum.run mode=policy policy.factory=museum.policies:constant
 python -m museum.run mode=policy policy.factory=museum.policies:random policy.action_type=velocity
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 RANDOM_STREAM = 100
-"""spawn key of the random policy's stream beside the episode's own four (``museum.episode.episode_streams``)"""
+"""spawn key of the random policy's stream beside the episode's own four (``museum.model.episode.episode_streams``)"""
 
 
 def constant(env):

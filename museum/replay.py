@@ -16,7 +16,7 @@ def resolve(path: Path, episode: int | None) -> Path:
     if path.is_dir():
         if episode is None:
             raise ValueError(f"{path} is a job dir; name the episode with --episode K")
-        from museum.layout import episode_path
+        from museum.files.layout import episode_path
 
         candidate = episode_path(path, episode)
         if not candidate.exists():
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             print(save_rrd(log, args.save))
         except OSError as err:
-            from museum.atomic import os_error_text
+            from museum.files.atomic import os_error_text
 
             print(f"museum.replay: {os_error_text(err)}; give a writable --save path.", file=sys.stderr)
             return 1

@@ -1,7 +1,7 @@
 """``python -m museum.run``: run the episodes of one configuration (or, with -m, a sweep of them).
 
 The Hydra entry point is thin: it turns the composed config into a validated ``Config`` and calls
-``museum.job.run_job``, the plain function the tests call. A user's mistake or an environment fault is
+``museum.jobs.job.run_job``, the plain function the tests call. A user's mistake or an environment fault is
 one paragraph on stderr and exit status 2 (bad config) or 1 (the job could not run), never a traceback.
 
 In a sweep on the local launcher, a job returns once its episodes are queued in the worker pool and the
@@ -37,7 +37,7 @@ def failure_path(job_dir: Path) -> Path:
 _RUNNING: list = []
 """the job whose episodes are in the worker pool, not yet finished: ``(RunningJob, job_dir, multirun)``"""
 PIPELINE = False
-"""set by ``museum.callbacks.SweepReport`` for a sweep on the local launcher (it finishes the last job): a
+"""set by ``museum.jobs.callbacks.SweepReport`` for a sweep on the local launcher (it finishes the last job): a
 job then returns once its episodes are queued, and the next job finishes it after queueing its own, so
 the workers run episodes while Hydra composes the next job"""
 
@@ -47,7 +47,7 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
     queue its episodes, then finish the job before it). Errors: see the module doc."""
     from hydra.core.hydra_config import HydraConfig
 
-    from museum.job import JobError, start_job, worker_count
+    from museum.jobs.job import JobError, start_job, worker_count
 
     hc = HydraConfig.get()
     job_dir = Path(hc.runtime.output_dir)
@@ -94,7 +94,7 @@ def run_from_hydra(cfg: DictConfig) -> list[dict] | None:
 def finish_running_job() -> list[dict] | None:
     """Wait for the job whose episodes are in the pool and print its table (in a sweep: or record its
     failure); its rows, or None. On Ctrl-C or SIGTERM the job records the stop, and the interrupt goes on."""
-    from museum.job import JobError, format_table
+    from museum.jobs.job import JobError, format_table
 
     if not _RUNNING:
         return None
@@ -124,10 +124,10 @@ def finish_running_job() -> list[dict] | None:
 
 
 def _check_tracker(config) -> None:
-    """The tracker the config asks for answers (museum.tracking), as a ConfigError naming it otherwise."""
+    """The tracker the config asks for answers (museum.jobs.tracking), as a ConfigError naming it otherwise."""
     if config.tracking.name == "none":
         return
-    from museum.tracking import TrackingError, tracker_for
+    from museum.jobs.tracking import TrackingError, tracker_for
 
     try:
         tracker_for(config)
@@ -139,7 +139,7 @@ def _track(config, job_dir: Path, multirun: bool, status: str | None = None, err
     """Send a job to its tracker; a tracker that fails now costs a line, not the job's results."""
     if config is None or config.tracking.name == "none":
         return
-    from museum.tracking import job_done
+    from museum.jobs.tracking import job_done
 
     try:
         job_done(config, job_dir, multirun, status, error)
@@ -150,7 +150,7 @@ def _track(config, job_dir: Path, multirun: bool, status: str | None = None, err
 
 def stop_running_job() -> None:
     """Stop the worker pool now and record the stop of the job whose episodes were in it."""
-    from museum.job import stop_pool
+    from museum.jobs.job import stop_pool
 
     if _RUNNING:
         job, job_dir, multirun = _RUNNING.pop()
@@ -160,9 +160,9 @@ def stop_running_job() -> None:
 
 
 def _record_hydra_files(job_dir: Path, multirun: bool) -> None:
-    """Record in the manifests (``museum.written``) what Hydra wrote for this run: in a sweep, the job dir
+    """Record in the manifests (``museum.files.written``) what Hydra wrote for this run: in a sweep, the job dir
     itself and the sweep's multirun.yaml; the job's ``.hydra`` files."""
-    from museum.written import record
+    from museum.files.written import record
 
     hydra_dir = job_dir / ".hydra"
     if multirun:
@@ -179,7 +179,7 @@ def _record_hydra_files(job_dir: Path, multirun: bool) -> None:
 def _record_failure(job_dir: Path, error: str) -> None:
     import json
 
-    from museum.written import record, write_recorded
+    from museum.files.written import record, write_recorded
 
     log.error("job %s failed: %s", job_dir.name, error)
     path = failure_path(job_dir)
@@ -252,7 +252,7 @@ def _ignore_stops_from_now() -> None:
 
 
 def _end_tracked_sweep(status: str) -> None:
-    from museum.tracking import end_sweep
+    from museum.jobs.tracking import end_sweep
 
     try:
         end_sweep(status)
@@ -273,7 +273,7 @@ def _stop_with_parent() -> None:
     import os
     import signal
 
-    from museum.procs import on_death
+    from museum.files.procs import on_death
 
     parent = os.environ.get(PARENT_ENV, "")
     if parent.isdigit():
@@ -404,13 +404,13 @@ WARM = "--warm"
 
 def warm() -> str:
     """Compile the simulator for this machine into numba's cache, or load it from there: the kernel every
-    episode worker runs (``museum.warm``) and the environment's entry points. The compile takes about a
+    episode worker runs (``museum.jobs.warm``) and the environment's entry points. The compile takes about a
     minute on 2 cores, once per machine (museum says so in one line while it runs); this makes that wait
     part of the set-up instead of the first run. Returns the line to print."""
     import time
 
     start = time.perf_counter()
-    import museum.warm  # noqa: F401  (importing it runs one step of the kernel)
+    import museum.jobs.warm  # noqa: F401  (importing it runs one step of the kernel)
     from museum.config import Config, LearnMode
     from museum.env import parallel_env
 
@@ -441,8 +441,8 @@ def _cli() -> None:
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from museum.atomic import os_error_text
-    from museum.procs import stop_on_sigterm
+    from museum.files.atomic import os_error_text
+    from museum.files.procs import stop_on_sigterm
 
     quick = quick_help(sys.argv[1:])
     if quick is not None:

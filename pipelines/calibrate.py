@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--teams", default="homogeneous,heterogeneous")
     args = ap.parse_args(argv)
     from museum.config import ConfigError
-    from museum.job import run_job, shutdown_pool
+    from museum.jobs.job import run_job, shutdown_pool
 
     try:
         for spec in args.variants:

@@ -44,7 +44,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     cfg = compose([*args.overrides, "mode=learn", "record=none"])
     env = parallel_env(cfg, decision_steps=args.decision_steps)
-    from museum.episode import run_episode  # the built-in learner, for comparison only
+    from museum.model.episode import run_episode  # the built-in learner, for comparison only
 
     print(
         f"{'episode':>8}{'env Q waste %':>15}{'learn waste %':>15}{'env Q track %':>15}{'learn track %':>15}"

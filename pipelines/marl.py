@@ -79,9 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from museum.atomic import os_error_text
     from museum.config import ConfigError
-    from museum.job import JobError
+    from museum.files.atomic import os_error_text
+    from museum.jobs.job import JobError
 
     try:
         return run(args)
@@ -139,8 +139,8 @@ def train_env(cfg, spec: dict):
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from museum.atomic import write_atomic
     from museum.config import compose
+    from museum.files.atomic import write_atomic
 
     torch.set_num_threads(1)  # small networks: one thread is fastest; the evaluation's workers share cores
     out: Path = args.out
@@ -215,7 +215,7 @@ def training_recorder(out: Path, total: int, every: int, progress: bool, done: i
     ``curve.csv`` at the end of every training episode, and a checkpoint every ``every`` agent-steps."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from museum.job import Progress
+    from museum.jobs.job import Progress
 
     class TrainingRecorder(BaseCallback):
         def __init__(self) -> None:
@@ -252,7 +252,7 @@ def evaluate(args: argparse.Namespace, spec: dict, policy: Path) -> Path:
     first 8 hex digits of the policy's SHA-256, as its arm in the report says (a longer training is another
     policy, evaluated beside the first). Returns that job dir."""
     from museum.config import checkpoint_sha256, compose
-    from museum.job import format_table, run_job
+    from museum.jobs.job import format_table, run_job
 
     policy = policy.resolve()  # the job's config names it wherever the job is resumed from
     cfg = compose([*args.overrides, "mode=policy", "policy.factory=museum.pipelines.marl:ppo_policy",

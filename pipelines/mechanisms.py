@@ -92,7 +92,7 @@ def table_row(row: str, folder: Path, base: dict | None) -> tuple[str, dict]:
     from museum.analysis.claims import AGREES, evaluate_claims
     from museum.analysis.models import models_line
     from museum.analysis.report import claims, claims_table
-    from museum.atomic import write_atomic
+    from museum.files.atomic import write_atomic
 
     df = paper_table(folder)
     results = {claim.id: result for claim, result in evaluate_claims(df)}
@@ -116,7 +116,7 @@ def table_row(row: str, folder: Path, base: dict | None) -> tuple[str, dict]:
 
 def write_table(out: Path) -> Path:
     """DIR/mechanisms.md: every row that has logs, in ROWS order, against the baseline's verdicts."""
-    from museum.atomic import write_atomic
+    from museum.files.atomic import write_atomic
 
     text, base = HEADER, None
     for row in ROWS:

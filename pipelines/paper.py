@@ -61,7 +61,7 @@ def check_overrides(overrides: list[str]) -> int:
 
     On more than one core the second preset is checked in a process of its own while this one checks the
     first: composing is Hydra's Python (about 0.15 s a job, 30 jobs), and the user waits for it."""
-    from museum.pools import cpu_count
+    from museum.jobs.pools import cpu_count
     from museum.run import override_problem
 
     problem = override_problem(overrides)  # a group given a non-name, an option whose extra is missing
@@ -70,7 +70,7 @@ def check_overrides(overrides: list[str]) -> int:
     if cpu_count() < 2:
         results = [check_preset(preset, overrides) for preset in PRESETS]
     else:
-        from museum.pools import process_pool, stop_now
+        from museum.jobs.pools import process_pool, stop_now
 
         beside = process_pool(1, preload=("hydra.compose", "museum.config"))
         try:
@@ -122,16 +122,16 @@ def planned_episodes() -> int:
 
 def _entries(out: Path) -> list[Path]:
     """What ``out`` holds besides museum's bookkeeping (its lock and manifest)."""
-    from museum.written import BOOKKEEPING
+    from museum.files.written import BOOKKEEPING
 
     return [p for p in sorted(out.iterdir()) if p.name not in BOOKKEEPING]
 
 
 def refuse_fresh_unless_ours(out: Path) -> None:
     """Raise PipelineError, naming what, if ``--fresh`` may not empty ``out``: it is not a folder, or not one
-    the pipeline made, or it holds anything that no manifest of museum's names (``museum.written``)."""
-    from museum.folder_lock import LOCK_FILE
-    from museum.written import unrecorded
+    the pipeline made, or it holds anything that no manifest of museum's names (``museum.files.written``)."""
+    from museum.files.folder_lock import LOCK_FILE
+    from museum.files.written import unrecorded
 
     if not out.exists():
         return
@@ -158,8 +158,8 @@ def refuse_fresh_unless_ours(out: Path) -> None:
 def clear_for_fresh(out: Path) -> None:
     """Delete exactly what museum recorded writing in ``out``; refuse, deleting nothing, if it holds
     anything else."""
-    from museum.folder_lock import LOCK_FILE
-    from museum.written import remove_recorded
+    from museum.files.folder_lock import LOCK_FILE
+    from museum.files.written import remove_recorded
 
     refuse_fresh_unless_ours(out)  # again, right before deleting: the folder may have changed meanwhile
     if out.exists():
@@ -172,7 +172,7 @@ def prepare_out(out: Path, fresh: bool) -> None:
         raise PipelineError(f"--out {out} exists and is not a directory; give a folder for the results.")
     if fresh:
         clear_for_fresh(out)
-    from museum.written import record, write_recorded
+    from museum.files.written import record, write_recorded
 
     new = not out.exists() or not _entries(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -336,14 +336,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cap", type=int, default=POWER_CAP, help="--powered: episodes per job at most")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both sweeps")
     args = ap.parse_args(argv)
-    from museum.procs import stop_on_sigterm
+    from museum.files.procs import stop_on_sigterm
 
     stop_on_sigterm()
     if args.cap < 1:
         print(f"pipelines.paper: --cap {args.cap} is not allowed; give the most episodes per job "
               f"--powered may run, a whole number of at least 1 (default {POWER_CAP}).", file=sys.stderr)  # fmt: skip
         return 2
-    from museum.folder_lock import FolderBusy, FolderLock
+    from museum.files.folder_lock import FolderBusy, FolderLock
 
     if args.out.exists() and not args.out.is_dir():
         print(f"pipelines.paper: --out {args.out} exists and is not a directory; give a folder for the "
@@ -367,7 +367,7 @@ def main(argv: list[str] | None = None) -> int:
 def refused(err: Exception) -> int:
     """One line for why the pipeline cannot start, and its exit status: 2 for the user's arguments, 1 for a
     folder that is busy or cannot be written."""
-    from museum.atomic import os_error_text
+    from museum.files.atomic import os_error_text
 
     if isinstance(err, OSError):
         print(f"pipelines.paper: {os_error_text(err)}; give a writable --out folder.", file=sys.stderr)
@@ -377,7 +377,7 @@ def refused(err: Exception) -> int:
 
 
 def _main(args: argparse.Namespace) -> int:
-    from museum.procs import stop_on_sigterm
+    from museum.files.procs import stop_on_sigterm
 
     stages = {}
     start = time.perf_counter()

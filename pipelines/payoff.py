@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from museum.config import Config, LearnMode
-from museum.metrics import N_SUMS, SUM_WASTE_STEPS
+from museum.model.metrics import N_SUMS, SUM_WASTE_STEPS
 
 NAMES = "SML"  # one letter each of museum.config.ACTION_NAMES
 
@@ -27,9 +27,9 @@ def fixed_policy_episode(
     cfg: Config, k: int, pair: tuple[int, int]
 ) -> tuple[float, list[float], list[float]]:
     """Waste %, reward per 100 steps of each robot, % of steps in (1,1), for one episode of fixed play."""
-    from museum import episode as ep
-    from museum import states
-    from museum.kernel_data import DECISION_COLUMN
+    from museum.model import episode as ep
+    from museum.model import states
+    from museum.model.kernel_data import DECISION_COLUMN
 
     streams = ep.episode_streams(cfg.seed, k)
     scene = ep.initial_scene(cfg, streams)
@@ -79,9 +79,9 @@ def main(argv: list[str] | None = None) -> int:
                 "pipelines.payoff: needs the simplest scenario (2 robots) and three weights", file=sys.stderr
             )
             return 2
-        from museum.pools import process_pool
+        from museum.jobs.pools import process_pool
 
-        with process_pool(2, preload=("museum.warm",)) as pool:
+        with process_pool(2, preload=("museum.jobs.warm",)) as pool:
             cells = list(
                 pool.map(
                     _cell, [(cfg, pair, args.episodes) for pair in itertools.product(range(3), repeat=2)]

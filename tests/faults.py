@@ -122,7 +122,7 @@ def cmdline(pid: int) -> str:
 
 
 def pool_workers(pid: int) -> list[int]:
-    """The episode workers of job process ``pid``: the children of its forkserver (museum.pools), or its
+    """The episode workers of job process ``pid``: the children of its forkserver (museum.jobs.pools), or its
     own children other than multiprocessing's helpers when the workers were forked directly."""
     kids = children(pid)
     servers = [c for c in kids if "forkserver" in cmdline(c)]
@@ -160,7 +160,7 @@ def wait_for(condition: Callable[[], bool], timeout: float) -> bool:
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
     """Every file below ``folder`` with its size and mtime (to show nothing was touched); a folder's lock
     is left out: every writer that tries the folder takes it, if only to be refused."""
-    from museum.folder_lock import LOCK_FILE
+    from museum.files.folder_lock import LOCK_FILE
 
     return {
         str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
@@ -209,12 +209,12 @@ def report(tmp: Path, *dirs: Path, out: str = "report"):
 def _fresh_with_bad_override(tmp: Path, inside: str, ours: bool):
     """``paper --fresh mode=bogus`` on D, a folder museum's pipeline made, holding the file ``inside`` (recorded
     as museum's when ``ours``). Returns the run and whether that file is still there."""
-    from museum.written import record
+    from museum.files.written import record
 
     (tmp / "D" / inside).parent.mkdir(parents=True)
     (tmp / "D" / ".museum-paper").write_text("{}")
     (tmp / "D" / inside).write_text("x")
-    if ours:  # as museum records what it writes (museum.written)
+    if ours:  # as museum records what it writes (museum.files.written)
         record(tmp / "D", ".museum-paper", f"{Path(inside).parent}/")
         record((tmp / "D" / inside).parent, Path(inside).name)
     proc = run_module("museum.pipelines.paper", "--out", "D", "--fresh", "mode=bogus", cwd=tmp)
@@ -799,7 +799,7 @@ def command_line_refuses_bad_numbers(tmp: Path):
 @case(10, "run_job(Config(mode=AdjustMode(ratio=1.5))) and a Config changed after it was built: ConfigError")
 def python_configs_are_checked(tmp: Path):
     from museum.config import AdjustMode, Config, ConfigError, LearnMode
-    from museum.job import run_job
+    from museum.jobs.job import run_job
 
     seen = []
     try:

@@ -73,7 +73,7 @@ def test_multirun_over_all_modes(tmp_path):
 
 
 def test_resume_redoes_only_missing_episodes(tmp_path, small_cfg):
-    from museum.job import episode_path, run_job
+    from museum.jobs.job import episode_path, run_job
 
     cfg = small_cfg("apf", steps=300)
     cfg.episodes = 3
@@ -89,7 +89,7 @@ def test_resume_redoes_only_missing_episodes(tmp_path, small_cfg):
 
 
 def test_resume_never_overwrites_a_file_museum_did_not_write(tmp_path, small_cfg):
-    from museum.job import JobError, episode_path, run_job
+    from museum.jobs.job import JobError, episode_path, run_job
 
     cfg = small_cfg("apf", steps=300)
     run_job(cfg, tmp_path)
@@ -136,15 +136,15 @@ def test_a_launcher_that_fails_is_one_paragraph_naming_the_launcher_and_what_to_
         "under hydra.launcher (the launcher=... presets are in conf/launcher/); HYDRA_FULL_ERROR=1 shows the trace."
     )
     # not a launcher's: our own code, or a full disk met inside a plugin (the writable-dir message says that)
-    assert launcher_error_text(raise_inside("museum.job", ValueError("x"))) is None
+    assert launcher_error_text(raise_inside("museum.jobs.job", ValueError("x"))) is None
     full = OSError(28, "No space left on device", "/out/sweep.json")
     assert launcher_error_text(raise_inside("hydra_plugins.hydra_joblib_launcher._core", full)) is None
 
 
 def test_far_more_workers_than_cores_is_refused(tmp_path, small_cfg):
     from museum.config import ConfigError
-    from museum.job import run_job
-    from museum.pools import cpu_count
+    from museum.jobs.job import run_job
+    from museum.jobs.pools import cpu_count
 
     cfg = small_cfg("apf", steps=100)
     cfg.workers = 4 * cpu_count() + 1
@@ -156,7 +156,7 @@ def test_far_more_workers_than_cores_is_refused(tmp_path, small_cfg):
 def test_a_job_whose_logs_would_not_fit_on_the_disk_is_refused_naming_both(tmp_path, small_cfg, monkeypatch):
     import shutil
 
-    from museum.job import JobError, disk_estimate, run_job
+    from museum.jobs.job import JobError, disk_estimate, run_job
 
     cfg = small_cfg("apf", steps=2000)
     cfg.episodes = 1000
@@ -174,7 +174,7 @@ def test_a_job_whose_logs_would_not_fit_on_the_disk_is_refused_naming_both(tmp_p
 
 
 def test_the_disk_estimate_bounds_a_real_log(tmp_path, small_cfg):
-    from museum.job import disk_estimate, episode_path, run_job
+    from museum.jobs.job import disk_estimate, episode_path, run_job
 
     for mode in ("learn", "apf"):
         cfg = small_cfg(mode, steps=5000)

@@ -78,7 +78,7 @@ def test_every_option_composes_into_a_valid_config(hydra_conf, group, option):
 def test_every_target_motion_model_has_its_conf_file_and_kernel_code():
     from museum.config import TARGET_MOTIONS
     from museum.config import compose as museum_compose
-    from museum.kernel_data import MOTION_CODES
+    from museum.model.kernel_data import MOTION_CODES
 
     files = {p.stem for p in (CONF_DIR / "targets").glob("*.yaml")}
     assert files == set(TARGET_MOTIONS) == set(MOTION_CODES)

@@ -11,7 +11,7 @@ from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 from museum.config import AdjustMode, ApfMode, Config, LearnMode, ScenarioConfig  # noqa: E402
 from museum.env import parallel_env  # noqa: E402
-from museum.episode import run_episode  # noqa: E402
+from museum.model.episode import run_episode  # noqa: E402
 
 SMALL = dict(steps=300, episodes=1)
 EXTENDED = ScenarioConfig(name="extended", arena=6.0, n_robots=6, n_targets=3)
@@ -85,7 +85,7 @@ def test_rewards_are_the_paper_terms_on_a_hand_built_scene():
     env.world.target_xy[:] = [[2.0, 2.0]]
     env.world.speed[:] = 0.0  # hold the scene still
     env.p = env.p._replace(target_speed=0.0, target_noise=0.0)
-    from museum import kernel
+    from museum.model import kernel
 
     kernel.observe(env.world, env.sensing, env._state, env.p)
     _, rewards, *_ = env.step({"robot_0": 0, "robot_1": 2})
@@ -117,7 +117,7 @@ def test_local_observation_by_hand():
     env.reset(seed=0)
     env.world.robot_xy[:] = [[1.0, 1.0], [1.5, 1.0], [3.5, 3.5]]
     env.world.target_xy[:] = [[1.0, 1.6]]
-    from museum import kernel
+    from museum.model import kernel
 
     kernel.observe(env.world, env.sensing, env._state, env.p)
     kernel.local_observation(env.world, env.sensing, env.p, env._local)

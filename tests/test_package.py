@@ -27,7 +27,7 @@ def seed_kernel_cache(checkout: Path, installed: Path) -> None:
     run loads it instead of compiling it again for a minute. numba takes a cache entry when the source file
     has the stamp (mtime, size) it was compiled from, so each installed module that has entries gets its
     checkout twin's mtime; a module whose bytes differ keeps its own size and is compiled as a user's
-    first run would. The stamp of the values the kernel was built with goes too (``museum.jit_cache``).
+    first run would. The stamp of the values the kernel was built with goes too (``museum.model.jit_cache``).
     What the wheel test checks (configs found, every entry point run) does not depend on where the
     compiled kernel came from."""
     import shutil
@@ -106,7 +106,7 @@ def test_the_wheel_runs_every_entry_point_from_anywhere(wheel_venv):
 
 
 def test_a_checkout_records_its_commit_and_whether_it_was_dirty(tmp_path, small_cfg):
-    from museum.job import episode_path, run_job
+    from museum.jobs.job import episode_path, run_job
     from museum.logs.reader import read_episode
 
     cfg = small_cfg("apf", steps=100)
@@ -159,15 +159,15 @@ def test_planning_and_checking_jobs_never_loads_the_compiler():
     each start, on the path before the first episode). Only running an episode does."""
     code = (
         "import sys\n"
-        "import museum.job, museum.run, museum.callbacks, museum.logs.writer, museum.logs.reader\n"
+        "import museum.jobs.job, museum.run, museum.jobs.callbacks, museum.logs.writer, museum.logs.reader\n"
         "import museum.analysis.load, museum.analysis.report, museum.pipelines.paper\n"
         "from museum.config import compose\n"
-        "from museum.episode import memory_estimate\n"
+        "from museum.model.episode import memory_estimate\n"
         "memory_estimate(compose(['scenario=extended']), record=True)\n"
-        "print(sorted(m for m in ('numba', 'museum.kernel', 'llvmlite') if m in sys.modules))\n"
-        "from museum.episode import run_episode\n"
+        "print(sorted(m for m in ('numba', 'museum.model.kernel', 'llvmlite') if m in sys.modules))\n"
+        "from museum.model.episode import run_episode\n"
         "run_episode(compose(['steps=10']), 0)\n"
-        "print('museum.kernel' in sys.modules)\n"
+        "print('museum.model.kernel' in sys.modules)\n"
     )
     assert python_prints(code) == ["[]", "True"]
 
@@ -248,12 +248,12 @@ def test_warm_loads_the_simulator_and_the_envs_entry_points_and_runs_nothing(tmp
     code = (
         "import sys; sys.argv = ['museum-run', '--warm']; from museum.run import cli; cli(); "
         "from hydra.core.global_hydra import GlobalHydra; "
-        "print(sorted(m for m in ('museum.warm', 'museum.env') if m in sys.modules), "
+        "print(sorted(m for m in ('museum.jobs.warm', 'museum.env') if m in sys.modules), "
         "GlobalHydra.instance().is_initialized())"
     )
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     line, loaded = proc.stdout.splitlines()
     assert line.startswith("museum-run --warm: the simulator is in numba's cache (")
-    assert loaded == "['museum.env', 'museum.warm'] False"  # and Hydra never set up to compose
+    assert loaded == "['museum.env', 'museum.jobs.warm'] False"  # and Hydra never set up to compose
     assert not any(tmp_path.iterdir())  # no outputs/ run dir

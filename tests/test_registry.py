@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from museum.config import CONF_DIR, KERNEL_MODES, MODE_SCHEMAS, MODES, OUTSIDE_MODES, TARGET_MOTIONS
-from tests import test_kernel, test_twins
+from tests.model import test_kernel, test_twins
 
 
 def parametrised_values(module, argname: str) -> set:
@@ -52,7 +52,7 @@ def test_every_motion_model_has_twin_tests():
 
 
 def test_every_metric_comes_from_the_kernels_sums_and_from_the_logged_masks():
-    from museum.metrics import METRIC_NAMES, N_SUMS, episode_metrics, metrics_from_sums
+    from museum.model.metrics import METRIC_NAMES, N_SUMS, episode_metrics, metrics_from_sums
 
     masks = np.array([[[1], [3]], [[0], [2]]], dtype=np.uint32)  # 2 steps, 2 robots, 2 targets
     assert tuple(episode_metrics(masks, 2)) == METRIC_NAMES
@@ -60,8 +60,8 @@ def test_every_metric_comes_from_the_kernels_sums_and_from_the_logged_masks():
 
 
 def test_every_metric_summarises_a_job_in_the_catalog_and_mlflow():
-    from museum.metrics import METRIC_NAMES
-    from museum.stored import JOB_METRICS
+    from museum.files.stored import JOB_METRICS
+    from museum.model.metrics import METRIC_NAMES
 
     assert JOB_METRICS == (*METRIC_NAMES, "weight_diff_level")
 

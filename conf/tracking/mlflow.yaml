@@ -1,4 +1,4 @@
-# Every job an MLflow run, nested under one parent run per sweep (museum.tracking). Needs the extra:
+# Every job an MLflow run, nested under one parent run per sweep (museum.jobs.tracking). Needs the extra:
 #   pip install -e ".[mlflow]"
 # uri '' is an embedded store, sqlite:///<cwd>/outputs/mlflow.db; or a server: tracking.uri=http://host:5000
 name: mlflow

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from museum.kernel_data import VELOCITY_COLUMNS
 from museum.logs.schemas import (
     EVENT_TOPICS,
     LIGHT_TOPICS,
@@ -23,7 +22,8 @@ from museum.logs.schemas import (
     world_state_class,
 )
 from museum.logs.wire import decode_blocks
-from museum.metrics import mask_words
+from museum.model.kernel_data import VELOCITY_COLUMNS
+from museum.model.metrics import mask_words
 
 
 class LogError(ValueError):
@@ -37,7 +37,7 @@ class EpisodeLog:
     path: Path
     robot_xy: np.ndarray  # (steps, n_r, 2) float32
     target_xy: np.ndarray  # (steps, n_t, 2) float32
-    observed: np.ndarray  # (steps, n_r, words) uint32 bit masks (museum.metrics.mask_words)
+    observed: np.ndarray  # (steps, n_r, words) uint32 bit masks (museum.model.metrics.mask_words)
     weight: np.ndarray  # (steps, n_r) float32
     state: np.ndarray  # (steps, n_r) uint8
     dt: float

@@ -113,7 +113,7 @@ def _send_observing(rec, log: EpisodeLog, times, colors: np.ndarray) -> None:
     """One segment robot -> target for every observation of every step."""
     import rerun as rr
 
-    from museum.metrics import observation_bits
+    from museum.model.metrics import observation_bits
 
     steps = log.observed.shape[0]
     t_idx, r_idx, j_idx = np.nonzero(observation_bits(log.observed, log.target_xy.shape[1]))
@@ -219,7 +219,7 @@ def blueprint(log: EpisodeLog):
 def save_rrd(log: EpisodeLog, out: str | Path) -> Path:
     """Write the recording of ``log`` to ``out`` (.rrd), atomically."""
 
-    from museum.atomic import atomic_open
+    from museum.files.atomic import atomic_open
 
     out = Path(out)
     rec = recording_for(log)

@@ -13,10 +13,8 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, IndexType, Writer
 from mcap_protobuf.schema import register_schema
 
-from museum.atomic import atomic_open
 from museum.config import Config, identity, identity_hash, velocity_policy
-from museum.episode import EpisodeResult, episode_row
-from museum.kernel_data import DECISION_COLUMN, N_DECISION_FIELDS
+from museum.files.atomic import atomic_open
 from museum.logs.schemas import (
     FULL_RATE_TOPICS,
     SUMMARY_SCHEMA,
@@ -26,8 +24,10 @@ from museum.logs.schemas import (
     world_state_class,
 )
 from museum.logs.wire import encode_block
-from museum.provenance import provenance
-from museum.states import state_counts
+from museum.model.episode import EpisodeResult, episode_row
+from museum.model.kernel_data import DECISION_COLUMN, N_DECISION_FIELDS
+from museum.model.provenance import provenance
+from museum.model.states import state_counts
 
 PROFILE = "museum"
 

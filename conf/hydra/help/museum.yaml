@@ -25,7 +25,7 @@ template: |
                 sel10, sel50 the paper's selective-adjust arms (ratio 0.1, 0.5)
                 learn        the learning controller with coordination (default)
                 learn_nc     the learning controller without coordination
-                policy       an outside policy: policy.factory=PKG.MODULE:FACTORY (museum.policy)
+                policy       an outside policy: policy.factory=PKG.MODULE:FACTORY (museum.jobs.policy)
     team        homogeneous (default), heterogeneous (robot 0 is 30% faster)
     scenario    simplest (4 m, 1 target, 2 robots; default), extended (6 m, 3 targets, 12 robots),
                 large12, large24, large48, large96 (the extended density at 12-96 robots, n / 4 targets)
