@@ -47,11 +47,28 @@ def seed_kernel_cache(checkout: Path, installed: Path) -> None:
             os.utime(target, ns=(stat.st_atime_ns, stat.st_mtime_ns))
 
 
-@pytest.fixture(scope="module")
-def wheel_venv(tmp_path_factory):
+@pytest.fixture(scope="session")
+def wheel_venv(tmp_path_factory, request):
+    """The wheel installed into a venv, once per test run: under pytest-xdist the first worker that needs it
+    builds it in the run's shared folder while the others wait on a lock, then all use it."""
+    import fcntl
+
+    worker = getattr(request.config, "workerinput", None)
+    if worker is None:  # one process: a folder of this run's own
+        return _wheel_venv(tmp_path_factory.mktemp("wheel"))
+    shared = tmp_path_factory.getbasetemp().parent / "wheel"  # this run's folder, beside each worker's
+    shared.mkdir(exist_ok=True)
+    with open(shared / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (shared / "ready").exists():
+            _wheel_venv(shared)
+            (shared / "ready").touch()
+    return shared / "venv", shared / "elsewhere"
+
+
+def _wheel_venv(tmp: Path) -> tuple[Path, Path]:
     import shutil
 
-    tmp = tmp_path_factory.mktemp("wheel")
     src = tmp / "src"  # a clean copy: pip builds in-tree, and a stale build/ would hide a missing file
     junk = shutil.ignore_patterns(
         ".venv", ".git", "build", "dist", "outputs", "*.egg-info", "__pycache__", ".*cache"
@@ -69,7 +86,9 @@ def wheel_venv(tmp_path_factory):
     (site / "museum_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     subprocess.run([sys.executable, "-m", "pip", "--python", str(venv / "bin" / "python"), "install", "--no-deps",
                     "-q", str(wheel)], check=True, capture_output=True)  # fmt: skip
-    seed_kernel_cache(ROOT / "museum", site / "museum")
+    for cache in (ROOT / "museum").glob("**/__pycache__"):  # the kernel's subpackage, wherever it is
+        package = cache.parent.relative_to(ROOT)
+        seed_kernel_cache(ROOT / package, site / package)
     work = tmp / "elsewhere"
     work.mkdir()
     return venv, work
