@@ -88,7 +88,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
         self.p = kernel_params(cfg)._replace(
             mode=kernel_data.EXTERNAL, external_velocity=action_type == "velocity"
         )
-        self.n_states = states.n_states(self.p.cap_t, self.p.cap_r)
+        self.n_states = states.n_states(self.p.max_targets_state, self.p.max_robots_state)
         self._speed_factor = np.asarray(speed_factors(cfg), dtype=np.float64)
         self._speed = self._speed_factor * s.robot_speed
         if action_type == "discrete":
@@ -299,7 +299,7 @@ class MuseumParallelEnv(_pettingzoo_base()):
             return None
         if self.render_mode in ("rgb_array", "human"):
             frame = top_view(self.world.robot_xy, self.world.target_xy, self.cfg.scenario.arena,
-                             self.cfg.scenario.body_diameter, self.p.sense_r)  # fmt: skip
+                             self.cfg.scenario.body_diameter, self.p.sense_radius)  # fmt: skip
             if self.render_mode == "rgb_array":
                 return frame
             self._show(frame)

@@ -35,7 +35,7 @@ def fixed_policy_episode(
     scene = ep.initial_scene(cfg, streams)
     p = ep.kernel_params(cfg)._replace(alpha=0.0, explore=0.0, coordination=False)
     n_r, steps = cfg.scenario.n_robots, cfg.steps
-    n_s = states.n_states(p.cap_t, p.cap_r)
+    n_s = states.n_states(p.max_targets_state, p.max_robots_state)
     s11 = ep.state_index(cfg, 1, 1)
     trace = ep.new_trace(steps, n_r, cfg.scenario.n_targets, 3, learning=True)
     factors = np.asarray(ep.speed_factors(cfg), dtype=np.float64)

@@ -84,18 +84,18 @@ def test_rewards_are_the_paper_terms_on_a_hand_built_scene():
     env.world.robot_xy[:] = [[1.75, 2.0], [2.25, 2.0]]
     env.world.target_xy[:] = [[2.0, 2.0]]
     env.world.speed[:] = 0.0  # hold the scene still
-    env.p = env.p._replace(target_speed=0.0, target_noise=0.0)
+    env.p = env.p._replace(target_speed=0.0, target_heading_noise=0.0)
     from museum.model import kernel
 
     kernel.observe(env.world, env.sensing, env._state, env.p)
     _, rewards, *_ = env.step({"robot_0": 0, "robot_1": 2})
-    per_step = env.p.r_tt + env.p.r_nr + env.p.r_wt
+    per_step = env.p.reward_track_step + env.p.reward_near_robot_step + env.p.reward_waste_step
     assert rewards == {"robot_0": pytest.approx(5 * per_step), "robot_1": pytest.approx(5 * per_step)}
     assert env.memory.weight.tolist() == [env.weights[0], env.weights[2]]
-    # as if robot 0 had seen nothing before: SC = +1 target * r_sc_t - 1 robot * r_sc_r
+    # as if robot 0 had seen nothing before: SC = +1 target * reward_sc_target - 1 robot * reward_sc_robot
     env._state[0] = 0
     _, rewards, *_ = env.step({"robot_0": 0, "robot_1": 2})
-    assert rewards["robot_0"] == pytest.approx(5 * per_step + env.p.r_sc_t - env.p.r_sc_r)
+    assert rewards["robot_0"] == pytest.approx(5 * per_step + env.p.reward_sc_target - env.p.reward_sc_robot)
     assert rewards["robot_1"] == pytest.approx(5 * per_step)
 
 

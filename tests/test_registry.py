@@ -71,3 +71,57 @@ def test_every_log_topic_is_full_rate_or_read_by_the_analysis():
 
     assert sorted(TOPICS) == sorted({*FULL_RATE_TOPICS, *LIGHT_TOPICS})
     assert not set(FULL_RATE_TOPICS) & set(LIGHT_TOPICS)
+
+
+def _other_values(f, value):
+    """Two values of config field ``f`` other than ``value``, within its declared range."""
+    if isinstance(value, bool):
+        return [not value]
+    rng = f.metadata["range"]
+    high = rng.high if rng.high < 1e9 else 2 * abs(value) + 1
+    up, down = (value + high) / 2, (value + rng.low) / 2 if rng.low > -1e9 else value - 1
+    if rng.integer or isinstance(value, int):
+        up, down = value + 1, value - 1
+    return [up, down]
+
+
+def test_every_kernel_parameter_is_named_as_its_config_field_or_says_how_it_is_computed():
+    """One name per parameter: a kernel parameter is its config field's name (``targets.speed`` as
+    ``target_speed``), or in ``COMPUTED_PARAMS`` with its computation. And that field, changed alone, moves
+    that parameter alone: no two fields reach each other's parameters."""
+    import dataclasses
+
+    from museum.config import SECTIONS, AdjustMode, Config, ConfigError, LearnMode
+    from museum.model.episode import kernel_params
+    from museum.model.kernel_data import COMPUTED_PARAMS, KernelParams
+
+    names = {f.name: (section, f) for section, schema in SECTIONS.items() for f in dataclasses.fields(schema)}
+    names |= {f"target_{f.name}": ("targets", f) for f in dataclasses.fields(SECTIONS["targets"])}
+    for schema in (AdjustMode, LearnMode):
+        names |= {f.name: ("mode", f) for f in dataclasses.fields(schema) if f.name != "name"}
+    unnamed = [p for p in KernelParams._fields if p not in names and p not in COMPUTED_PARAMS]
+    assert not unnamed, (
+        f"kernel parameters with no config field of their name and no COMPUTED_PARAMS entry: {unnamed}"
+    )
+    assert not set(COMPUTED_PARAMS) - set(KernelParams._fields), "COMPUTED_PARAMS names no kernel parameter"
+    checked = []
+    for param in KernelParams._fields:
+        if param in COMPUTED_PARAMS:
+            continue
+        section, f = names[param]
+        base = Config(mode=AdjustMode(name="all") if f.name in ("ratio", "floor") else LearnMode())
+        holder = base.mode if section == "mode" else getattr(base, section)
+        for value in _other_values(f, getattr(holder, f.name)):
+            try:
+                moved = dataclasses.replace(holder, **{f.name: value})
+                cfg = dataclasses.replace(base, **{section: moved})
+            except ConfigError:
+                continue
+            before, after = kernel_params(base)._asdict(), kernel_params(cfg)._asdict()
+            changed = [k for k in before if before[k] != after[k]]
+            assert changed == [param] and after[param] == value, f"{section}.{f.name} moved {changed}"
+            checked.append(param)
+            break
+    assert len(checked) == len(KernelParams._fields) - len(COMPUTED_PARAMS), set(KernelParams._fields) - set(
+        checked
+    )

@@ -145,21 +145,23 @@ def kernel_params(cfg: Config) -> KernelParams:
     return KernelParams(
         arena=float(s.arena),
         radius=float(s.body_diameter) / 2,
-        sense_r=float(s.sense_radius),
-        robot_r=float(s.robot_sense_radius if s.robot_sense_radius is not None else s.sense_radius),
+        sense_radius=float(s.sense_radius),
+        robot_sense_radius=float(
+            s.robot_sense_radius if s.robot_sense_radius is not None else s.sense_radius
+        ),
         dt=float(s.dt),
         target_motion=MOTION_CODES[cfg.targets.motion],
         target_speed=float(cfg.targets.speed),
-        target_noise=float(cfg.targets.heading_noise),
+        target_heading_noise=float(cfg.targets.heading_noise),
         evade_radius=float(cfg.targets.evade_radius),
         evade_speed=float(cfg.targets.evade_speed),
         dwell_mean=float(cfg.targets.dwell),
-        wander_noise=float(b.wander_turn_noise),
+        wander_turn_noise=float(b.wander_turn_noise),
         wander_gain=float(b.wander_gain),
         full_speed_force=float(b.full_speed_force),
-        repel_below=float(b.attract_repel_below),
-        full_at=float(b.attract_full_at),
-        robot_gain=float(b.robot_repulsion_gain),
+        attract_repel_below=float(b.attract_repel_below),
+        attract_full_at=float(b.attract_full_at),
+        robot_repulsion_gain=float(b.robot_repulsion_gain),
         wall_range=float(b.wall_range),
         wall_gain=float(b.wall_gain),
         max_accel=float(b.max_accel),
@@ -175,7 +177,7 @@ def kernel_params(cfg: Config) -> KernelParams:
         coordination=bool(isinstance(m, LearnMode) and m.coordination),
         alpha=float(learn.alpha),
         gamma=float(learn.gamma),
-        reselect=int(learn.reselect_steps),
+        reselect_steps=int(learn.reselect_steps),
         explore=float(learn.explore),
         freeze_margin=float(learn.freeze_margin),
         freeze_rule=FREEZE_CODES[learn.freeze_rule],
@@ -184,14 +186,14 @@ def kernel_params(cfg: Config) -> KernelParams:
         gamma_steps=int(learn.gamma_steps),
         credit_first=learn.tracking_credit == "first",
         contest_delay=int(learn.contest_delay),
-        reselect_exponent=float(learn.reselect_speed_exponent),
-        r_tt=float(learn.reward_track) * learn.time_unit,
-        r_nr=float(learn.reward_near_robot) * learn.time_unit,
-        r_sc_t=float(learn.reward_sc_target),
-        r_sc_r=float(learn.reward_sc_robot),
-        r_wt=float(learn.reward_waste) * learn.time_unit,
-        cap_t=int(learn.max_targets_state),
-        cap_r=int(learn.max_robots_state),
+        reselect_speed_exponent=float(learn.reselect_speed_exponent),
+        reward_track_step=float(learn.reward_track) * learn.time_unit,
+        reward_near_robot_step=float(learn.reward_near_robot) * learn.time_unit,
+        reward_sc_target=float(learn.reward_sc_target),
+        reward_sc_robot=float(learn.reward_sc_robot),
+        reward_waste_step=float(learn.reward_waste) * learn.time_unit,
+        max_targets_state=int(learn.max_targets_state),
+        max_robots_state=int(learn.max_robots_state),
     )
 
 
@@ -384,7 +386,7 @@ def run_episode(cfg: Config, episode: int, record: bool = False) -> EpisodeResul
     weights_of_action = action_weights(cfg)
     n_a = weights_of_action.shape[0]
     p = kernel_params(cfg)
-    n_s = states.n_states(p.cap_t, p.cap_r)
+    n_s = states.n_states(p.max_targets_state, p.max_robots_state)
     learning = isinstance(cfg.mode, LearnMode)
     trace = new_trace(steps if record else 0, n_r, n_t, n_a, learning)
     factors = np.asarray(speed_factors(cfg), dtype=np.float64)

@@ -79,7 +79,7 @@ def grid_side(n_bodies: int, p: KernelParams) -> int:
     """Cells per side of the sensing grid: each cell wider than the largest sensing radius (by a margin far
     above the rounding of ``cell_column``, so two bodies within reach are never two columns apart), and no
     more cells than n_bodies / BODIES_PER_CELL."""
-    reach = max(p.sense_r, p.robot_r)
+    reach = max(p.sense_radius, p.robot_sense_radius)
     if p.target_motion == EVASIVE:
         reach = max(reach, p.evade_radius)
     side = 1
@@ -219,8 +219,8 @@ def gather(
 
 @compiled
 def pair_with(i: int, m: int, reach2: float, xy: np.ndarray, sensing: Sensing) -> None:
-    """Robots i and m: if within robot_r (squared distance below ``reach2``), each joins the other's near
-    list with their distance (one square root for the pair, not one in each list)."""
+    """Robots i and m: if within robot_sense_radius (squared distance below ``reach2``), each joins the
+    other's near list with their distance (one square root for the pair, not one in each list)."""
     dx = xy[m, 0] - xy[i, 0]
     dy = xy[m, 1] - xy[i, 1]
     d2 = dx * dx + dy * dy
@@ -301,8 +301,8 @@ def measure_distances(world: World, sensing: Sensing, p: KernelParams) -> bool:
     side = grid_side(n_r + n_t, p)
     per_metre = side / p.arena
     sense_r2, robot_r2 = (
-        list_reach_squared(SEEN, p.sense_r, sensing),
-        list_reach_squared(NEAR, p.robot_r, sensing),
+        list_reach_squared(SEEN, p.sense_radius, sensing),
+        list_reach_squared(NEAR, p.robot_sense_radius, sensing),
     )
     need = sensing.need
     need[SEEN] = 0
@@ -400,7 +400,7 @@ def compare_shared(i: int, m: int, sensing: Sensing) -> None:
 @compiled
 def sense_robot(i: int, sensing: Sensing) -> None:
     """Robot i's observation mask, and its conflicts with the robots before it (each pair once, both
-    flags): a detected robot observes a target this robot observes (it is within sense_r of it: observing
+    flags): a detected robot observes a target this robot observes (it is within sense_radius of it: observing
     it means exactly that), and which of the two is the farther from such a target."""
     observe_targets(i, sensing)
     sensing.conflict[i] = False
@@ -428,7 +428,7 @@ def sense(world: World, sensing: Sensing, p: KernelParams) -> bool:
 @compiled
 def learning_state(i: int, sensing: Sensing, p: KernelParams) -> int:
     """Robot i's learning state from what it senses (museum.model.states)."""
-    return state_index(sensing.n_targets[i], sensing.n_robots[i], p.cap_t, p.cap_r)
+    return state_index(sensing.n_targets[i], sensing.n_robots[i], p.max_targets_state, p.max_robots_state)
 
 
 @compiled
@@ -531,19 +531,19 @@ def earns_tracking(i: int, t: int, sensing: Sensing, memory: Memory, p: KernelPa
 def accumulate_rewards(i: int, t: int, sensing: Sensing, memory: Memory, p: KernelParams) -> None:
     """The time-based reward terms of this step: TT tracking a target, NR near a robot, WT in conflict."""
     if earns_tracking(i, t, sensing, memory, p):
-        memory.reward_acc[i, R_TT] += p.r_tt
+        memory.reward_acc[i, R_TT] += p.reward_track_step
     if sensing.n_robots[i] > 0:
-        memory.reward_acc[i, R_NR] += p.r_nr
+        memory.reward_acc[i, R_NR] += p.reward_near_robot_step
     if sensing.conflict[i]:
-        memory.reward_acc[i, R_WT] += p.r_wt
+        memory.reward_acc[i, R_WT] += p.reward_waste_step
 
 
 @compiled
 def state_change_reward(prev_state: int, state: int, p: KernelParams) -> float:
-    """SC: gained targets earn r_sc_t each, gained robots cost r_sc_r each."""
-    a_prev, b_prev = state_counts(prev_state, p.cap_r)
-    m_now, n_now = state_counts(state, p.cap_r)
-    return (m_now - a_prev) * p.r_sc_t - (n_now - b_prev) * p.r_sc_r
+    """SC: gained targets earn reward_sc_target each, gained robots cost reward_sc_robot each."""
+    a_prev, b_prev = state_counts(prev_state, p.max_robots_state)
+    m_now, n_now = state_counts(state, p.max_robots_state)
+    return (m_now - a_prev) * p.reward_sc_target - (n_now - b_prev) * p.reward_sc_robot
 
 
 @compiled
@@ -677,9 +677,11 @@ def decide(i: int, t: int, state: int, memory: Memory, p: KernelParams) -> None:
 @compiled
 def reselect_interval(i: int, memory: Memory, p: KernelParams) -> int:
     """Steps between robot i's decisions in an unchanged state: N, or under M4 max(1, round(N / s_i^k))."""
-    if p.reselect_exponent == 0.0:
-        return p.reselect
-    return max(1, int(math.floor(p.reselect / memory.speed_factor[i] ** p.reselect_exponent + 0.5)))
+    if p.reselect_speed_exponent == 0.0:
+        return p.reselect_steps
+    return max(
+        1, int(math.floor(p.reselect_steps / memory.speed_factor[i] ** p.reselect_speed_exponent + 0.5))
+    )
 
 
 @compiled
@@ -747,7 +749,7 @@ def add_attraction(
     for k in range(sensing.n_targets[i]):
         j, d = sensing.seen[i, k], sensing.seen_d[i, k]
         if d > 0.0:
-            g = w * attraction_profile(d, contact, p.repel_below, p.full_at) / d
+            g = w * attraction_profile(d, contact, p.attract_repel_below, p.attract_full_at) / d
             fx += g * (world.target_xy[j, 0] - world.robot_xy[i, 0])
             fy += g * (world.target_xy[j, 1] - world.robot_xy[i, 1])
     return fx, fy
@@ -762,7 +764,7 @@ def add_repulsion(
     for k in range(sensing.n_robots[i]):
         m, d = sensing.near[i, k], sensing.near_d[i, k]
         if d > 0.0:
-            g = repulsion_profile(d, contact, p.robot_r, p.robot_gain) / d
+            g = repulsion_profile(d, contact, p.robot_sense_radius, p.robot_repulsion_gain) / d
             fx += g * (world.robot_xy[i, 0] - world.robot_xy[m, 0])
             fy += g * (world.robot_xy[i, 1] - world.robot_xy[m, 1])
     return fx, fy
@@ -864,7 +866,7 @@ def move_robot(i: int, vx: float, vy: float, world: World, p: KernelParams) -> N
     lo, hi = p.radius, p.arena - p.radius
     x = world.robot_xy[i, 0] + vx * p.dt
     y = world.robot_xy[i, 1] + vy * p.dt
-    h = world.wander_heading[i] + p.wander_noise * standard_normal(world.rng_wander)
+    h = world.wander_heading[i] + p.wander_turn_noise * standard_normal(world.rng_wander)
     if x < lo or x > hi:
         x = min(max(x, lo), hi)
         h = math.pi - h
@@ -939,7 +941,7 @@ def advance_target(j: int, h: float, speed: float, world: World, p: KernelParams
 @compiled
 def random_walk_target(j: int, world: World, p: KernelParams) -> None:
     """random_walk: Gaussian heading noise at constant speed."""
-    h = world.target_heading[j] + p.target_noise * standard_normal(world.rng_targets)
+    h = world.target_heading[j] + p.target_heading_noise * standard_normal(world.rng_targets)
     advance_target(j, h, p.target_speed, world, p)
 
 
@@ -968,7 +970,7 @@ def evasion(j: int, world: World, sensing: Sensing, p: KernelParams) -> tuple[fl
 def evasive_target(j: int, world: World, sensing: Sensing, p: KernelParams) -> None:
     """evasive: away from the sensed robots at up to evade_speed (|F| >= 1: full); otherwise random walk.
     The heading noise is drawn every step, so the target stream stays aligned across modes."""
-    noise = p.target_noise * standard_normal(world.rng_targets)
+    noise = p.target_heading_noise * standard_normal(world.rng_targets)
     fx, fy = evasion(j, world, sensing, p)
     norm = math.sqrt(fx * fx + fy * fy)
     if norm > 1e-12:

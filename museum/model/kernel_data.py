@@ -57,25 +57,27 @@ VELOCITY_COLUMNS = 2
 
 
 class KernelParams(NamedTuple):
-    """Every scalar of the model, flattened from the config (see ``museum.model.episode.kernel_params``)."""
+    """Every scalar of the model, flattened from the config (``museum.model.episode.kernel_params``). Each
+    field has its config field's name (``targets.speed`` as ``target_speed``), but those in
+    ``COMPUTED_PARAMS``."""
 
     arena: float
     radius: float
-    sense_r: float
-    robot_r: float
+    sense_radius: float
+    robot_sense_radius: float
     dt: float
     target_motion: int
     target_speed: float
-    target_noise: float
+    target_heading_noise: float
     evade_radius: float
     evade_speed: float
     dwell_mean: float
-    wander_noise: float
+    wander_turn_noise: float
     wander_gain: float
     full_speed_force: float
-    repel_below: float
-    full_at: float
-    robot_gain: float
+    attract_repel_below: float
+    attract_full_at: float
+    robot_repulsion_gain: float
     wall_range: float
     wall_gain: float
     max_accel: float
@@ -91,7 +93,7 @@ class KernelParams(NamedTuple):
     coordination: bool
     alpha: float
     gamma: float
-    reselect: int
+    reselect_steps: int
     explore: float
     freeze_margin: float
     freeze_rule: int
@@ -100,14 +102,32 @@ class KernelParams(NamedTuple):
     gamma_steps: int
     credit_first: bool
     contest_delay: int
-    reselect_exponent: float
-    r_tt: float
-    r_nr: float
-    r_sc_t: float
-    r_sc_r: float
-    r_wt: float
-    cap_t: int
-    cap_r: int
+    reselect_speed_exponent: float
+    reward_track_step: float
+    reward_near_robot_step: float
+    reward_sc_target: float
+    reward_sc_robot: float
+    reward_waste_step: float
+    max_targets_state: int
+    max_robots_state: int
+
+
+COMPUTED_PARAMS = {
+    "radius": "scenario.body_diameter / 2",
+    "robot_sense_radius": "scenario.robot_sense_radius, or scenario.sense_radius when that is null",
+    "target_motion": "targets.motion's code (MOTION_CODES)",
+    "dwell_mean": "targets.dwell, the mean of a waypoint target's dwell",
+    "external_velocity": "whether a policy gives the velocities (museum.config.velocity_policy)",
+    "mode": "mode.name's code (MODE_CODES)",
+    "decay_event": 'mode.decay == "event"',
+    "recovery_reset": 'mode.recovery == "reset"',
+    "freeze_rule": "learn.freeze_rule's code (FREEZE_CODES)",
+    "credit_first": 'learn.tracking_credit == "first"',
+    "reward_track_step": "learn.reward_track x learn.time_unit: TT per step",
+    "reward_near_robot_step": "learn.reward_near_robot x learn.time_unit: NR per step",
+    "reward_waste_step": "learn.reward_waste x learn.time_unit: WT per step",
+}
+"""the kernel's parameters that are not one config field under its own name, and what each is"""
 
 
 STREAM_STATE_HI, STREAM_STATE_LO, STREAM_INC_HI, STREAM_INC_LO = range(4)
@@ -199,9 +219,9 @@ class Sensing(NamedTuple):
     target_cell: np.ndarray  # (n_t,) int64 grid cell of each target
     target_first: np.ndarray  # (n_r + n_t + 1,) int64 the same for targets
     targets_by_cell: np.ndarray  # (n_t,) int64
-    seen: np.ndarray  # (n_r, capacity) int64 targets each robot observes (d < sense_r), ascending
+    seen: np.ndarray  # (n_r, capacity) int64 targets each robot observes (d < sense_radius), ascending
     seen_d: np.ndarray  # (n_r, capacity) their distances
-    near: np.ndarray  # (n_r, capacity) int64 robots each robot detects (d < robot_r), ascending
+    near: np.ndarray  # (n_r, capacity) int64 robots each robot detects (d < robot_sense_radius), ascending
     near_d: np.ndarray  # (n_r, capacity) their distances
     pursuers: np.ndarray  # (n_t, capacity) int64 robots within evade_radius of each target (evasive only)
     pursuer_d: np.ndarray  # (n_t, capacity) their distances

@@ -70,12 +70,12 @@ def python_steps(
     tx, ty, target_heading = world.tx, world.ty, world.target_heading
     n_r, n_t = len(rx), len(tx)
     contact = 2.0 * p.radius
-    sense_r, robot_r, gain = p.sense_r, p.robot_r, p.robot_gain
-    repel_below, full_at = p.repel_below, p.full_at
+    sense_r, robot_r, gain = p.sense_radius, p.robot_sense_radius, p.robot_repulsion_gain
+    repel_below, full_at = p.attract_repel_below, p.attract_full_at
     wall_range, wall_gain, arena = p.wall_range, p.wall_gain, p.arena
     lo, hi = p.radius, p.arena - p.radius
     dt, wander_gain, full_speed_force = p.dt, p.wander_gain, p.full_speed_force
-    wander_sd, target_sd, step = p.wander_noise, p.target_noise, p.target_speed * p.dt
+    wander_sd, target_sd, step = p.wander_turn_noise, p.target_heading_noise, p.target_speed * p.dt
     for _ in range(steps):
         # one draw of each stream per step, as many values as the kernel's scalar draws in that order
         wander_noise = rng_wander.standard_normal(n_r).tolist()

@@ -87,9 +87,9 @@ class AdjustWeight(Controller):
 
 
 def state_change_reward(prev_state: int, state: int, p: KernelParams) -> float:
-    """SC: gained targets earn r_sc_t each, gained robots cost r_sc_r each."""
-    (m, n), (a, b) = state_counts(state, p.cap_r), state_counts(prev_state, p.cap_r)
-    return (m - a) * p.r_sc_t - (n - b) * p.r_sc_r
+    """SC: gained targets earn reward_sc_target each, gained robots cost reward_sc_robot each."""
+    (m, n), (a, b) = state_counts(state, p.max_robots_state), state_counts(prev_state, p.max_robots_state)
+    return (m - a) * p.reward_sc_target - (n - b) * p.reward_sc_robot
 
 
 def should_freeze(values, updates, updated: int, change: float, p: KernelParams) -> bool:
@@ -151,9 +151,9 @@ class Learner(Controller):
     def reselect_interval(self, i: int) -> int:
         """N steps; under decision timing (M4) N / s_i^k for robot i's speed factor, rounded, at least 1."""
         p = self.p
-        if p.reselect_exponent == 0.0:
-            return p.reselect
-        return max(1, math.floor(p.reselect / self.speed_factor[i] ** p.reselect_exponent + 0.5))
+        if p.reselect_speed_exponent == 0.0:
+            return p.reselect_steps
+        return max(1, math.floor(p.reselect_steps / self.speed_factor[i] ** p.reselect_speed_exponent + 0.5))
 
     def remember_onsets(self, t: int, sensed: list[Sensed]) -> None:
         for i, s in enumerate(sensed):
@@ -181,11 +181,11 @@ class Learner(Controller):
         """TT tracking a target, NR near a robot, WT in conflict, per step."""
         acc, p = self.acc[i], self.p
         if self.earns_tracking(i, t, sensed):
-            acc[0] += p.r_tt
+            acc[0] += p.reward_track_step
         if sensed.robots:
-            acc[1] += p.r_nr
+            acc[1] += p.reward_near_robot_step
         if sensed.conflict:
-            acc[2] += p.r_wt
+            acc[2] += p.reward_waste_step
 
     def q_update(self, i: int, t: int, state: int, reward: float) -> tuple[float, bool]:
         """Update Q of the current decision (unless frozen), then the coordination rule."""
@@ -242,18 +242,22 @@ def make_controller(mode: str, p: KernelParams, n_robots: int, learner: dict | N
 def attraction_profile(d: float, p: KernelParams) -> float:
     """Target attraction profile: repels closer than repel_below, rises to 1 by full_at, then 1."""
     contact = 2 * p.radius
-    if d < p.repel_below:
+    if d < p.attract_repel_below:
         return (
-            -1.0 if p.repel_below <= contact else max(-1.0, (d - p.repel_below) / (p.repel_below - contact))
+            -1.0
+            if p.attract_repel_below <= contact
+            else max(-1.0, (d - p.attract_repel_below) / (p.attract_repel_below - contact))
         )
-    if d < p.full_at:
-        return (d - p.repel_below) / (p.full_at - p.repel_below)
+    if d < p.attract_full_at:
+        return (d - p.attract_repel_below) / (p.attract_full_at - p.attract_repel_below)
     return 1.0
 
 
 def repulsion_profile(d: float, p: KernelParams) -> float:
     """Robot repulsion: gain at contact, falling linearly to 0 at the robot sensing radius."""
-    return p.robot_gain * min(1.0, (p.robot_r - d) / (p.robot_r - 2 * p.radius))
+    return p.robot_repulsion_gain * min(
+        1.0, (p.robot_sense_radius - d) / (p.robot_sense_radius - 2 * p.radius)
+    )
 
 
 def add_walls(fx: float, fy: float, x: float, y: float, p: KernelParams) -> tuple[float, float]:
@@ -341,9 +345,9 @@ class World:
 
     def sense_robot(self, i: int) -> Sensed:
         p, d_rt, d_rr = self.p, self.d_rt, self.d_rr
-        seen_t = [j for j in range(len(self.targets)) if d_rt[i][j] < p.sense_r]
-        seen_r = [m for m in range(len(self.robots)) if d_rr[i][m] < p.robot_r]
-        shared = [(j, m) for j in seen_t for m in seen_r if d_rt[m][j] < p.sense_r]
+        seen_t = [j for j in range(len(self.targets)) if d_rt[i][j] < p.sense_radius]
+        seen_r = [m for m in range(len(self.robots)) if d_rr[i][m] < p.robot_sense_radius]
+        shared = [(j, m) for j in seen_t for m in seen_r if d_rt[m][j] < p.sense_radius]
         far = any(d_rt[i][j] > d_rt[m][j] for j, m in shared)
         return Sensed(seen_t, seen_r, bool(shared), far)
 
@@ -414,7 +418,7 @@ class World:
         lo, hi = p.radius, p.arena - p.radius
         x = self.robots[i][0] + vx * p.dt
         y = self.robots[i][1] + vy * p.dt
-        h = self.wander_heading[i] + p.wander_noise * rng_wander.standard_normal()
+        h = self.wander_heading[i] + p.wander_turn_noise * rng_wander.standard_normal()
         if x < lo or x > hi:
             x, h = min(max(x, lo), hi), math.pi - h
         if y < lo or y > hi:
@@ -453,7 +457,9 @@ class World:
 
     def random_walk_target(self, j: int, rng) -> None:
         self.advance_target(
-            j, self.target_heading[j] + self.p.target_noise * rng.standard_normal(), self.p.target_speed
+            j,
+            self.target_heading[j] + self.p.target_heading_noise * rng.standard_normal(),
+            self.p.target_speed,
         )
 
     def straight_target(self, j: int) -> None:
@@ -472,7 +478,7 @@ class World:
         return fx, fy
 
     def evasive_target(self, j: int, rng) -> None:
-        noise = self.p.target_noise * rng.standard_normal()  # drawn every step: aligned streams
+        noise = self.p.target_heading_noise * rng.standard_normal()  # drawn every step: aligned streams
         fx, fy = self.evasion(j)
         norm = math.sqrt(fx * fx + fy * fy)
         if norm > 1e-12:
@@ -527,7 +533,7 @@ def observation_mask(targets: list[int], n_words: int) -> list[int]:
 
 def state_of(sensed: Sensed, p: KernelParams) -> int:
     """Learning state index of (min(targets, cap_t), min(robots, cap_r))."""
-    return state_index(len(sensed.targets), len(sensed.robots), p.cap_t, p.cap_r)
+    return state_index(len(sensed.targets), len(sensed.robots), p.max_targets_state, p.max_robots_state)
 
 
 def episode_twin(cfg, episode: int):
@@ -542,7 +548,7 @@ def episode_twin(cfg, episode: int):
     factors = speed_factors(cfg)
     world = World(p, np.asarray(factors) * cfg.scenario.robot_speed, scene.robot_xy, scene.target_xy,
                   scene.target_heading, scene.wander_heading, scene.exhibits, scene.target_goal)  # fmt: skip
-    n_r, n_s = cfg.scenario.n_robots, n_states(p.cap_t, p.cap_r)
+    n_r, n_s = cfg.scenario.n_robots, n_states(p.max_targets_state, p.max_robots_state)
     tables = dict(
         action_weights=action_weights(cfg), q=np.full((n_r, n_s, len(cfg.learn.weights)), cfg.learn.q_init),
         frozen=np.zeros((n_r, n_s), bool), freeze_step=np.full((n_r, n_s), -1), rng=streams.explore,

@@ -163,5 +163,10 @@ def test_state_change_reward_by_hand():
 
 def test_time_unit_scales_only_the_time_based_rewards():
     p = kernel_params(Config(mode=LearnMode(), learn=LearnConfig(time_unit=100.0)))
-    assert (p.r_tt, p.r_nr, p.r_wt) == pytest.approx((0.5, -1.0, -10.0))
-    assert (p.r_sc_t, p.r_sc_r) == (0.5, 2.0)  # the state-change reward counts targets and robots, not time
+    assert (p.reward_track_step, p.reward_near_robot_step, p.reward_waste_step) == pytest.approx(
+        (0.5, -1.0, -10.0)
+    )
+    assert (p.reward_sc_target, p.reward_sc_robot) == (
+        0.5,
+        2.0,
+    )  # the state-change reward counts targets and robots, not time

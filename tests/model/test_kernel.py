@@ -353,11 +353,11 @@ def test_the_grid_by_hand():
     from museum.model import kernel as K
     from museum.model.episode import kernel_params
 
-    p = kernel_params(Config(mode=LearnMode()))._replace(arena=48.0, sense_r=1.0, robot_r=1.5)
+    p = kernel_params(Config(mode=LearnMode()))._replace(arena=48.0, sense_radius=1.0, robot_sense_radius=1.5)
     assert K.grid_side(960, p) == 30  # 30^2 <= 960 < 31^2 bodies; the width would allow 31
     assert K.grid_side(15, p) == 1 and K.grid_side(16, p) == 4  # under 4 columns: one cell
     assert K.grid_side(10**6, p) == 31  # 31 cells of 1.548 m: 32 of exactly 1.5 m are not wider than reach
-    assert K.grid_side(10**6, p._replace(robot_r=1.49)) == 32
+    assert K.grid_side(10**6, p._replace(robot_sense_radius=1.49)) == 32
     assert K.grid_side(10**6, p._replace(target_motion=K.EVASIVE, evade_radius=4.0)) == 11
     q = p._replace(arena=3.0)
     inside = [(0.1, 0.1), (2.9, 0.1), (0.1, 2.9), (1.5, 1.5)]

@@ -34,7 +34,7 @@ def scene_of(robots, targets=((3.5, 3.5),), headings=None):
 
 def test_every_mechanism_is_off_by_default():
     p = kernel_params(Config(mode=LearnMode()))
-    assert (p.max_accel, p.max_turn_rate, p.contact_push, p.credit_first, p.reselect_exponent) == (
+    assert (p.max_accel, p.max_turn_rate, p.contact_push, p.credit_first, p.reselect_speed_exponent) == (
         0.0, 0.0, False, False, 0.0,
     )  # fmt: skip
 
@@ -216,7 +216,7 @@ def test_contest_delay_zero_is_every_over_a_whole_episode(small_cfg):
                          (0.5, 1.0, 200), (1e4, 1.0, 1)],
 )  # fmt: skip
 def test_reselect_interval_falls_with_speed(factor, k, steps):
-    p = params(reselect=100, reselect_exponent=k)
+    p = params(reselect_steps=100, reselect_speed_exponent=k)
     memory = new_memory(1, 16, np.ones(3), 0.0, np.empty((0, 18)), None, n_targets=1, speed_factor=[factor])
     learner = R.Learner(p, [1.0] * 3, np.zeros((1, 16, 3)), np.zeros((1, 16), bool), np.full((1, 16), -1),
                         None, speed_factor=[factor])  # fmt: skip

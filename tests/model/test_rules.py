@@ -53,7 +53,7 @@ def test_a_target_reflects_off_each_wall_with_its_heading(x, y, h, expected):
 
 
 def test_a_random_walk_target_turns_by_its_noise_then_moves_its_speed_and_reflects():
-    p = params()._replace(target_noise=0.1, target_speed=0.1, dt=0.1)
+    p = params()._replace(target_heading_noise=0.1, target_speed=0.1, dt=0.1)
     w = world([[3.0, 3.0]], [[2.0, 0.055]], p, target_heading=[-math.pi / 2])
     w.move_targets(Draws(normal=[0.0]))  # heading -pi/2 + 0.1 * 0: straight down 0.01 m
     # 0.055 - 0.01 = 0.045 is below the body radius 0.05: mirrored to 0.055, heading up
@@ -99,7 +99,7 @@ def test_a_straight_target_keeps_its_heading():
 
 
 def test_a_robot_moves_its_velocity_times_dt_and_its_wander_heading_drifts_by_its_noise():
-    p = params()._replace(wander_noise=0.05, dt=0.1)
+    p = params()._replace(wander_turn_noise=0.05, dt=0.1)
     w = world([[2.0, 2.0]], [[3.9, 3.9]], p, wander=[0.5])
     w.move_robot(0, 0.2, -0.1, Draws(normal=[2.0]))
     assert w.robots[0] == pytest.approx([2.02, 1.99]) and w.wander_heading[0] == pytest.approx(0.5 + 0.1)
@@ -115,7 +115,7 @@ def test_a_robot_moves_its_velocity_times_dt_and_its_wander_heading_drifts_by_it
     ],
 )
 def test_a_robot_stopped_by_a_wall_stays_inside_and_turns_its_wander_away(xy, v, expected_xy, expected_h):
-    p = params()._replace(wander_noise=0.0, dt=0.1)
+    p = params()._replace(wander_turn_noise=0.0, dt=0.1)
     w = world([xy], [[2.0, 2.0]], p, wander=[0.3])
     w.move_robot(0, *v, Draws(normal=[0.0]))
     assert w.robots[0] == pytest.approx(expected_xy) and w.wander_heading[0] == pytest.approx(expected_h)
@@ -135,7 +135,7 @@ def test_velocity_is_full_speed_along_the_force_unless_the_force_is_weaker_than_
 
 
 def test_targets_are_sensed_within_sense_radius_and_robots_within_robot_radius_strictly():
-    p = params()._replace(sense_r=1.0, robot_r=1.5)
+    p = params()._replace(sense_radius=1.0, robot_sense_radius=1.5)
     # robot 1 at 1.25 m (within 1.5), robot 2 at exactly 1.5 m (not within); target 0 at 0.75, target 1 at 1.0
     w = world([[1.0, 1.0], [2.25, 1.0], [1.0, 2.5]], [[1.0, 1.75], [2.0, 1.0]], p)
     sensed = w.sense()
@@ -145,7 +145,7 @@ def test_targets_are_sensed_within_sense_radius_and_robots_within_robot_radius_s
 
 
 def test_a_conflict_is_a_sensed_robot_observing_a_target_this_one_observes_and_far_names_the_farther():
-    p = params()._replace(sense_r=1.0, robot_r=1.5)
+    p = params()._replace(sense_radius=1.0, robot_sense_radius=1.5)
     w = world([[1.0, 1.0], [1.6, 1.0]], [[1.5, 1.0]], p)  # target 0.5 m from robot 0, 0.1 m from robot 1
     s0, s1 = w.sense()
     assert s0.conflict and s1.conflict and s0.conflict_far and not s1.conflict_far
@@ -193,7 +193,7 @@ def test_each_reward_term_accumulates_per_step_in_its_own_place(sensed, expected
 
 
 def test_a_robot_decides_at_a_state_change_and_every_reselect_steps_in_the_same_state():
-    p = params()._replace(reselect=3, explore=0.0)
+    p = params()._replace(reselect_steps=3, explore=0.0)
     agent = learner(p, n_robots=1)
     agent.rng = Draws(uniform=[0.5] * 30)
     empty = Sensed([], [], False, False)
@@ -223,7 +223,7 @@ def test_pure_potential_field_keeps_weight_one_and_the_state_is_capped_counts():
     from museum.model.states import state_index
 
     assert PotentialField().weight(0, 7, 3, Sensed([0], [1], True, True)) == 1.0
-    p = params()._replace(cap_t=3, cap_r=3)
+    p = params()._replace(max_targets_state=3, max_robots_state=3)
     assert state_of(Sensed([0, 1], [2], False, False), p) == 2 * (3 + 1) + 1  # targets * (cap_r + 1) + robots
     assert state_of(Sensed([0, 1, 2, 3, 4], [1, 2, 3, 4], False, False), p) == state_index(3, 3, 3, 3) == 15
 

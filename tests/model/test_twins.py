@@ -66,14 +66,16 @@ def test_profiles_on_random_distances():
     rng = np.random.default_rng(0)
     for _ in range(200):
         p = params()._replace(
-            radius=rng.uniform(0.01, 0.1), repel_below=rng.uniform(0.05, 0.4), full_at=rng.uniform(0.5, 1.0),
-            robot_gain=rng.uniform(0.5, 3), robot_r=rng.uniform(1.0, 2.0),
+            radius=rng.uniform(0.01, 0.1), attract_repel_below=rng.uniform(0.05, 0.4), attract_full_at=rng.uniform(0.5, 1.0),
+            robot_repulsion_gain=rng.uniform(0.5, 3), robot_sense_radius=rng.uniform(1.0, 2.0),
         )  # fmt: skip
         for d in rng.uniform(0, 1.2, 20):
-            assert K.attraction_profile(d, 2 * p.radius, p.repel_below, p.full_at) == R.attraction_profile(
-                d, p
-            )
-            assert K.repulsion_profile(d, 2 * p.radius, p.robot_r, p.robot_gain) == R.repulsion_profile(d, p)
+            assert K.attraction_profile(
+                d, 2 * p.radius, p.attract_repel_below, p.attract_full_at
+            ) == R.attraction_profile(d, p)
+            assert K.repulsion_profile(
+                d, 2 * p.radius, p.robot_sense_radius, p.robot_repulsion_gain
+            ) == R.repulsion_profile(d, p)
 
 
 def test_adjust_weight_on_random_inputs():
@@ -125,7 +127,7 @@ def test_select_action_and_state_change_reward_on_random_inputs():
         frozen = bool(rng.integers(2))
         a = K.select_action(q, frozen, 0.5, stream_state(np.random.default_rng(k)))
         assert a == R.select_action(q, frozen, 0.5, np.random.default_rng(k))
-        s0, s1 = rng.integers(0, n_states(p.cap_t, p.cap_r), 2)
+        s0, s1 = rng.integers(0, n_states(p.max_targets_state, p.max_robots_state), 2)
         assert K.state_change_reward(s0, s1, p) == R.state_change_reward(s0, s1, p)
 
 
@@ -140,8 +142,8 @@ def assert_lists_match(sensing, ref, p, atol=0.0):
         np.testing.assert_allclose(distances[:n], [d for _, d in expected], rtol=0, atol=atol)
 
     for i in range(n_r):
-        seen = [(j, ref.d_rt[i][j]) for j in range(n_t) if ref.d_rt[i][j] < p.sense_r]
-        near = [(m, ref.d_rr[i][m]) for m in range(n_r) if ref.d_rr[i][m] < p.robot_r]
+        seen = [(j, ref.d_rt[i][j]) for j in range(n_t) if ref.d_rt[i][j] < p.sense_radius]
+        near = [(m, ref.d_rr[i][m]) for m in range(n_r) if ref.d_rr[i][m] < p.robot_sense_radius]
         check(sensing.seen[i], sensing.seen_d[i], sensing.n_targets[i], seen)
         check(sensing.near[i], sensing.near_d[i], sensing.n_robots[i], near)
     if p.target_motion == K.EVASIVE:
@@ -230,7 +232,7 @@ def test_controllers_on_a_random_sequence_of_sensings(mode):
         schema.ratio = 0.7
     cfg = Config(mode=schema, learn=LearnConfig(reselect_steps=7, freeze_min_updates=1))
     p = kernel_params(cfg)
-    n_r, n_s = 3, n_states(p.cap_t, p.cap_r)
+    n_r, n_s = 3, n_states(p.max_targets_state, p.max_robots_state)
     weights = np.array([0.1, 1.0, 3.0])
     memory = new_memory(
         n_r,
@@ -253,7 +255,7 @@ def test_controllers_on_a_random_sequence_of_sensings(mode):
             far = conflict and bool(rng.integers(2))
             sensing.n_targets[i], sensing.n_robots[i] = nt, nr
             sensing.conflict[i], sensing.conflict_far[i] = conflict, far
-            state = K.state_index(nt, nr, p.cap_t, p.cap_r)
+            state = K.state_index(nt, nr, p.max_targets_state, p.max_robots_state)
             s = R.Sensed(list(range(nt)), list(range(nr)), conflict, far)
             memory.weight[i] = K.controller_weight(i, t, state, sensing, memory, p)
             assert memory.weight[i] == ref.weight(i, t, state, s)
@@ -287,7 +289,7 @@ def test_observation_masks_of_many_targets_take_several_words():
     """Past 32 targets a robot's mask takes more uint32 words: bit j % 32 of word j // 32 (both twins)."""
     rng = np.random.default_rng(8)
     for n_t in (31, 32, 33, 64, 65, 100):
-        p = params()._replace(arena=3.0, sense_r=1.0)
+        p = params()._replace(arena=3.0, sense_radius=1.0)
         fast, ref, _ = twins(p, random_scene(rng, 4, n_t, p.arena), 0)
         sensing = new_sensing(4, n_t)
         while not K.sense(fast, sensing, p):  # past 32 targets in view the seen lists need more room
@@ -310,7 +312,7 @@ def test_a_conflict_over_a_target_in_any_word_of_the_masks(shared):
     m from robot 0, 0.3 m from robot 1) and target 71 of robot 1 alone: both are in conflict, and only robot
     1 is the farther, whichever of the masks' three words holds the shared target (the kernel finds
     conflicts where two robots' masks overlap, then measures only those)."""
-    p = params()._replace(arena=6.0, sense_r=1.0, robot_r=1.5)
+    p = params()._replace(arena=6.0, sense_radius=1.0, robot_sense_radius=1.5)
     robots = np.array([[1.0, 1.0], [1.5, 1.0]])
     targets = np.tile([5.5, 5.5], (72, 1))
     targets[shared] = [1.2, 1.0]
