@@ -152,26 +152,31 @@ def assert_lists_match(sensing, ref, p, atol=0.0):
             check(sensing.pursuers[j], sensing.pursuer_d[j], sensing.n_pursuers[j], pursuers)
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_sense_and_force_on_random_scenes(seed):
-    rng = np.random.default_rng(seed)
-    p = params()._replace(arena=3.0)
-    n_r, n_t = int(rng.integers(1, 9)), int(rng.integers(1, 5))
-    fast, ref, _ = twins(p, random_scene(rng, n_r, n_t, p.arena), seed)
-    sensing = new_sensing(n_r, n_t)
-    assert K.sense(fast, sensing, p)
-    sensed = ref.sense()
-    assert_lists_match(sensing, ref, p)
-    for i, s in enumerate(sensed):
-        assert sensing.n_targets[i] == len(s.targets) and sensing.n_robots[i] == len(s.robots)
-        assert sensing.conflict[i] == s.conflict and sensing.conflict_far[i] == s.conflict_far
-        assert sensing.observed[i].tolist() == R.observation_mask(s.targets, sensing.observed.shape[1])
-        w = rng.uniform(0.1, 3)
-        fx, fy = K.force(i, w, fast, sensing, p)
-        rx, ry = ref.force(i, s, w)
-        np.testing.assert_allclose((fx, fy), (rx, ry), rtol=0, atol=TRIG)  # the wander term is a cos
-        if s.targets:  # no trig term: exact
-            assert (fx, fy) == (rx, ry)
+def test_sense_and_force_on_random_scenes():
+    """Five random scenes in one test, not five tests: sense and force compile once (20 s), where tests of
+    their own would compile them on each worker that starts one."""
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        p = params()._replace(arena=3.0)
+        n_r, n_t = int(rng.integers(1, 9)), int(rng.integers(1, 5))
+        fast, ref, _ = twins(p, random_scene(rng, n_r, n_t, p.arena), seed)
+        sensing = new_sensing(n_r, n_t)
+        assert K.sense(fast, sensing, p)
+        sensed = ref.sense()
+        assert_lists_match(sensing, ref, p)
+        for i, s in enumerate(sensed):
+            where = f"seed {seed}, robot {i}"
+            assert sensing.n_targets[i] == len(s.targets) and sensing.n_robots[i] == len(s.robots), where
+            assert sensing.conflict[i] == s.conflict and sensing.conflict_far[i] == s.conflict_far, where
+            assert sensing.observed[i].tolist() == R.observation_mask(s.targets, sensing.observed.shape[1]), (
+                where
+            )
+            w = rng.uniform(0.1, 3)
+            fx, fy = K.force(i, w, fast, sensing, p)
+            rx, ry = ref.force(i, s, w)
+            np.testing.assert_allclose((fx, fy), (rx, ry), rtol=0, atol=TRIG, err_msg=where)  # wander: a cos
+            if s.targets:  # no trig term: exact
+                assert (fx, fy) == (rx, ry), where
 
 
 @pytest.mark.parametrize("motion", ["random_walk", "evasive"])
