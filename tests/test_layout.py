@@ -27,14 +27,14 @@ def module_name(path: Path) -> str:
 
 
 @functools.cache
-def sources() -> dict[str, Path]:
-    """Every module of the package proper (not the analysis and pipelines links, nor generated code)."""
-    found = {}
-    for path in sorted(PACKAGE.rglob("*.py")):
-        if path.relative_to(PACKAGE).parts[0] in ("analysis", "pipelines") or path.name.endswith("_pb2.py"):
-            continue
-        found[module_name(path)] = path
-    return found
+def sources(with_links: bool = False) -> dict[str, Path]:
+    """Every module of the package (generated code aside); of the package proper unless ``with_links``: the
+    analysis and the pipelines (the repository's ``analysis/`` and ``pipelines/``) are its top, free to
+    import any part."""
+    paths = list(PACKAGE.rglob("*.py"))  # which does not follow the links
+    if with_links:
+        paths += [*(PACKAGE / "analysis").glob("*.py"), *(PACKAGE / "pipelines").glob("*.py")]
+    return {module_name(path): path for path in sorted(paths) if not path.name.endswith("_pb2.py")}
 
 
 def imported(path: Path, top_level_only: bool = False) -> set[str]:
@@ -49,7 +49,7 @@ def imported(path: Path, top_level_only: bool = False) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "museum":
             for alias in node.names:
                 sub = f"{node.module}.{alias.name}"
-                names.add(sub if sub in sources() else node.module)
+                names.add(sub if sub in sources(with_links=True) else node.module)
     return names - {"museum"}
 
 
@@ -69,7 +69,11 @@ def test_each_part_imports_only_the_parts_below_it(module):
 
 
 def test_no_module_imports_itself_back_at_import_time():
-    graph = {m: imported(p, top_level_only=True) & set(sources()) for m, p in sources().items()}
+    every = sources(with_links=True)
+    graph = {m: imported(p, top_level_only=True) & set(every) for m, p in every.items()}
+    assert any(m.startswith("museum.analysis.") for m in graph) and any(
+        m.startswith("museum.pipelines.") for m in graph
+    )
     state: dict[str, str] = {}
 
     def visit(m: str, path: list[str]) -> None:
