@@ -60,10 +60,16 @@ def wheel_venv(tmp_path_factory, request):
     shared.mkdir(exist_ok=True)
     with open(shared / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if not (shared / "ready").exists():
-            _wheel_venv(shared)
-            (shared / "ready").touch()
-    return shared / "venv", shared / "elsewhere"
+        if (shared / "ready").exists():
+            return _wheel_paths(shared)
+        built = _wheel_venv(shared)
+        (shared / "ready").touch()
+    return built
+
+
+def _wheel_paths(tmp: Path) -> tuple[Path, Path]:
+    """The venv the wheel is installed into, and a folder outside the checkout to run it from."""
+    return tmp / "venv", tmp / "elsewhere"
 
 
 def _wheel_venv(tmp: Path) -> tuple[Path, Path]:
@@ -77,7 +83,7 @@ def _wheel_venv(tmp: Path) -> tuple[Path, Path]:
     subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q", "-w", str(tmp / "dist")],
                    check=True, capture_output=True, cwd=tmp)  # fmt: skip
     wheel = next((tmp / "dist").glob("museum-*.whl"))
-    venv = tmp / "venv"
+    venv, work = _wheel_paths(tmp)
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     site = Path(
         subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
@@ -89,7 +95,6 @@ def _wheel_venv(tmp: Path) -> tuple[Path, Path]:
     for cache in (ROOT / "museum").glob("**/__pycache__"):  # the kernel's subpackage, wherever it is
         package = cache.parent.relative_to(ROOT)
         seed_kernel_cache(ROOT / package, site / package)
-    work = tmp / "elsewhere"
     work.mkdir()
     return venv, work
 

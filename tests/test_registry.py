@@ -95,10 +95,12 @@ def test_every_kernel_parameter_is_named_as_its_config_field_or_says_how_it_is_c
     from museum.model.episode import kernel_params
     from museum.model.kernel_data import COMPUTED_PARAMS, KernelParams
 
-    names = {f.name: (section, f) for section, schema in SECTIONS.items() for f in dataclasses.fields(schema)}
-    names |= {f"target_{f.name}": ("targets", f) for f in dataclasses.fields(SECTIONS["targets"])}
+    names = {
+        f.name: (section, f, None) for section, schema in SECTIONS.items() for f in dataclasses.fields(schema)
+    }
+    names |= {f"target_{f.name}": ("targets", f, None) for f in dataclasses.fields(SECTIONS["targets"])}
     for schema in (AdjustMode, LearnMode):
-        names |= {f.name: ("mode", f) for f in dataclasses.fields(schema) if f.name != "name"}
+        names |= {f.name: ("mode", f, schema) for f in dataclasses.fields(schema) if f.name != "name"}
     unnamed = [p for p in KernelParams._fields if p not in names and p not in COMPUTED_PARAMS]
     assert not unnamed, (
         f"kernel parameters with no config field of their name and no COMPUTED_PARAMS entry: {unnamed}"
@@ -108,8 +110,8 @@ def test_every_kernel_parameter_is_named_as_its_config_field_or_says_how_it_is_c
     for param in KernelParams._fields:
         if param in COMPUTED_PARAMS:
             continue
-        section, f = names[param]
-        base = Config(mode=AdjustMode(name="all") if f.name in ("ratio", "floor") else LearnMode())
+        section, f, mode_schema = names[param]  # a mode's field: a config of that mode
+        base = Config(mode=AdjustMode(name="all") if mode_schema is AdjustMode else LearnMode())
         holder = base.mode if section == "mode" else getattr(base, section)
         for value in _other_values(f, getattr(holder, f.name)):
             try:
