@@ -192,8 +192,8 @@ def read_only(folder: Path):
 
 def job(tmp: Path, name: str, *overrides: str) -> Path:
     """A small complete job dir made through the command line; its three episodes in the job's own process
-    (workers=1, which is not part of the identity: a resume with the default pool compares equal), a second
-    less of a core than starting a pool for them."""
+    (workers=1, which is not part of the identity: a resume with the default pool compares equal), cheaper
+    than starting a pool for them."""
     d = tmp / name
     proc = run_module(RUN, *run_cmd(str(d), "episodes=3", "steps=500", "workers=1", *overrides), cwd=tmp)
     if proc.returncode != 0:

@@ -153,8 +153,8 @@ def assert_lists_match(sensing, ref, p, atol=0.0):
 
 
 def test_sense_and_force_on_random_scenes():
-    """Five random scenes in one test, not five tests: sense and force compile once (20 s), where tests of
-    their own would compile them on each worker that starts one."""
+    """Five random scenes in one test, not five tests: sense and force compile once, where tests of their
+    own would compile them on each worker that starts one."""
     for seed in range(5):
         rng = np.random.default_rng(seed)
         p = params()._replace(arena=3.0)
